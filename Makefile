@@ -1,0 +1,47 @@
+# mocap → humanoid pipeline. `make help` lists the targets.
+SHELL := /bin/bash
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+PYTHON := $(BIN)/python
+ROBOT ?= g1
+Q ?=
+STAGE = $(PYTHON) -m stages
+
+RAW_FILES := $(sort $(wildcard raw/*.c3d raw/*.csv raw/*.json)) raw/trials.toml
+PIPELINE_SRC := $(sort $(wildcard pipeline/*.py pipeline/*/*.py))
+SYNTH_SRC := $(sort $(wildcard pipeline/synth/*.py)) stages/raw.py
+INGEST_STAMP := processed/trials/.stamp
+
+.PHONY: help setup all test bench raw clean ingest
+
+help: ## list the targets
+	@grep -hE '^[a-z_-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | column -t -s $$'\t'
+
+$(VENV)/.installed: pyproject.toml
+	$(PY) -m venv $(VENV)
+	$(BIN)/pip install -q --upgrade pip
+	$(BIN)/pip install -q -e '.[dev]'
+	touch $@
+
+setup: $(VENV)/.installed ## create .venv and install the project with its dependencies
+
+all: setup ingest ## build every artifact from raw/ (rebuilds only what is stale)
+
+ingest: $(INGEST_STAMP) ## read raw/trials.toml → processed/trials/<trial>.npz + .json
+
+$(INGEST_STAMP): $(VENV)/.installed $(RAW_FILES) $(PIPELINE_SRC) stages/ingest.py
+	$(STAGE).ingest $(Q)
+	touch $@
+
+raw: $(VENV)/.installed ## regenerate the synthetic default data in raw/ (byte for byte)
+	$(STAGE).raw $(Q)
+
+test: $(VENV)/.installed ## run the tests
+	$(PYTHON) -m pytest -q
+
+bench: $(VENV)/.installed ## run the benchmarks and print a table
+	$(PYTHON) -m bench $(Q)
+
+clean: ## remove generated artifacts (processed/, reports/), keep .venv
+	rm -rf processed reports

@@ -1,0 +1,1 @@
+"""Gait stages on a :class:`pipeline.Trial`: preprocessing, and the analyses built on it."""

@@ -1,0 +1,393 @@
+"""C3D files to and from :class:`pipeline.Trial`, through ezc3d.
+
+Reading (:func:`read_c3d`):
+
+- points: labels without ``Subject:`` prefixes, duplicates suffixed ``~2``; model outputs listed in
+  ``POINT:ANGLES/FORCES/MOMENTS/POWERS/SCALARS/REACTIONS`` are not markers and are dropped; a residual < 0
+  (and an exact ``(0, 0, 0)``, how older systems write a gap) is a gap (NaN); ``POINT:UNITS`` converted to m.
+  A ``POINT:UNITS`` of ``"m"`` whose data are plainly millimetres (a 2-character parameter truncated to one,
+  a known writer bug) is read as mm and the log says so.
+- force plates: each declared platform is extracted by ezc3d on its own, so that one platform declared but not
+  wired (channel index -1 or 0) is skipped with a log line instead of failing the file. Forces are ezc3d's
+  global-frame forces, turned if needed so that the vertical component is positive under load (the reaction on
+  the subject); moments are about the plate surface centre; the CoP is ezc3d's, masked where the force along
+  the plate normal is below ``cop_threshold_n`` [N].
+- events: ``EVENT:CONTEXTS/LABELS/TIMES`` in capture time [s] (minutes × 60 + seconds).
+
+Writing (:func:`write_c3d`) turns each plate back into type-2 analog channels (Fx..Mz in the plate frame,
+N and N·mm) so that any C3D reader, ezc3d included, recovers the same forces and CoP.
+"""
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.errors import InputError
+from pipeline.io.artifacts import atomic_path, sha256_file
+from pipeline.io.labels import parse_event_label, strip_prefix, unique_names
+from pipeline.io.units import FORCE, LENGTH, factor
+from pipeline.trial import Event, ForcePlate, Trial
+
+log = logging.getLogger(__name__)
+
+_NON_MARKER_GROUPS = ("ANGLES", "FORCES", "MOMENTS", "POWERS", "SCALARS", "REACTIONS")
+_MIN_BYTES = 512 * 2  # a C3D has at least a header block and a parameter block
+
+
+def _param(params, group: str, name: str, default=None):
+    try:
+        return params[group][name]["value"]
+    except KeyError:
+        return default
+
+
+def _open(path: Path):
+    import ezc3d
+
+    if not path.exists():
+        raise InputError(path, "file not found")
+    if path.is_dir():
+        raise InputError(path, "is a folder, not a C3D file")
+    size = path.stat().st_size
+    if size == 0:
+        raise InputError(path, "empty file")
+    if size < _MIN_BYTES:
+        raise InputError(path, f"truncated C3D file ({size} bytes, shorter than its header)")
+    with open(path, "rb") as f:
+        head = f.read(2)
+    if head[1:2] != b"\x50":  # byte 2 of every C3D header is 0x50
+        raise InputError(path, "not a C3D file (bad header signature)")
+    try:
+        c = ezc3d.c3d(str(path))
+    except Exception as e:  # ezc3d raises RuntimeError/IOError with C++ messages
+        raise InputError(path, f"unreadable C3D ({str(e).splitlines()[0] if str(e) else type(e).__name__})") from None
+    return c
+
+
+def _declared_frames(path: Path) -> int | None:
+    """Frame count announced by the C3D header (words 4-5), read before ezc3d adapts it to the data present.
+
+    ezc3d reads a file cut short without complaint and shrinks its header to what it found, so the original
+    announcement is taken from the first header words: first and last frame, 16-bit, in the byte order that
+    the parameter section's processor byte gives (84 Intel, 85 DEC: little-endian; 86 MIPS: big-endian).
+    """
+    import struct
+
+    with open(path, "rb") as f:
+        head = f.read(512)
+        f.seek((head[0] - 1) * 512 + 3)
+        proc = f.read(1)
+    order = ">" if proc == b"\x56" else "<"
+    first, last = struct.unpack(order + "HH", head[6:10])
+    if last == 65535 or last < first:  # long trials keep the count elsewhere; don't second-guess them
+        return None
+    return last - first + 1
+
+
+def _check_complete(c, path: Path) -> None:
+    """Refuse a file whose data section is cut short."""
+    declared = _declared_frames(path)
+    have = int(c["data"]["points"].shape[2]) if c["data"]["points"].ndim == 3 else 0
+    if have == 0:
+        have = int(np.asarray(c["data"]["analogs"]).shape[-1] // max(1, round(
+            c["header"]["analogs"]["frame_rate"] / max(c["header"]["points"]["frame_rate"], 1))))
+    if declared is not None and have < declared:
+        raise InputError(path, f"truncated C3D file: {have} of the {declared} frames it declares")
+
+
+def _point_scale(c, points_raw: np.ndarray, path: Path, notes: list[str]) -> float:
+    units = _param(c["parameters"], "POINT", "UNITS", ["mm"])
+    unit = (units[0] if units else "mm").strip() or "mm"
+    f = factor(unit, LENGTH, "POINT", path)
+    finite = points_raw[np.isfinite(points_raw)]
+    if unit.lower() == "m" and finite.size and np.nanpercentile(np.abs(finite), 90) > 50.0:
+        notes.append("POINT:UNITS says 'm' but coordinates reach "
+                     f"{np.nanpercentile(np.abs(finite), 90):.0f}: read as mm (truncated unit string)")
+        return 1e-3
+    notes.append(f"POINT:UNITS {unit!r} → m (×{f:g})")
+    return f
+
+
+def _non_marker_labels(params) -> set[str]:
+    out: set[str] = set()
+    for g in _NON_MARKER_GROUPS:
+        for lab in _param(params, "POINT", g, []) or []:
+            out.add(lab.strip())
+    return out
+
+
+def _read_events(params) -> tuple[list[Event], list[str]]:
+    labels = _param(params, "EVENT", "LABELS", []) or []
+    if not labels:
+        return [], []
+    contexts = list(_param(params, "EVENT", "CONTEXTS", []) or [])
+    contexts += [""] * (len(labels) - len(contexts))
+    times = np.asarray(_param(params, "EVENT", "TIMES", np.zeros((2, 0))), float)
+    times = times.reshape(2, -1) if times.size == 2 * len(labels) else times.reshape(-1, len(labels))
+    t = times[0] * 60.0 + times[1] if times.shape[0] == 2 else times[0]
+    events, notes, unknown = [], [], []
+    for ctx, lab, tt in zip(contexts, labels, t):
+        se = parse_event_label(ctx, lab)
+        if se is None:
+            unknown.append(f"{ctx} {lab}".strip())
+        else:
+            events.append(Event(float(tt), *se))
+    if unknown:
+        notes.append(f"{len(unknown)} events not gait events, ignored: {sorted(set(unknown))}")
+    return events, notes
+
+
+def _ezc3d_plate(c, i: int):
+    from ezc3d import ezc3d as swig
+
+    pf = swig.ForcePlatform(i, c.c3d_swig)
+    arr = lambda vecs: np.array([v.to_array()[:, 0] for v in vecs], dtype=float).reshape(-1, 3)
+    return {
+        "type": int(pf.type()), "force": arr(pf.forces()), "moment": arr(pf.moments()),
+        "cop": arr(pf.CoP()), "corners": arr(pf.corners()), "origin": np.asarray(pf.origin().to_array()[:, 0]),
+        "force_unit": pf.forceUnit(), "moment_unit": pf.momentUnit(),
+    }
+
+
+def _read_plates(c, path: Path, length_scale: float, cop_threshold_n: float, notes: list[str],
+                 body_centre: np.ndarray | None) -> list[ForcePlate]:
+    params = c["parameters"]
+    used = int(np.ravel(_param(params, "FORCE_PLATFORM", "USED", [0]))[0]) if "FORCE_PLATFORM" in params else 0
+    if used == 0 or c["data"]["analogs"].size == 0:
+        return []
+    channels = np.asarray(_param(params, "FORCE_PLATFORM", "CHANNEL", np.zeros((0, 0))), int)
+    plates = []
+    for i in range(used):
+        ch = channels[:, i] if channels.ndim == 2 and channels.shape[1] > i else np.zeros(0, int)
+        n_ch = 8 if int(np.ravel(_param(params, "FORCE_PLATFORM", "TYPE", [2]))[i]) == 3 else 6
+        if ch.size < n_ch or np.any(ch[:n_ch] <= 0):
+            notes.append(f"plate {i + 1}: declared but not wired (FORCE_PLATFORM:CHANNEL {ch[:n_ch].tolist()}), skipped")
+            continue
+        try:
+            d = _ezc3d_plate(c, i)
+        except Exception as e:
+            notes.append(f"plate {i + 1}: skipped, ezc3d cannot extract it ({str(e).splitlines()[0]})")
+            continue
+        fscale = 1.0 if d["force_unit"].strip().lower() in ("n", "nt", "") else None
+        if fscale is None:
+            fscale = factor(d["force_unit"], FORCE, "FORCE_PLATFORM", path)
+        # ezc3d adds the origin offset (position units) to the moment channels, so its moments are in
+        # force × position units whatever ANALOG:UNITS claims (c3d.org's sample says "Nm" for N·mm data).
+        mscale = fscale * length_scale
+        force = d["force"] * fscale
+        moment = d["moment"] * mscale
+        corners = d["corners"] * length_scale
+        cop = d["cop"] * length_scale
+        plate = ForcePlate(force=force, moment=moment, cop=cop, corners=corners, origin=d["origin"] * length_scale,
+                           type=d["type"], name=f"plate {i + 1}")
+        # The reaction on the subject points from the floor towards the subject (where the markers are); the
+        # normal from the corners has no reliable sign, so orient it with the markers.
+        n = np.cross(corners[1] - corners[0], corners[3] - corners[0])
+        n /= np.linalg.norm(n)
+        if body_centre is not None and np.dot(body_centre - corners.mean(axis=0), n) < 0:
+            n = -n
+        vertical = force @ n
+        peak = np.max(np.abs(vertical)) if vertical.size else 0.0
+        big = np.abs(vertical) > 0.5 * peak
+        if peak > 2 * cop_threshold_n and np.median(vertical[big]) < 0:
+            plate.force, plate.moment = -force, -moment
+            vertical = -vertical
+            notes.append(f"plate {i + 1}: forces stored as the action on the plate; negated to the reaction")
+        zero = _zero_frames(params, c["header"], len(force))
+        if zero is not None:
+            base_f, base_m = plate.force[zero].mean(axis=0), plate.moment[zero].mean(axis=0)
+            if np.abs(vertical[zero]).max() < cop_threshold_n and np.linalg.norm(base_f) > 1.0:
+                # FORCE_PLATFORM:ZERO names unloaded frames whose reading is the amplifier's offset: remove it
+                # and recompute the CoP of the corrected wrench on the plate surface.
+                plate.force = plate.force - base_f
+                plate.moment = plate.moment - base_m
+                vertical = plate.force @ n
+                plate.cop = _cop_on_surface(plate.force, plate.moment, plate.centre, n)
+                notes.append(f"plate {i + 1}: baseline {np.round(base_f, 1).tolist()} N over the FORCE_PLATFORM:ZERO "
+                             f"frames removed; CoP recomputed")
+        with np.errstate(invalid="ignore"):
+            plate.cop[~(np.abs(vertical) >= cop_threshold_n)] = np.nan
+        plates.append(plate)
+    if plates:
+        notes.append(f"{len(plates)} force plates: N, N·mm → N·m; CoP masked where |F_normal| < {cop_threshold_n:g} N")
+    return plates
+
+
+def _zero_frames(params, header, n_analog: int) -> slice | None:
+    """Analog samples of the FORCE_PLATFORM:ZERO frame range (1-based, inclusive), or None when unset."""
+    z = np.ravel(_param(params, "FORCE_PLATFORM", "ZERO", [0, 0])).astype(int)
+    if z.size < 2 or z[1] <= 0 or z[1] < max(z[0], 1):
+        return None
+    n_frames = header["points"]["last_frame"] - header["points"]["first_frame"] + 1
+    per = n_analog // max(n_frames, 1)
+    a, b = (max(z[0], 1) - 1) * per, min(z[1] * per, n_analog)
+    return slice(a, b) if b > a else None
+
+
+def _cop_on_surface(force: np.ndarray, moment: np.ndarray, centre: np.ndarray, n: np.ndarray) -> np.ndarray:
+    """CoP [m] of a wrench (force [N], moment about ``centre`` [N·m]) on the plane through ``centre`` ⟂ ``n``.
+
+    From ``M = r × F + T n`` with ``r ⟂ n``: ``r = (n × M) / (F · n)``.
+    """
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return centre + np.cross(n, moment) / (force @ n)[:, None]
+
+
+def read_c3d(path: str | Path, *, cop_threshold_n: float = 20.0) -> Trial:
+    """Read a C3D file into a :class:`Trial` in the file's lab frame, SI units.
+
+    Parameters
+    ----------
+    path
+        The ``.c3d`` file.
+    cop_threshold_n
+        Force along the plate normal [N] below which the CoP is masked (NaN).
+
+    Raises
+    ------
+    InputError
+        Unreadable, empty, truncated or non-C3D file; unknown point unit.
+    """
+    path = Path(path)
+    c = _open(path)
+    _check_complete(c, path)
+    params = c["parameters"]
+    notes: list[str] = []
+
+    labels_raw = list(_param(params, "POINT", "LABELS", []) or [])
+    for extra in ("LABELS2", "LABELS3", "LABELS4"):
+        labels_raw += list(_param(params, "POINT", extra, []) or [])
+    pts = np.asarray(c["data"]["points"], float)  # [4, M, T]
+    n_points = pts.shape[1]
+    labels_raw = (labels_raw + [f"UNLABELLED{i}" for i in range(len(labels_raw), n_points)])[:n_points]
+    residuals = np.asarray(c["data"]["meta_points"]["residuals"], float).reshape(-1, n_points, pts.shape[2])[0] \
+        if n_points else np.zeros((0, pts.shape[2]))
+    skip = _non_marker_labels(params)
+    keep = [i for i, lab in enumerate(labels_raw) if lab.strip() not in skip]
+    if len(keep) < n_points:
+        notes.append(f"{n_points - len(keep)} model outputs (angles, forces, moments, powers) are not markers: dropped")
+    xyz = np.transpose(pts[:3][:, keep, :], (2, 1, 0)).copy()  # [T, M, 3]
+    gap = (residuals[keep].T < 0) | np.all(xyz == 0.0, axis=2)
+    xyz[gap] = np.nan
+    scale = _point_scale(c, xyz, path, notes)
+    xyz *= scale
+    names, renames = unique_names([strip_prefix(labels_raw[i]) for i in keep])
+    notes += renames
+    if any(":" in labels_raw[i] for i in keep):
+        notes.append("'Subject:' prefixes removed from marker labels")
+
+    rate = float(c["header"]["points"]["frame_rate"])
+    if not rate > 0:
+        raise InputError(path, "POINT:RATE is zero or missing")
+    first = int(c["header"]["points"]["first_frame"])  # ezc3d: 0-based, i.e. the C3D first frame minus 1
+    start_time = first / rate
+    with np.errstate(invalid="ignore"):
+        body = np.nanmedian(xyz.reshape(-1, 3), axis=0) if np.isfinite(xyz).any() else None
+    plates = _read_plates(c, path, scale, cop_threshold_n, notes, body)
+    analog_rate = float(c["header"]["analogs"]["frame_rate"]) if plates else 0.0
+    events, ev_notes = _read_events(params)
+    notes += ev_notes
+    if xyz.shape[0] == 0:
+        raise InputError(path, "no frames in the file")
+    trial = Trial(markers=xyz, marker_names=names, point_rate=rate, start_time_s=start_time,
+                  analog_rate=analog_rate, plates=plates, events=events, source=str(path),
+                  sha256=sha256_file(path), frame="lab", log=notes)
+    trial.meta["first_frame"] = first + 1
+    trial.meta["n_points_in_file"] = n_points
+    return trial
+
+
+# -- writing ------------------------------------------------------------------------------------------------
+
+def plate_frame(corners: np.ndarray) -> np.ndarray:
+    """Rotation plate→trial frame implied by the corner order (the convention ezc3d and Vicon use)."""
+    x = corners[0] - corners[1]
+    y = corners[0] - corners[3]
+    z = np.cross(x, y)
+    y = np.cross(z, x)
+    return np.column_stack([x / np.linalg.norm(x), y / np.linalg.norm(y), z / np.linalg.norm(z)])
+
+
+def plate_channels(plate: ForcePlate) -> np.ndarray:
+    """``[N, 6]`` type-2 channels (Fx, Fy, Fz [N], Mx, My, Mz [N·mm]) in the plate frame, about the sensor origin.
+
+    Inverse of the type-2 computation: ``F = R f``, ``M_centre = R (m + f × o)`` with ``o`` the plate origin
+    (its z made negative, the sensor lying below the surface).
+    """
+    R = plate_frame(plate.corners)
+    o = np.array(plate.origin, float)
+    if o[2] > 0:
+        o = -o
+    f = plate.force @ R  # rows: R^T F
+    m_centre = plate.moment @ R
+    m = m_centre - np.cross(f, o)
+    return np.hstack([f, m * 1e3])
+
+
+def _add_int_parameter(c, group: str, name: str, value: np.ndarray) -> None:
+    """Add an INT parameter (ezc3d's ``add_parameter`` stores integer lists as floats, which readers refuse)."""
+    from ezc3d import ezc3d as swig
+
+    c["parameters"].create_group_if_needed(group)
+    c["parameters"][group][name] = {"type": swig.INT, "description": "", "is_locked": False,
+                                    "value": np.asarray(value, dtype=int)}
+
+
+def write_c3d(trial: Trial, path: str | Path, *, subject_prefix: str = "") -> None:
+    """Write a trial (lab frame, SI) as a C3D with POINT (mm), ANALOG, FORCE_PLATFORM (type 2) and EVENT groups.
+
+    Gaps (NaN) are written with residual -1. The write is atomic.
+    """
+    import ezc3d
+
+    c = ezc3d.c3d()
+    T, M, _ = trial.markers.shape
+    pts = np.ones((4, M, T))
+    xyz = np.transpose(trial.markers, (2, 1, 0)) * 1e3
+    gap = np.isnan(xyz).any(axis=0)
+    pts[:3] = np.nan_to_num(xyz, nan=0.0)
+    pts[3] = 1.0
+    c["parameters"]["POINT"]["RATE"]["value"] = [float(trial.point_rate)]
+    c["parameters"]["POINT"]["LABELS"]["value"] = [subject_prefix + n for n in trial.marker_names]
+    c["parameters"]["POINT"]["UNITS"]["value"] = ["mm"]
+    c["data"]["points"] = pts
+    resid = np.zeros((1, M, T))
+    resid[0][gap] = -1.0
+    c["data"]["meta_points"]["residuals"] = resid
+    c["data"]["meta_points"]["camera_masks"] = np.zeros((7, M, T), dtype=bool)
+
+    if trial.plates:
+        ratio = trial.analog_rate / trial.point_rate
+        if abs(ratio - round(ratio)) > 1e-9:
+            raise ValueError("analog rate must be an integer multiple of the point rate")
+        chans = np.hstack([plate_channels(p) for p in trial.plates]).T  # [6P, N]
+        c["parameters"]["ANALOG"]["RATE"]["value"] = [float(trial.analog_rate)]
+        labels, units = [], []
+        for k in range(len(trial.plates)):
+            labels += [f"F{k + 1}{a}" for a in "XYZ"] + [f"M{k + 1}{a}" for a in "XYZ"]
+            units += ["N"] * 3 + ["Nmm"] * 3
+        c["parameters"]["ANALOG"]["LABELS"]["value"] = labels
+        c["parameters"]["ANALOG"]["UNITS"]["value"] = units
+        c["data"]["analogs"] = chans[np.newaxis]
+        P = len(trial.plates)
+        _add_int_parameter(c, "FORCE_PLATFORM", "USED", np.array([P]))
+        _add_int_parameter(c, "FORCE_PLATFORM", "TYPE", np.full(P, 2))
+        _add_int_parameter(c, "FORCE_PLATFORM", "ZERO", np.array([1, 0]))
+        corners = np.stack([p.corners.T * 1e3 for p in trial.plates], axis=2)  # [3, 4, P]
+        c.add_parameter("FORCE_PLATFORM", "CORNERS", corners)
+        origin = np.stack([np.asarray(p.origin) * 1e3 for p in trial.plates], axis=1)  # [3, P]
+        c.add_parameter("FORCE_PLATFORM", "ORIGIN", origin)
+        channel = np.arange(1, 6 * P + 1).reshape(P, 6).T  # [6, P]
+        _add_int_parameter(c, "FORCE_PLATFORM", "CHANNEL", channel)
+    first = int(round(trial.start_time_s * trial.point_rate))
+    c["header"]["points"]["first_frame"] = first
+    for e in trial.events:
+        c.add_event(time=[0.0, float(e.time_s)], context="Left" if e.side == "left" else "Right",
+                    label="Foot Strike" if e.kind == "foot_strike" else "Foot Off",
+                    subject=subject_prefix.rstrip(":"))
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        c.write(str(tmp.with_suffix(".c3d")))
+        Path(tmp.with_suffix(".c3d")).replace(tmp)

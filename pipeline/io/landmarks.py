@@ -1,0 +1,100 @@
+"""Anatomical landmarks the pipeline needs, and the names labs give them.
+
+The pipeline asks for landmarks by a canonical name: pelvis ``LASI``, ``RASI``, ``LPSI``, ``RPSI``, ``SACR``;
+per side ``THI``, ``KNE``, ``TIB``, ``ANK``, ``HEE``, ``TOE`` prefixed ``L``/``R`` (Plug-in Gait spelling).
+:data:`ALIASES` lists, for each, the labels of the common marker sets: Plug-in Gait (``LHEE``), dotted
+IOR/Fukuchi style (``L.Heel``), Davis (``l heel``), ISB-style (``L_FCC``), cluster sets (``LCAL``, ``LMT2``)…
+A manifest entry may override any of them per trial (``landmarks = {LHEE = "L_HEEL"}``).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from pipeline.errors import MissingLandmarkError
+
+PELVIS = ("LASI", "RASI", "LPSI", "RPSI", "SACR")
+PER_SIDE = ("THI", "KNE", "TIB", "ANK", "HEE", "TOE")
+
+# per-side aliases, written with "{s}" for the side letter (L/R) and "{side}" for the word (left/right)
+_SIDE_ALIASES = {
+    "THI": ["{s}THI", "{s}.Thigh", "{s}_THI", "{s}TH1", "{s}.GTR", "{s}_FTC", "{side} thigh"],
+    "KNE": ["{s}KNE", "{s}.Knee", "{s}_KNE", "{s}_FLE", "{s}LFC", "{s}.Knee.Lateral", "{s}KNEE", "{side} knee",
+            "{s}KJC"],
+    "TIB": ["{s}TIB", "{s}.Shank", "{s}_TIB", "{s}.TT", "{s}TB1", "{s}SHA", "{s}SK1", "{side} tibia",
+            "{side} shank"],
+    "ANK": ["{s}ANK", "{s}.Ankle", "{s}_ANK", "{s}_FAL", "{s}LMAL", "{s}.Ankle.Lateral", "{s}ANKLE",
+            "{side} ankle", "{s}AJC"],
+    "HEE": ["{s}HEE", "{s}.Heel", "{s}_HEE", "{s}_FCC", "{s}CAL", "{s}HEEL", "{s}_HEEL", "{side} heel"],
+    "TOE": ["{s}TOE", "{s}.MT2", "{s}MT2", "{s}_FM2", "{s}.MT1", "{s}_FM1", "{s}MT1", "{s}.Toe", "{s}_TOE",
+            "{s}FT1", "{side} toe", "{side} metatarsal"],
+}
+_PELVIS_ALIASES = {
+    "LASI": ["LASI", "L.ASIS", "L_ASIS", "L_IAS", "LASIS", "left asis"],
+    "RASI": ["RASI", "R.ASIS", "R_ASIS", "R_IAS", "RASIS", "right asis"],
+    "LPSI": ["LPSI", "L.PSIS", "L_PSIS", "L_IPS", "LPSIS", "left psis"],
+    "RPSI": ["RPSI", "R.PSIS", "R_PSIS", "R_IPS", "RPSIS", "right psis"],
+    "SACR": ["SACR", "SACRUM", "VSAC", "S1", "SAC", "V_Mid_PSIS", "sacrum"],
+}
+
+
+def _build_aliases() -> dict[str, list[str]]:
+    out = dict(_PELVIS_ALIASES)
+    for s, side in (("L", "left"), ("R", "right")):
+        for part, names in _SIDE_ALIASES.items():
+            out[s + part] = [n.format(s=s, side=side) for n in names]
+    return out
+
+
+ALIASES: dict[str, list[str]] = _build_aliases()
+CANONICAL = tuple(ALIASES)
+
+
+def _norm(name: str) -> str:
+    return name.strip().lower()
+
+
+def resolve(marker_names: list[str], overrides: dict[str, str] | None = None) -> dict[str, int]:
+    """Map each canonical landmark found in ``marker_names`` to its column index.
+
+    Matching is case-insensitive; the first alias present wins; ``overrides`` (canonical → lab label) come
+    first. A duplicated label (``RANK`` and ``RANK~2``) resolves to its first occurrence.
+    """
+    by_norm: dict[str, int] = {}
+    for i, n in enumerate(marker_names):
+        by_norm.setdefault(_norm(n), i)
+    found: dict[str, int] = {}
+    overrides = overrides or {}
+    for canon, aliases in ALIASES.items():
+        for alias in ([overrides[canon]] if canon in overrides else []) + aliases:
+            i = by_norm.get(_norm(alias))
+            if i is not None:
+                found[canon] = i
+                break
+    return found
+
+
+def landmark(trial, name: str, overrides: dict[str, str] | None = None) -> np.ndarray:
+    """``[T, 3]`` trajectory of canonical landmark ``name`` in ``trial``; MissingLandmarkError if absent."""
+    if overrides is None:
+        overrides = trial.meta.get("landmarks", {})
+    idx = resolve(trial.marker_names, overrides)
+    if name not in idx:
+        tried = ", ".join(([overrides[name]] if name in overrides else []) + ALIASES.get(name, [name]))
+        raise MissingLandmarkError(trial.source or None,
+                                   f"landmark {name} not found (looked for: {tried}); name it in the manifest's "
+                                   f"landmarks table")
+    return trial.markers[:, idx[name], :]
+
+
+def pelvis_centre(trial) -> np.ndarray:
+    """``[T, 3]`` mean of the available pelvis landmarks per frame (ASIS and PSIS/sacrum) [m]."""
+    idx = resolve(trial.marker_names, trial.meta.get("landmarks", {}))
+    cols = [idx[n] for n in PELVIS if n in idx]
+    if not cols:
+        raise MissingLandmarkError(trial.source or None,
+                                   "no pelvis landmark found (need LASI/RASI/LPSI/RPSI/SACR or an alias)")
+    with np.errstate(invalid="ignore"):
+        import warnings
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return np.nanmean(trial.markers[:, cols, :], axis=1)

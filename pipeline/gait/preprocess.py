@@ -7,7 +7,7 @@ and cut-offs [Hz], forces [N], moments [N·m].
 
 The chain run by :func:`preprocess` is::
 
-    fill_gaps -> lowpass -> to_progression_frame -> cut_turns (-> re-align on the kept straight part)
+    fill_gaps -> lowpass -> to_progression_frame -> cut_turns
 
 Conventions
 -----------
@@ -25,6 +25,10 @@ Treadmill
     When the pelvis travels 0.5 m or less over the trial, the forward direction is the way the feet point
     (mean horizontal toe-minus-heel direction), the trial is flagged ``meta["treadmill"] = True`` and
     :func:`cut_turns` keeps every frame.
+Turns
+    Heading and speed come from the pelvis centre low-passed at 0.5 Hz (about a stride), so the step-to-step
+    sway does not count as turning; the price is that cut points are good to about ±0.5 s. Frames without
+    pelvis data count as not walking. Labelled events that fall in a cut-away part are dropped.
 """
 from __future__ import annotations
 
@@ -46,6 +50,7 @@ FEET = ("LHEE", "RHEE", "LTOE", "RTOE")
 TREADMILL_TRAVEL_M = 0.5   # pelvis travel [m] at or below which a trial counts as treadmill / in place
 MIN_SPEED_M_S = 0.15       # pelvis speed [m/s] above which a frame counts as walking
 HEADING_CUTOFF_HZ = 0.5    # low-pass [Hz] of the pelvis path before its velocity gives the heading
+TURN_TOLERANCE_DEG = 30.0  # heading spread [deg] still counted as one straight walk
 
 
 @dataclass
@@ -66,8 +71,6 @@ class PreprocessSettings:
         Shortest acceptable straight walking part [s].
     min_speed_m_s
         Pelvis speed [m/s] above which a frame counts as walking (:func:`cut_turns`).
-    realign_after_cut
-        After cutting turns, rotate about z once more so that x follows the kept straight part.
     """
 
     max_gap_s: float = 0.1
@@ -77,7 +80,6 @@ class PreprocessSettings:
     turn_tolerance_deg: float = 30.0
     min_straight_s: float = 1.0
     min_speed_m_s: float = MIN_SPEED_M_S
-    realign_after_cut: bool = True
 
 
 # -- helpers ------------------------------------------------------------------------------------------------
@@ -289,6 +291,53 @@ def _horizontal(v: np.ndarray, up: np.ndarray) -> np.ndarray:
     return v - np.multiply.outer(v @ up, up)
 
 
+def _longest_run(mask: np.ndarray) -> tuple[int, int]:
+    """(start, exclusive end) of the longest run of True in a 1-D mask; (0, 0) when there is none."""
+    starts, ends = _runs(mask)
+    if len(starts) == 0:
+        return 0, 0
+    k = int(np.argmax(ends - starts))
+    return int(starts[k]), int(ends[k])
+
+
+def _smoothed_velocity(xy: np.ndarray, rate: float, cutoff_hz: float | None = HEADING_CUTOFF_HZ) -> np.ndarray:
+    """Velocity [T, 2] [m/s] of the low-passed horizontal path ``xy`` [T, 2] [m] (zero-lag, order-2 design
+    run both ways, per valid segment); NaN where the path is missing."""
+    path = np.concatenate([xy[:, None, :], np.zeros((len(xy), 1, 1))], axis=2)
+    if cutoff_hz is not None and cutoff_hz < rate / 2:
+        sos, padlen = _design(cutoff_hz, rate, 2, "heading")
+        path, _ = _filtfilt_masked(path, sos, padlen)
+    path = path[:, 0, :2]
+    return np.gradient(path, 1.0 / rate, axis=0) if len(path) > 1 else np.full((len(path), 2), np.nan)
+
+
+def _straight_direction(vel: np.ndarray, min_speed: float, tolerance_deg: float):
+    """Direction [2] of the longest straight walk: over candidate headings (1° steps), the longest run of
+    frames moving faster than ``min_speed`` with a heading within ``tolerance_deg`` of the candidate; the
+    direction is that run's median heading. None when the pelvis never moves fast enough."""
+    with np.errstate(invalid="ignore"):
+        moving = np.hypot(vel[:, 0], vel[:, 1]) > min_speed
+    if not moving.any():
+        return None, 0.0
+    theta = np.arctan2(vel[:, 1], vel[:, 0])
+    cand = np.radians(np.arange(0, 360, 1.0))
+    diff = (np.where(moving, theta, 0.0)[None, :] - cand[:, None] + np.pi) % (2 * np.pi) - np.pi
+    ok = moving[None, :] & (np.abs(diff) <= np.radians(tolerance_deg))
+    idx = np.arange(ok.shape[1])
+    run_len = idx - np.maximum.accumulate(np.where(ok, -1, idx), axis=1)  # length of the run ending at each frame
+    k = int(np.argmax(run_len.max(axis=1)))
+    i0, i1 = _longest_run(ok[k])
+    heading = cand[k] + np.median(diff[k, i0:i1])  # the median ignores the start of a turn the run ends in
+    return np.array([np.cos(heading), np.sin(heading)]), (i1 - i0)
+
+
+def _horizontal_basis(up: np.ndarray) -> np.ndarray:
+    """[2, 3] orthonormal basis of the plane orthogonal to ``up``."""
+    a = np.eye(3)[int(np.argmin(np.abs(up)))]
+    e1 = _unit(a - (a @ up) * up)
+    return np.stack([e1, np.cross(up, e1)])
+
+
 def _pelvis_direction(pelvis: np.ndarray, up: np.ndarray) -> tuple[np.ndarray, float, float]:
     """Principal horizontal direction of valid pelvis samples [n, 3], signed by the net displacement;
     with the travel (extent along it) and the net displacement along it [m]."""
@@ -310,9 +359,14 @@ def detect_axes(trial: Trial) -> dict:
         corners exist; else the signed lab axis along which the pelvis landmarks are farthest above the heel
         and toe landmarks (mean pelvis-minus-feet difference).
     forward
-        When the pelvis centre travels more than 0.5 m along its principal horizontal direction, that
-        direction, signed by the net displacement (first to last valid sample). Otherwise (treadmill, walking
-        in place) the mean horizontal toe-minus-heel direction, and ``treadmill`` is True.
+        When the pelvis centre travels more than 0.5 m along its principal horizontal direction: the median
+        heading (direction of the 0.5 Hz low-passed horizontal pelvis velocity) over the pelvis's longest
+        straight walk, i.e. the longest run of frames faster than 0.15 m/s with a heading within ±30° of one
+        direction (searched in 1° steps). For a straight trial this is the principal direction signed by the
+        net displacement; a trial that also turns keeps the direction of its main straight part. If the
+        pelvis never exceeds 0.15 m/s: the principal direction signed by the net displacement. Otherwise
+        (treadmill, walking in place) the mean horizontal toe-minus-heel direction (the way the feet point),
+        and ``treadmill`` is True.
 
     Returns
     -------
@@ -348,7 +402,15 @@ def detect_axes(trial: Trial) -> dict:
     forward, travel, net = _pelvis_direction(pelvis[ok], up)
     if travel > TREADMILL_TRAVEL_M:
         treadmill = False
-        fwd_method = f"forward from pelvis displacement ({travel:.2f} m travel, net {abs(net):.2f} m)"
+        basis = _horizontal_basis(up)
+        vel = _smoothed_velocity(pelvis @ basis.T, trial.point_rate)
+        straight, n = _straight_direction(vel, MIN_SPEED_M_S, TURN_TOLERANCE_DEG)
+        if straight is not None:
+            forward = _unit(straight @ basis)
+            fwd_method = (f"forward = median pelvis heading over its longest straight walk "
+                          f"({n / trial.point_rate:.2f} s; {travel:.2f} m travel in the trial)")
+        else:
+            fwd_method = f"forward from pelvis displacement ({travel:.2f} m travel, net {abs(net):.2f} m)"
     else:
         dirs = []
         for s in "LR":
@@ -494,13 +556,7 @@ def cut_turns(trial: Trial, tolerance_deg: float = 30.0, min_straight_s: float =
     if out.meta.get("treadmill"):
         _cut_report(out, whole, 0.0, 0.0, "treadmill trial (the pelvis barely moves): every frame kept")
         return out
-    xy = pelvis_centre(out)[:, None, :2].copy()
-    xy = np.concatenate([xy, np.zeros_like(xy[..., :1])], axis=2)  # [T, 1, 3] for the masked filter
-    if heading_cutoff_hz is not None and heading_cutoff_hz < rate / 2:
-        sos, padlen = _design(heading_cutoff_hz, rate, 2, "heading")
-        xy, _ = _filtfilt_masked(xy, sos, padlen)
-    xy = xy[:, 0, :2]
-    vel = np.gradient(xy, 1.0 / rate, axis=0) if T > 1 else np.full((T, 2), np.nan)
+    vel = _smoothed_velocity(pelvis_centre(out)[:, :2], rate, heading_cutoff_hz)
     speed = np.hypot(vel[:, 0], vel[:, 1])
     heading = np.degrees(np.arctan2(vel[:, 1], vel[:, 0]))
     missing = ~np.isfinite(speed)
@@ -513,13 +569,10 @@ def cut_turns(trial: Trial, tolerance_deg: float = 30.0, min_straight_s: float =
         _cut_report(out, whole, 0.0, 0.0, f"the pelvis never exceeds {min_speed:g} m/s (peak {peak:.2f} m/s; "
                                           f"walking in place?): every frame kept")
         return out
-    straight = moving & ~off
-    starts, ends = _runs(straight)
-    if len(starts) == 0:
+    i0, i1 = _longest_run(moving & ~off)
+    if i1 == i0:
         raise InputError(out.source or None, f"no straight walking along the progression direction: the pelvis "
                                              f"heading is never within ±{tolerance_deg:g}° of +x while moving")
-    k = int(np.argmax(ends - starts))
-    i0, i1 = int(starts[k]), int(ends[k])
     kept_s = (i1 - i0) / rate
     if kept_s < min_straight_s:
         raise InputError(out.source or None,
@@ -558,8 +611,7 @@ def cut_turns(trial: Trial, tolerance_deg: float = 30.0, min_straight_s: float =
 # -- whole chain --------------------------------------------------------------------------------------------
 
 def preprocess(trial: Trial, settings: PreprocessSettings | None = None) -> Trial:
-    """fill_gaps -> lowpass -> to_progression_frame -> cut_turns, then (``settings.realign_after_cut``) one
-    more rotation about z so that x follows the kept straight part when turns were cut.
+    """fill_gaps -> lowpass -> to_progression_frame -> cut_turns, with ``settings`` (defaults when None).
 
     Returns a new trial in the progression frame; ``meta["preprocess"]`` holds the settings used.
     """
@@ -568,15 +620,5 @@ def preprocess(trial: Trial, settings: PreprocessSettings | None = None) -> Tria
     out = lowpass(out, s.marker_cutoff_hz, s.plate_cutoff_hz, s.filter_order)
     out = to_progression_frame(out)
     out = cut_turns(out, s.turn_tolerance_deg, s.min_straight_s, min_speed=s.min_speed_m_s)
-    cut = out.meta["cut"]
-    if s.realign_after_cut and (cut["cut_before_s"] > 0 or cut["cut_after_s"] > 0) and not out.meta["treadmill"]:
-        pelvis = pelvis_centre(out)
-        ok = np.isfinite(pelvis).all(axis=1)
-        up = np.array([0.0, 0.0, 1.0])
-        forward, travel, _ = _pelvis_direction(pelvis[ok], up)
-        angle = float(np.degrees(np.arctan2(forward[1], forward[0])))
-        if travel > TREADMILL_TRAVEL_M and abs(angle) > 0.01:
-            out = to_progression_frame(out, {"up": up, "forward": forward, "treadmill": False,
-                                             "method": f"re-aligned on the kept straight part ({angle:+.2f} deg)"})
     out.meta["preprocess"] = asdict(s)
     return out

@@ -219,6 +219,18 @@ def test_progression_frame_round_trip(lab, plates):
     json.dumps(out.meta)
 
 
+def test_plates_without_corners_use_markers_for_up():
+    truth = walk_trial()
+    for p in truth.plates:
+        p.corners = np.full((4, 3), np.nan)          # plates read from a Nexus CSV export
+    R = rotation(*LABS["Y-up, walking -Z"])
+    out = to_progression_frame(to_lab(truth, R))
+    assert "up from markers" in out.meta["axes"]["method"]
+    assert np.abs(out.markers - truth.markers).max() <= 1e-9
+    np.testing.assert_allclose(out.plates[0].force, truth.plates[0].force, atol=1e-9)
+    assert np.isnan(out.plates[0].corners).all()
+
+
 def test_preprocess_round_trip_whole_chain():
     truth = walk_trial()
     tr = to_lab(truth, rotation(*LABS["Y-up, walking -Z"]))
@@ -293,7 +305,8 @@ def test_cut_turns_keeps_the_straight_part():
 def test_cut_turns_start_standing_moves_start_time():
     tr = in_progression(walk_trial(duration=4.0, start_at=1.0))
     out = cut_turns(tr)
-    assert 0.9 <= out.start_time_s <= 1.3 and out.start_time_s == pytest.approx(out.meta["cut"]["kept_s"][0])
+    # the heading/speed are averaged over about a stride (0.5 Hz low-pass): a cut is good to ~0.5 s
+    assert 0.5 <= out.start_time_s <= 1.1 and out.start_time_s == pytest.approx(out.meta["cut"]["kept_s"][0])
     assert out.meta["cut"]["cut_before_s"] == pytest.approx(out.start_time_s)
     k = int(round(out.start_time_s * 100))
     np.testing.assert_array_equal(out.markers, tr.markers[k:])
@@ -369,7 +382,8 @@ def test_real_files(rel):
     heels = np.stack([landmark(out, n)[:, 2] for n in ("LHEE", "RHEE", "LTOE", "RTOE")
                       if n in _resolved(out)], axis=1)
     assert np.nanmean(pelvis[:, 2]) > np.nanmean(heels) + 0.4             # z is up
-    assert (np.nanmax(heels, axis=1)[ok] < pelvis[ok, 2]).mean() > 0.99
+    both = ok & np.isfinite(heels).any(axis=1)
+    assert both.sum() > 0.5 * out.point_rate and (np.nanmax(heels[both], axis=1) < pelvis[both, 2]).all()
     left, right = [np.nanmean(landmark(out, s + "TOE")[:, 1]) for s in "LR"]
     assert left > right                                                  # y is left
     net = pelvis[ok][-1] - pelvis[ok][0]

@@ -306,7 +306,13 @@ def _smoothed_velocity(xy: np.ndarray, rate: float, cutoff_hz: float | None = HE
     path = np.concatenate([xy[:, None, :], np.zeros((len(xy), 1, 1))], axis=2)
     if cutoff_hz is not None and cutoff_hz < rate / 2:
         sos, padlen = _design(cutoff_hz, rate, 2, "heading")
-        path, _ = _filtfilt_masked(path, sos, padlen)
+        # a 0.5 Hz filter rings for about a second: pad (odd reflection) by that much, not scipy's default,
+        # or a straight walk looks as if it slowed down at both ends
+        padlen = max(padlen, int(rate / cutoff_hz))
+        starts, ends = _runs(np.isfinite(path).all(axis=2)[:, 0])
+        for s, e in zip(starts, ends):
+            if e - s > 15:
+                path[s:e] = sosfiltfilt(sos, path[s:e], axis=0, padlen=min(padlen, e - s - 1))
     path = path[:, 0, :2]
     return np.gradient(path, 1.0 / rate, axis=0) if len(path) > 1 else np.full((len(path), 2), np.nan)
 

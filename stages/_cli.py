@@ -1,0 +1,29 @@
+"""What every stage shares: logging on stderr (``-q`` silences it) and the one-line error contract.
+
+A :class:`~pipeline.errors.PipelineError` becomes ``error: <file>: <problem>`` on stderr and exit status 2
+(DESIGN §7); anything else is a bug and keeps its traceback.
+"""
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from typing import Callable
+
+from pipeline.errors import PipelineError
+
+
+def parser(prog: str, description: str) -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog=f"python -m stages.{prog}", description=description)
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress messages")
+    return p
+
+
+def run(main: Callable[[argparse.Namespace], int | None], args: argparse.Namespace) -> int:
+    logging.basicConfig(level=logging.WARNING if args.quiet else logging.INFO,
+                        format="%(message)s", stream=sys.stderr)
+    try:
+        return int(main(args) or 0)
+    except PipelineError as e:
+        print(f"error: {e.line()}", file=sys.stderr)
+        return 2

@@ -1,0 +1,101 @@
+"""Stage `ingest`: lab files → processed/trials/<trial>.npz + .json (SI units, progression frame, gaps filled,
+filtered, plates with CoP).
+
+    python -m stages.ingest                       # every trial of raw/trials.toml
+    python -m stages.ingest FILE.c3d -o T.npz     # one file outside the manifest
+"""
+from __future__ import annotations
+
+import logging
+import sys
+from dataclasses import asdict
+from pathlib import Path
+
+from pipeline.errors import InputError
+from pipeline.gait.preprocess import PreprocessSettings, preprocess
+from pipeline.io.artifacts import save_trial
+from pipeline.io.manifest import TrialEntry, load_manifest
+from pipeline.io.readers import read_trial
+from pipeline.trial import Trial
+from stages._cli import parser, run
+
+log = logging.getLogger("stages.ingest")
+
+
+def _keep_frames(trial: Trial, frames: tuple[int, int], path: Path) -> Trial:
+    """Keep the manifest's frame range (C3D numbering: the first sample is frame start_time·rate + 1)."""
+    first = int(round(trial.start_time_s * trial.point_rate)) + 1
+    a, b = frames[0] - first, frames[1] - first + 1
+    if a < 0 or b > trial.n_frames or a >= b:
+        raise InputError(path, f"frames {list(frames)} outside the file's frames {first}..{first + trial.n_frames - 1}")
+    out = trial.copy()
+    out.markers = out.markers[a:b]
+    if out.plates:
+        r = int(round(out.analog_rate / out.point_rate))
+        for p in out.plates:
+            p.force, p.moment, p.cop = p.force[a * r:b * r], p.moment[a * r:b * r], p.cop[a * r:b * r]
+    out.start_time_s = trial.start_time_s + a / trial.point_rate
+    out.note(f"kept frames {frames[0]}..{frames[1]} (manifest)")
+    return out
+
+
+def ingest_one(path: Path, out: Path, *, subject: str, condition: str, height: float, mass: float,
+               settings: PreprocessSettings, entry: TrialEntry | None = None,
+               cop_threshold_n: float = 20.0) -> Trial:
+    """Read, preprocess and save one trial (atomic npz + json); returns the preprocessed trial."""
+    trial = read_trial(path, cop_threshold_n=cop_threshold_n)
+    trial.subject, trial.condition = subject, condition
+    trial.subject_height_m, trial.subject_mass_kg = height, mass
+    if entry is not None:
+        trial.meta.update({"trial_id": entry.id, "landmarks": entry.landmarks, "plate_hints": entry.plates,
+                           "subject_extra": entry.subject.extra})
+        if entry.export_of:
+            trial.meta["export_of"] = entry.export_of
+        if entry.frames:
+            trial = _keep_frames(trial, entry.frames, path)
+    trial = preprocess(trial, settings)
+    trial.meta["preprocess"] = asdict(settings)
+    save_trial(trial, out)
+    log.info("%s → %s (%d frames, %d plates, %d events)", path.name, out, trial.n_frames, len(trial.plates),
+             len(trial.events))
+    return trial
+
+
+def main(args) -> int:
+    settings = PreprocessSettings(max_gap_s=args.max_gap, marker_cutoff_hz=args.marker_cutoff,
+                                  plate_cutoff_hz=args.plate_cutoff)
+    if args.file:
+        path = Path(args.file)
+        out = Path(args.output) if args.output else Path("processed/trials") / (path.stem + ".npz")
+        ingest_one(path, out, subject=args.subject, condition=args.condition, height=args.height, mass=args.mass,
+                   settings=settings)
+        return 0
+    manifest = load_manifest(args.manifest)
+    for p in manifest.unlisted:
+        log.warning("warning: %s is in %s but no manifest entry names it: not used", p.name, p.parent)
+    out_dir = Path(args.out)
+    for i, entry in enumerate(manifest.trials, start=1):
+        log.info("[%d/%d] %s", i, len(manifest.trials), entry.id)
+        ingest_one(entry.path, out_dir / f"{entry.id}.npz", subject=entry.subject.id, condition=entry.condition,
+                   height=entry.subject.height_m, mass=entry.subject.mass_kg, settings=settings, entry=entry)
+    return 0
+
+
+def cli(argv=None) -> int:
+    p = parser("ingest", __doc__)
+    p.add_argument("file", nargs="?", help="one C3D or Nexus CSV file to ingest outside the manifest")
+    p.add_argument("-o", "--output", help="with FILE: the output .npz (a .json is written beside it)")
+    p.add_argument("--manifest", default="raw/trials.toml", help="trials manifest (default: raw/trials.toml)")
+    p.add_argument("--out", default="processed/trials", help="output folder for the manifest's trials")
+    p.add_argument("--subject", default="", help="with FILE: subject id")
+    p.add_argument("--condition", default="", help="with FILE: condition label (normal, robot-like, …)")
+    p.add_argument("--height", type=float, default=1.75, help="with FILE: subject height [m] (default 1.75)")
+    p.add_argument("--mass", type=float, default=75.0, help="with FILE: subject mass [kg] (default 75)")
+    p.add_argument("--max-gap", type=float, default=0.1, help="longest gap filled by splines [s] (default 0.1)")
+    p.add_argument("--marker-cutoff", type=float, default=6.0, help="marker low-pass cut-off [Hz] (default 6)")
+    p.add_argument("--plate-cutoff", type=float, default=25.0, help="plate low-pass cut-off [Hz] (default 25)")
+    return run(main, p.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(cli())

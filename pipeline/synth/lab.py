@@ -70,6 +70,7 @@ class Pass:
     t_analog: np.ndarray | None = None
     to_lab: np.ndarray | None = None
     offset: np.ndarray | None = None
+    window: tuple[int, int] = (0, 0)  # capture window on the simulation grid (analog samples)
 
 
 def _window(P_lab_y: np.ndarray, t: np.ndarray) -> tuple[int, int]:
@@ -175,7 +176,7 @@ def simulate_pass(cond: Condition, body: Body, seed: int, direction: int = 1, *,
         jc[L + "AJC"] = to_lab(track.ankle[side][a:b:step])
     jc["COM"] = to_lab(com[a:b:step])
     return Pass(trial=trial, truth=truth, clean_markers=clean, joint_centres=jc, track=track, loads=loads,
-                schedule=sched, t_analog=t, to_lab=R, offset=offset)
+                schedule=sched, t_analog=t, to_lab=R, offset=offset, window=(a, b))
 
 
 def _truth(cond, body, sched, track, loads, swings, t, a, b, shift, direction, plates, gap_log, seed, first_frame,

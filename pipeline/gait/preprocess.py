@@ -102,7 +102,7 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 
 def _feet_columns(trial: Trial) -> dict[str, int]:
-    idx = resolve(trial.marker_names, trial.meta.get("landmarks", {}))
+    idx = resolve(trial.marker_names, trial.meta.get("landmarks", {}), np.isfinite(trial.markers).any(axis=(0, 2)))
     return {k: idx[k] for k in FEET if k in idx}
 
 

@@ -53,11 +53,13 @@ def _norm(name: str) -> str:
     return name.strip().lower()
 
 
-def resolve(marker_names: list[str], overrides: dict[str, str] | None = None) -> dict[str, int]:
+def resolve(marker_names: list[str], overrides: dict[str, str] | None = None,
+            has_data: np.ndarray | None = None) -> dict[str, int]:
     """Map each canonical landmark found in ``marker_names`` to its column index.
 
     Matching is case-insensitive; the first alias present wins; ``overrides`` (canonical → lab label) come
-    first. A duplicated label (``RANK`` and ``RANK~2``) resolves to its first occurrence.
+    first. A duplicated label (``RANK`` and ``RANK~2``) resolves to its first occurrence. With ``has_data``
+    (one bool per marker), a marker that is never seen loses to a later alias that is.
     """
     by_norm: dict[str, int] = {}
     for i, n in enumerate(marker_names):
@@ -65,19 +67,25 @@ def resolve(marker_names: list[str], overrides: dict[str, str] | None = None) ->
     found: dict[str, int] = {}
     overrides = overrides or {}
     for canon, aliases in ALIASES.items():
-        for alias in ([overrides[canon]] if canon in overrides else []) + aliases:
-            i = by_norm.get(_norm(alias))
-            if i is not None:
-                found[canon] = i
-                break
+        candidates = [by_norm[_norm(a)] for a in ([overrides[canon]] if canon in overrides else []) + aliases
+                      if _norm(a) in by_norm]
+        if candidates:
+            # an alias whose marker has data beats an earlier one that is empty in this file
+            live = [i for i in candidates if has_data is None or has_data[i]]
+            found[canon] = (live or candidates)[0]
     return found
+
+
+def _seen(trial) -> np.ndarray:
+    """Per marker: is it ever seen (any finite sample)?"""
+    return np.isfinite(trial.markers).any(axis=(0, 2)) if trial.markers.size else np.zeros(0, bool)
 
 
 def landmark(trial, name: str, overrides: dict[str, str] | None = None) -> np.ndarray:
     """``[T, 3]`` trajectory of canonical landmark ``name`` in ``trial``; MissingLandmarkError if absent."""
     if overrides is None:
         overrides = trial.meta.get("landmarks", {})
-    idx = resolve(trial.marker_names, overrides)
+    idx = resolve(trial.marker_names, overrides, _seen(trial))
     if name not in idx:
         tried = ", ".join(([overrides[name]] if name in overrides else []) + ALIASES.get(name, [name]))
         raise MissingLandmarkError(trial.source or None,
@@ -88,7 +96,7 @@ def landmark(trial, name: str, overrides: dict[str, str] | None = None) -> np.nd
 
 def pelvis_centre(trial) -> np.ndarray:
     """``[T, 3]`` mean of the available pelvis landmarks per frame (ASIS and PSIS/sacrum) [m]."""
-    idx = resolve(trial.marker_names, trial.meta.get("landmarks", {}))
+    idx = resolve(trial.marker_names, trial.meta.get("landmarks", {}), _seen(trial))
     cols = [idx[n] for n in PELVIS if n in idx]
     if not cols:
         raise MissingLandmarkError(trial.source or None,

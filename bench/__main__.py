@@ -1,0 +1,82 @@
+"""Run every benchmark and print one table.
+
+Each row times one operation on a real or default file (best of several repeats) and, where there is one,
+a baseline measured in the same run, so that the ratio means something on any machine.
+"""
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def best_of(fn, repeat: int = 5) -> float:
+    """Best wall time [s] of ``repeat`` calls (the least disturbed by the rest of the machine)."""
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def bench_ingest(rows: list) -> None:
+    import ezc3d
+
+    from pipeline.gait.preprocess import preprocess
+    from pipeline.io.c3d import read_c3d
+    from pipeline.io.vicon_csv import read_vicon_csv
+
+    raw = ROOT / "raw"
+    c3d, csv = raw / "S01_robot_03.c3d", raw / "S01_robot_03.csv"
+    n = read_c3d(c3d).n_frames
+    t_ez = best_of(lambda: ezc3d.c3d(str(c3d), extract_forceplat_data=True))
+    t_ez_plain = best_of(lambda: ezc3d.c3d(str(c3d)))
+    t_read = best_of(lambda: read_c3d(c3d))
+    t_ingest = best_of(lambda: preprocess(read_c3d(c3d)))
+    t_csv = best_of(lambda: read_vicon_csv(csv))
+    t_csv_ingest = best_of(lambda: preprocess(read_vicon_csv(csv)))
+    rows.append(("ingest", "ezc3d.c3d with plates (baseline)", c3d.name, n / t_ez, "frames/s", 1.0))
+    rows.append(("ingest", "ezc3d.c3d without plates", c3d.name, n / t_ez_plain, "frames/s", t_ez / t_ez_plain))
+    rows.append(("ingest", "read_c3d", c3d.name, n / t_read, "frames/s", t_ez / t_read))
+    rows.append(("ingest", "read_c3d + preprocess", c3d.name, n / t_ingest, "frames/s", t_ez / t_ingest))
+    rows.append(("ingest", "read_vicon_csv", csv.name, n / t_csv, "frames/s", t_ez / t_csv))
+    rows.append(("ingest", "read_vicon_csv + preprocess", csv.name, n / t_csv_ingest, "frames/s", t_ez / t_csv_ingest))
+    shared = ROOT.parent / "shared" / "data" / "gaitkit" / "fukuchi_WBDS19walkT01.c3d"
+    if shared.exists():
+        n = read_c3d(shared).n_frames
+        t_ez = best_of(lambda: ezc3d.c3d(str(shared), extract_forceplat_data=True), 3)
+        t_ingest = best_of(lambda: preprocess(read_c3d(shared)), 3)
+        rows.append(("ingest", "ezc3d.c3d with plates (baseline)", shared.name, n / t_ez, "frames/s", 1.0))
+        rows.append(("ingest", "read_c3d + preprocess", shared.name, n / t_ingest, "frames/s", t_ez / t_ingest))
+
+
+BENCHES = {"ingest": bench_ingest}
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(prog="python -m bench", description=__doc__)
+    p.add_argument("names", nargs="*", choices=[[], *BENCHES], help="benchmarks to run (default: all)")
+    p.add_argument("-q", "--quiet", action="store_true")
+    args = p.parse_args(argv)
+    logging.basicConfig(level=logging.WARNING)
+    rows: list = []
+    for name in args.names or sorted(BENCHES):
+        print(f"running {name} …", file=sys.stderr) if not args.quiet else None
+        BENCHES[name](rows)
+    head = ("bench", "what", "input", "rate", "unit", "× baseline")
+    table = [head] + [(b, w, i, f"{r:,.0f}", u, f"{x:.2f}") for b, w, i, r, u, x in rows]
+    widths = [max(len(str(r[k])) for r in table) for k in range(len(head))]
+    for k, r in enumerate(table):
+        print("  ".join(str(c).ljust(w) if j < 3 or j == 4 else str(c).rjust(w) for j, (c, w) in enumerate(zip(r, widths))))
+        if k == 0:
+            print("  ".join("-" * w for w in widths))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

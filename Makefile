@@ -16,7 +16,7 @@ INGEST_STAMP := processed/trials/.stamp
 .PHONY: help setup all test bench raw clean ingest
 
 help: ## list the targets
-	@grep -hE '^[a-z_-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | column -t -s $$'\t'
+	@grep -hE '^[a-z_-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{ printf "  %-8s %s\n", $$1, $$2 }'
 
 $(VENV)/.installed: pyproject.toml
 	$(PY) -m venv $(VENV)

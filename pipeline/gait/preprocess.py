@@ -357,6 +357,23 @@ def _pelvis_direction(pelvis: np.ndarray, up: np.ndarray) -> tuple[np.ndarray, f
     return direction, float(proj.max() - proj.min()), net
 
 
+def body_centre(trial: Trial) -> tuple[np.ndarray, str]:
+    """``[T, 3]`` point that moves with the subject [m], and what it is.
+
+    The pelvis centre when the trial has pelvis landmarks; otherwise (cluster-only marker sets such as
+    c3d.org's Eb015pi) the per-frame median of all markers seen, which is good enough for the walking
+    direction and turn detection, and what makes such a file ingest at all.
+    """
+    try:
+        return pelvis_centre(trial), "pelvis centre"
+    except MissingLandmarkError:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            centre = np.nanmedian(trial.markers, axis=1)
+        centre[np.isfinite(trial.markers).all(axis=2).sum(axis=1) < 3] = np.nan
+        return centre, "median of all markers (no pelvis landmarks)"
+
+
 def detect_axes(trial: Trial) -> dict:
     """Find the lab's up axis and the walking direction.
 
@@ -387,11 +404,11 @@ def detect_axes(trial: Trial) -> dict:
     """
     src = trial.source or None
     up, n_plates = _plate_up(trial)
-    pelvis = pelvis_centre(trial)  # raises MissingLandmarkError naming the file
+    pelvis, centre_kind = body_centre(trial)
     ok = np.isfinite(pelvis).all(axis=1)
     if ok.sum() < 2:
-        raise MissingLandmarkError(src, "the pelvis landmarks (LASI/RASI/LPSI/RPSI/SACR) have fewer than two "
-                                        "valid samples; cannot find the walking direction")
+        raise MissingLandmarkError(src, f"the {centre_kind} has fewer than two valid samples; cannot find the "
+                                        f"walking direction")
     feet = _feet_columns(trial)
     if up is not None:
         up_method = f"up from {n_plates} force-plate normal{'s' if n_plates > 1 else ''}"
@@ -435,8 +452,8 @@ def detect_axes(trial: Trial) -> dict:
         forward = _unit(_horizontal(d, up))
         treadmill = True
         fwd_method = f"forward from the feet (toe minus heel): pelvis travels only {travel:.2f} m (treadmill)"
-    return {"up": up, "forward": forward, "treadmill": treadmill, "method": f"{up_method}; {fwd_method}",
-            "travel_m": travel}
+    return {"up": up, "forward": forward, "treadmill": treadmill,
+            "method": f"{up_method}; {fwd_method}; body point: {centre_kind}", "travel_m": travel}
 
 
 def _rotate_trial(trial: Trial, R: np.ndarray) -> None:
@@ -562,7 +579,7 @@ def cut_turns(trial: Trial, tolerance_deg: float = 30.0, min_straight_s: float =
     if out.meta.get("treadmill"):
         _cut_report(out, whole, 0.0, 0.0, "treadmill trial (the pelvis barely moves): every frame kept")
         return out
-    vel = _smoothed_velocity(pelvis_centre(out)[:, :2], rate, heading_cutoff_hz)
+    vel = _smoothed_velocity(body_centre(out)[0][:, :2], rate, heading_cutoff_hz)
     speed = np.hypot(vel[:, 0], vel[:, 1])
     heading = np.degrees(np.arctan2(vel[:, 1], vel[:, 0]))
     missing = ~np.isfinite(speed)

@@ -100,8 +100,10 @@ def _hand_cop(path, k, threshold=20.0):
     return cop
 
 
+# every file whose plates are type 2 and not re-zeroed by the reader (FORCE_PLATFORM:ZERO changes the wrench)
 @pytest.mark.parametrize("rel", ["omcs/exampleOverground.c3d", "btk/PiG_Motion3_FF.c3d",
-                                 "gaitalytics/test_small.c3d", "opensim/walking2.c3d"])
+                                 "btk/PiG_Motion-FlatFoot-Full.c3d", "gaitalytics/test_small.c3d",
+                                 "opensim/walking2.c3d", "pycgm/Movement_trial.c3d", "c3dorg/Eb015pi.c3d"])
 def test_cop_matches_hand_computation(rel):
     path = shared_file(rel)
     t = read_c3d(path)

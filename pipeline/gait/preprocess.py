@@ -15,8 +15,8 @@ Filtering
     ``order`` is the order of the *zero-lag* filter. A Butterworth low-pass of order ``order // 2`` is
     designed (``scipy.signal.butter(..., output="sos")``) and run once forward and once backward
     (``scipy.signal.sosfiltfilt``), the usual biomechanics convention: ``order=4`` is a 2nd-order design run
-    both ways, a 4th-order zero-phase response ``1 / (1 + (f/fc)**4)``. ``cutoff_hz`` is the design cut-off
-    of the single pass; the two-pass response is -6 dB (gain 0.5) there. No Winter cut-off correction.
+    both ways. ``cutoff_hz`` is the -3 dB point of the zero-lag (two-pass) response: the single-pass design
+    cut-off is raised by Winter's correction factor ``(√2 − 1)^(-1/(2n))`` (1.247 for n = 2).
 Progression frame
     x along the walking direction, y to the left (``up × forward``), z up. The rotation is pure: the origin
     stays the lab origin, so for labs calibrated on the floor the floor stays at z = 0. The 2nd percentile of
@@ -106,7 +106,7 @@ def _feet_columns(trial: Trial) -> dict[str, int]:
     return {k: idx[k] for k in FEET if k in idx}
 
 
-def _design(cutoff_hz: float, rate_hz: float, order: int, what: str):
+def _design(cutoff_hz: float, rate_hz: float, order: int, what: str, correct: bool = True):
     """SOS of the single-pass Butterworth (order // 2) and the padding ``sosfiltfilt`` needs."""
     if not cutoff_hz > 0:
         raise ValueError(f"{what} low-pass cut-off must be > 0 Hz, got {cutoff_hz}")
@@ -114,7 +114,13 @@ def _design(cutoff_hz: float, rate_hz: float, order: int, what: str):
     if cutoff_hz >= nyquist:
         raise ValueError(f"{what} low-pass cut-off {cutoff_hz:g} Hz is at or above the Nyquist frequency "
                          f"{nyquist:g} Hz of its {rate_hz:g} Hz sampling rate; choose a cut-off below {nyquist:g} Hz")
-    sos = butter(order // 2, cutoff_hz, btype="low", fs=rate_hz, output="sos")
+    # Winter's correction for the two passes: the design cut-off is raised so that the zero-lag response is
+    # -3 dB at the requested cut-off (Winter, Biomechanics and Motor Control of Human Movement, 4th ed., §3.4.4)
+    n = order // 2
+    design = cutoff_hz / (np.sqrt(2.0) - 1.0) ** (1.0 / (2 * n)) if correct else cutoff_hz
+    if design >= nyquist:
+        design = 0.999 * nyquist
+    sos = butter(n, design, btype="low", fs=rate_hz, output="sos")
     ntaps = 2 * len(sos) + 1 - min(int((sos[:, 2] == 0).sum()), int((sos[:, 5] == 0).sum()))
     return sos, 3 * ntaps  # scipy's default padlen; a segment must be longer than this
 
@@ -305,7 +311,7 @@ def _smoothed_velocity(xy: np.ndarray, rate: float, cutoff_hz: float | None = HE
     run both ways, per valid segment); NaN where the path is missing."""
     path = np.concatenate([xy[:, None, :], np.zeros((len(xy), 1, 1))], axis=2)
     if cutoff_hz is not None and cutoff_hz < rate / 2:
-        sos, padlen = _design(cutoff_hz, rate, 2, "heading")
+        sos, padlen = _design(cutoff_hz, rate, 2, "heading", correct=False)
         # a 0.5 Hz filter rings for about a second: pad (odd reflection) by that much, not scipy's default,
         # or a straight walk looks as if it slowed down at both ends
         padlen = max(padlen, int(rate / cutoff_hz))

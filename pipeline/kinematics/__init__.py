@@ -1,0 +1,1 @@
+"""Joint centres from markers and the constrained pose filter (thesis ch. 4.4.1)."""

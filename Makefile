@@ -12,8 +12,13 @@ RAW_FILES := $(sort $(wildcard raw/*.c3d raw/*.csv raw/*.json)) raw/trials.toml
 PIPELINE_SRC := $(sort $(wildcard pipeline/*.py pipeline/*/*.py))
 SYNTH_SRC := $(sort $(wildcard pipeline/synth/*.py)) stages/raw.py
 INGEST_STAMP := processed/trials/.stamp
+EVENTS_STAMP := processed/events/.stamp
+STRIDES_STAMP := processed/strides/.stamp
+COMPARISON := processed/comparison.csv
+REPORT := reports/gait_report.html
+EVENTS_METHOD ?= auto
 
-.PHONY: help setup all test bench raw clean ingest
+.PHONY: help setup all test bench raw clean ingest events strides compare report
 
 help: ## list the targets
 	@grep -hE '^[a-z_-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{ printf "  %-8s %s\n", $$1, $$2 }'
@@ -26,13 +31,35 @@ $(VENV)/.installed: pyproject.toml
 
 setup: $(VENV)/.installed ## create .venv and install the project with its dependencies
 
-all: setup ingest ## build every artifact from raw/ (rebuilds only what is stale)
+all: setup ingest events strides compare report ## build every artifact from raw/ (rebuilds only what is stale)
 
 ingest: $(INGEST_STAMP) ## read raw/trials.toml → processed/trials/<trial>.npz + .json
 
 $(INGEST_STAMP): $(VENV)/.installed $(RAW_FILES) $(PIPELINE_SRC) stages/ingest.py
 	$(STAGE).ingest $(Q)
 	touch $@
+
+events: $(EVENTS_STAMP) ## detect foot strikes / offs → processed/events/<trial>.json (EVENTS_METHOD=auto)
+
+$(EVENTS_STAMP): $(INGEST_STAMP) stages/events.py
+	$(STAGE).events --method $(EVENTS_METHOD) $(Q)
+	touch $@
+
+strides: $(STRIDES_STAMP) ## cycles, gait parameters, CoP regions → processed/strides/<trial>.json + .npz
+
+$(STRIDES_STAMP): $(EVENTS_STAMP) stages/strides.py
+	$(STAGE).strides $(Q)
+	touch $@
+
+compare: $(COMPARISON) ## normal vs robot-like statistics (Tables 5-3, 5-4) → processed/comparison.csv
+
+$(COMPARISON): $(STRIDES_STAMP) stages/compare.py
+	$(STAGE).compare $(Q)
+
+report: $(REPORT) ## gait report → reports/gait_report.html + .pdf
+
+$(REPORT): $(COMPARISON) $(sort $(wildcard pipeline/report/*.py)) stages/report.py
+	$(STAGE).report $(Q)
 
 raw: $(VENV)/.installed ## regenerate the synthetic default data in raw/ (byte for byte)
 	$(STAGE).raw $(Q)

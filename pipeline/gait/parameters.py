@@ -89,7 +89,8 @@ def stride_parameters(trial, stride: Stride, *, hjc: dict | None = None, standin
     else:
         stride_len, step_len = h1[0] - h0[0], h1[0] - ho[0]
     line = h1[:2] - h0[:2]
-    width = abs(np.cross(line, ho[:2] - h0[:2])) / np.linalg.norm(line) if np.linalg.norm(line) > 1e-3 \
+    rel = ho[:2] - h0[:2]
+    width = abs(line[0] * rel[1] - line[1] * rel[0]) / np.linalg.norm(line) if np.linalg.norm(line) > 1e-3 \
         else abs(ho[1] - 0.5 * (h0[1] + h1[1]))
     t = trial.times
     stance = (t >= stride.start_s) & (t <= stride.off_s)

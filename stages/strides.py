@@ -1,0 +1,143 @@
+"""Stage `strides`: cycles foot strike → foot strike per side, time-normalised curves, per-stride parameters,
+CoP foot regions per plate contact.
+
+    python -m stages.strides                      # every processed/trials/*.npz with its processed/events/*.json
+    python -m stages.strides T.npz E.json -o S.json
+
+Writes processed/strides/<trial>.json (strides kept with their parameters, strides dropped with the reason,
+plate contacts with their CoP regions) and processed/strides/<trial>.npz (the curves).
+"""
+from __future__ import annotations
+
+import logging
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.errors import InputError
+from pipeline.gait.cop import contacts, foot_length, grf_curves, region_times
+from pipeline.gait.parameters import belt_speed, standing_hip_height, stride_curves, stride_parameters
+from pipeline.gait.strides import find_strides
+from pipeline.io.artifacts import load_trial, read_json, write_json, write_npz
+from pipeline.io.landmarks import PELVIS, resolve
+from pipeline.kinematics.joint_centres import hip_joint_centres
+from stages._cli import parser, run
+
+log = logging.getLogger("stages.strides")
+SCHEMA = "strides/1"
+NEEDED = PELVIS + ("LHEE", "RHEE", "LTOE", "RTOE")
+
+
+def _gaps(trial) -> list[tuple[float, float]]:
+    idx = resolve(trial.marker_names, trial.meta.get("landmarks", {}))
+    names = {trial.marker_names[i] for k, i in idx.items() if k in NEEDED}
+    return [(g["start_s"], g["end_s"]) for g in trial.meta.get("gaps", []) if not g["filled"] and g["marker"] in names]
+
+
+def _foot_frame_cop(trial, contact) -> np.ndarray:
+    """CoP [101, 2] of a contact in foot coordinates: along the heel→toe axis and to the left of it [m]."""
+    from pipeline.io.landmarks import landmark
+
+    s = "L" if contact.side == "left" else "R"
+    heel, toe = landmark(trial, s + "HEE"), landmark(trial, s + "TOE")
+    m = (trial.times >= contact.foot_strike_s) & (trial.times <= contact.foot_off_s)
+    z = heel[m, 2]
+    flat = z <= np.nanpercentile(z, 33)
+    h, t = np.nanmedian(heel[m][flat], 0)[:2], np.nanmedian(toe[m][flat], 0)[:2]
+    ax = (t - h) / np.linalg.norm(t - h)
+    left = np.array([-ax[1], ax[0]])
+    grid = np.linspace(contact.foot_strike_s, contact.foot_off_s, 101)
+    ok = np.isfinite(contact.cop[:, 0])
+    if ok.sum() < 2:
+        return np.full((101, 2), np.nan)
+    xy = np.column_stack([np.interp(grid, contact.times[ok], contact.cop[ok, k], left=np.nan, right=np.nan)
+                          for k in range(2)])
+    return np.column_stack([(xy - h) @ ax, (xy - h) @ left])
+
+
+def analyse(trial_path: Path, events_path: Path, out: Path) -> dict:
+    """Strides, parameters and contacts of one trial; writes ``out`` (.json) and its .npz."""
+    trial = load_trial(trial_path)
+    ev = read_json(events_path, "events/1")
+    events = ev["events"]
+    sides = {e["side"] for e in events}
+    if sides != {"left", "right"}:
+        raise InputError(events_path, f"events on one side only ({', '.join(sorted(sides)) or 'none'}): a stride "
+                                      f"needs both feet's strikes and offs")
+    sset = find_strides(events, t_first=float(trial.times[0]), t_last=float(trial.times[-1]), gaps=_gaps(trial))
+    if not sset.kept:
+        reasons = ", ".join(f"{k} ×{v}" for k, v in sset.reasons().items()) or "fewer than two strikes of a foot"
+        raise InputError(trial_path, f"no usable stride ({reasons})")
+    treadmill = bool(trial.meta.get("treadmill", False))
+    speed = belt_speed(trial, sset.kept) if treadmill else None
+    hjc = hip_joint_centres(trial)
+    standing = standing_hip_height(trial)
+    strides, curves = [], {}
+    for s in sset.kept:
+        params = stride_parameters(trial, s, hjc=hjc, standing_hip=standing, treadmill_speed=speed)
+        strides.append({"side": s.side, "start_s": s.start_s, "end_s": s.end_s, "opposite_off_s": s.opposite_off_s,
+                        "opposite_strike_s": s.opposite_strike_s, "off_s": s.off_s, "parameters": params})
+        for k, v in stride_curves(trial, s, hjc=hjc, standing_hip=standing).items():
+            curves.setdefault(k, []).append(v)
+    cts = contacts(trial, sset.kept)
+    contact_rows, grf, cop_foot = [], {}, []
+    for c in cts:
+        contact_rows.append({"side": c.side, "plate": c.plate + 1, "foot_strike_s": c.foot_strike_s,
+                             "foot_off_s": c.foot_off_s, "regions": region_times(trial, c)})
+        for k, v in grf_curves(trial, c).items():
+            grf.setdefault(k, []).append(v)
+        cop_foot.append(_foot_frame_cop(trial, c))
+    doc = {
+        "schema": SCHEMA, "trial": trial.meta.get("trial_id", trial_path.stem), "condition": trial.condition,
+        "subject": trial.subject, "export_of": trial.meta.get("export_of"), "treadmill": treadmill,
+        "belt_speed_m_s": speed, "events_method": ev.get("method"), "standing_hip_height_m": standing,
+        "foot_length_m": foot_length(trial), "subject_mass_kg": trial.subject_mass_kg,
+        "strides": strides, "dropped": sset.dropped,
+        "counts": {"kept": len(sset.kept), "dropped": len(sset.dropped), "reasons": sset.reasons()},
+        "contacts": contact_rows, "inputs": {"trial_sha256": trial.sha256, "events": str(events_path)},
+    }
+    arrays = {k: np.asarray(v) for k, v in curves.items()}
+    arrays.update({k: np.asarray(v) for k, v in grf.items()})
+    arrays["stride_side"] = np.asarray([s.side for s in sset.kept], dtype=str)
+    arrays["contact_side"] = np.asarray([c.side for c in cts], dtype=str)
+    arrays["contact_cop_foot_m"] = np.asarray(cop_foot).reshape(len(cts), 101, 2)
+    write_npz(out.with_suffix(".npz"), SCHEMA, arrays)
+    write_json(out.with_suffix(".json"), doc)
+    log.info("%s: %d strides kept, %d dropped %s, %d plate contacts", doc["trial"], len(sset.kept),
+             len(sset.dropped), sset.reasons() or "", len(cts))
+    return doc
+
+
+def main(args) -> int:
+    if args.trial:
+        if not args.events:
+            raise InputError(args.trial, "give the events file too: python -m stages.strides T.npz E.json")
+        out = Path(args.output) if args.output else Path(args.out) / (Path(args.trial).stem + ".json")
+        analyse(Path(args.trial), Path(args.events), out)
+        return 0
+    trials = sorted(Path(args.trials).glob("*.npz"))
+    if not trials:
+        raise InputError(args.trials, "no trial artifacts (run the ingest stage first)")
+    for i, t in enumerate(trials, 1):
+        log.info("[%d/%d] %s", i, len(trials), t.stem)
+        ev = Path(args.events_dir) / f"{t.stem}.json"
+        if not ev.exists():
+            raise InputError(ev, "events file missing (run the events stage first)")
+        analyse(t, ev, Path(args.out) / f"{t.stem}.json")
+    return 0
+
+
+def cli(argv=None) -> int:
+    p = parser("strides", __doc__)
+    p.add_argument("trial", nargs="?", help="one trial .npz (with its events .json)")
+    p.add_argument("events", nargs="?", help="the events .json of that trial")
+    p.add_argument("-o", "--output", help="with TRIAL: output .json (an .npz is written beside it)")
+    p.add_argument("--trials", default="processed/trials", help="folder of trial artifacts")
+    p.add_argument("--events-dir", default="processed/events", help="folder of events artifacts")
+    p.add_argument("--out", default="processed/strides", help="output folder")
+    return run(main, p.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(cli())

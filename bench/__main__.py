@@ -55,7 +55,18 @@ def bench_ingest(rows: list) -> None:
         rows.append(("ingest", "read_c3d + preprocess", shared.name, n / t_ingest, "frames/s", t_ez / t_ingest))
 
 
-BENCHES = {"ingest": bench_ingest}
+def _discover() -> dict:
+    """``bench_ingest`` here, plus every ``bench/bench_<name>.py`` that defines ``bench_<name>(rows)``."""
+    import importlib
+
+    found = {"ingest": bench_ingest}
+    for f in sorted(Path(__file__).parent.glob("bench_*.py")):
+        name = f.stem[len("bench_"):]
+        found[name] = getattr(importlib.import_module(f"bench.{f.stem}"), f.stem)
+    return found
+
+
+BENCHES = _discover()
 
 
 def main(argv=None) -> int:

@@ -67,3 +67,42 @@ def hip_joint_centres(trial) -> dict[str, np.ndarray]:
         local = 1e-3 * np.array([-0.24 * PD - 9.9, s * (0.28 * PD + 0.16 * PW + 7.9), -0.16 * PW - 0.04 * PD - 7.1])
         out[side] = origin + R @ local
     return out
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def leg_joint_centres(trial, *, knee_width_m: float | None = None, ankle_width_m: float | None = None,
+                      marker_radius_m: float = 0.007) -> dict[str, np.ndarray]:
+    """Hip, knee and ankle joint centres, heel and toe points, per side: ``{"LHJC": [T, 3], …}`` [m].
+
+    Knee and ankle centres lie medial to the lateral KNE / ANK markers by half the joint width plus the marker
+    radius, along the normal of the leg plane (hip, knee, ankle centres), found by a few fixed-point passes
+    starting from the plane through the markers. Widths come from the arguments, else the manifest
+    (``knee_width_m``, ``ankle_width_m``), else anthropometry (0.056 and 0.040 × stature).
+    Heel and toe points are the HEE and TOE markers.
+    """
+    extra = trial.meta.get("subject_extra", {}) or {}
+    h = float(trial.subject_height_m) if np.isfinite(trial.subject_height_m) else 1.75
+    kw = knee_width_m or extra.get("knee_width_m") or 0.056 * h
+    aw = ankle_width_m or extra.get("ankle_width_m") or 0.040 * h
+    from pipeline.io.landmarks import landmark
+
+    hjc = hip_joint_centres(trial)
+    out = {}
+    for side, s in (("left", "L"), ("right", "R")):
+        kne, ank = landmark(trial, s + "KNE"), landmark(trial, s + "ANK")
+        hip = hjc[side]
+        lateral_sign = 1.0 if side == "left" else -1.0
+        kjc, ajc = kne, ank
+        for _ in range(4):
+            n = _unit(np.cross(kjc - hip, ajc - kjc))  # normal of the leg plane
+            # orient it laterally: for the left leg toward +y of the pelvis (left), for the right toward −y
+            pelvis_left = _unit(hjc["left"] - hjc["right"])
+            n *= np.sign(np.sum(n * pelvis_left, axis=1, keepdims=True)) * lateral_sign
+            kjc = kne - (kw / 2 + marker_radius_m) * n
+            ajc = ank - (aw / 2 + marker_radius_m) * n
+        out[s + "HJC"], out[s + "KJC"], out[s + "AJC"] = hip, kjc, ajc
+        out[s + "HEE"], out[s + "TOE"] = landmark(trial, s + "HEE"), landmark(trial, s + "TOE")
+    return out

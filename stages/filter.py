@@ -1,0 +1,73 @@
+"""Stage `filter`: joint centres with constant segment lengths (eqs. 4.11-4.12) → processed/joints/<trial>.npz.
+
+    python -m stages.filter                  # every processed/trials/*.npz
+    python -m stages.filter T.npz -o J.npz
+
+Hip centres by Harrington's regression, knee and ankle centres from the lateral markers and joint widths,
+heel and toe points; then the CasADi/IPOPT pose filter with the trial's median segment lengths as reference.
+"""
+from __future__ import annotations
+
+import logging
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.errors import InputError
+from pipeline.io.artifacts import load_trial, write_json, write_npz
+from pipeline.kinematics.joint_centres import leg_joint_centres
+from pipeline.kinematics.pose_filter import POINTS, filter_poses
+from stages._cli import parser, run
+
+log = logging.getLogger("stages.filter")
+SCHEMA = "joints/1"
+
+
+def filter_trial(trial_path: Path, out: Path) -> dict:
+    trial = load_trial(trial_path)
+    jc = leg_joint_centres(trial)
+    measured = np.stack([jc[p] for p in POINTS], axis=1)
+    try:
+        r = filter_poses(measured)
+    except ValueError as e:
+        raise InputError(trial_path, f"pose filter: {e}") from None
+    err = r.length_error()
+    doc = {"schema": SCHEMA, "trial": trial.meta.get("trial_id", trial_path.stem), "points": list(POINTS),
+           "segments": [[a, b, d] for (a, b), d in r.lengths.items()], "ipopt_status": r.status,
+           "ipopt_iterations": r.iterations, "max_length_error_m": float(err.max()),
+           "mean_correction_m": float(np.nanmean(r.correction)), "start_time_s": trial.start_time_s,
+           "point_rate_hz": trial.point_rate, "inputs": {"trial_sha256": trial.sha256}}
+    write_npz(out, SCHEMA, {"points": np.asarray(POINTS, dtype=str), "filtered_m": r.filtered,
+                            "measured_m": measured, "correction_m": r.correction})
+    write_json(out.with_suffix(".json"), doc)
+    log.info("%s: %d frames, IPOPT %s, max length error %.2e m, mean correction %.1f mm", doc["trial"],
+             trial.n_frames, r.status, err.max(), 1e3 * doc["mean_correction_m"])
+    return doc
+
+
+def main(args) -> int:
+    if args.trial:
+        out = Path(args.output) if args.output else Path(args.out) / Path(args.trial).name
+        filter_trial(Path(args.trial), out)
+        return 0
+    trials = sorted(Path(args.trials).glob("*.npz"))
+    if not trials:
+        raise InputError(args.trials, "no trial artifacts (run the ingest stage first)")
+    for i, t in enumerate(trials, 1):
+        log.info("[%d/%d] %s", i, len(trials), t.stem)
+        filter_trial(t, Path(args.out) / t.name)
+    return 0
+
+
+def cli(argv=None) -> int:
+    p = parser("filter", __doc__)
+    p.add_argument("trial", nargs="?", help="one trial .npz")
+    p.add_argument("-o", "--output", help="with TRIAL: the output .npz")
+    p.add_argument("--trials", default="processed/trials")
+    p.add_argument("--out", default="processed/joints")
+    return run(main, p.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(cli())

@@ -27,3 +27,7 @@ def run(main: Callable[[argparse.Namespace], int | None], args: argparse.Namespa
     except PipelineError as e:
         print(f"error: {e.line()}", file=sys.stderr)
         return 2
+    except OSError as e:  # an output folder that cannot be written, a disk that is full: the user's to fix
+        where = e.filename or "output"
+        print(f"error: {where}: {e.strerror or e}", file=sys.stderr)
+        return 2

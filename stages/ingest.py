@@ -39,21 +39,40 @@ def _keep_frames(trial: Trial, frames: tuple[int, int], path: Path) -> Trial:
     return out
 
 
+def _check_hints(trial: Trial, entry: TrialEntry, path: Path) -> None:
+    """Warn about manifest hints that this file cannot honour (a typo is likelier than intent)."""
+    names = {n.lower() for n in trial.marker_names}
+    for canon, label in entry.landmarks.items():
+        if label.lower() not in names and label.split(":")[-1].lower() not in names:
+            log.warning("warning: %s: landmarks.%s = %r is not a marker of this file; the built-in names are used",
+                        path, canon, label)
+    for plate in entry.plates:
+        if not plate.isdigit() or not 1 <= int(plate) <= len(trial.plates):
+            log.warning("warning: %s: plate hint %r but the file has %d plates", path, plate, len(trial.plates))
+
+
 def ingest_one(path: Path, out: Path, *, subject: str, condition: str, height: float, mass: float,
                settings: PreprocessSettings, entry: TrialEntry | None = None,
-               cop_threshold_n: float = 20.0) -> Trial:
+               cop_threshold_n: float = 20.0, defaults_used: bool = False) -> Trial:
     """Read, preprocess and save one trial (atomic npz + json); returns the preprocessed trial."""
     trial = read_trial(path, cop_threshold_n=cop_threshold_n)
     trial.subject, trial.condition = subject, condition
     trial.subject_height_m, trial.subject_mass_kg = height, mass
+    if entry is None and defaults_used:
+        trial.note(f"subject anthropometry not given: default height {height} m, mass {mass} kg")
+        trial.meta["anthropometry_defaults"] = True
     if entry is not None:
+        _check_hints(trial, entry, path)
         trial.meta.update({"trial_id": entry.id, "landmarks": entry.landmarks, "plate_hints": entry.plates,
                            "subject_extra": entry.subject.extra})
         if entry.export_of:
             trial.meta["export_of"] = entry.export_of
         if entry.frames:
             trial = _keep_frames(trial, entry.frames, path)
-    trial = preprocess(trial, settings)
+    try:
+        trial = preprocess(trial, settings)
+    except ValueError as e:  # settings the file cannot take (a cut-off above its Nyquist frequency, …)
+        raise InputError(path, str(e)) from None
     trial.meta["preprocess"] = asdict(settings)
     save_trial(trial, out)
     log.info("%s → %s (%d frames, %d plates, %d events)", path.name, out, trial.n_frames, len(trial.plates),
@@ -63,12 +82,14 @@ def ingest_one(path: Path, out: Path, *, subject: str, condition: str, height: f
 
 def main(args) -> int:
     settings = PreprocessSettings(max_gap_s=args.max_gap, marker_cutoff_hz=args.marker_cutoff,
-                                  plate_cutoff_hz=args.plate_cutoff)
+                                  plate_cutoff_hz=args.plate_cutoff, min_speed_m_s=args.min_speed)
     if args.file:
         path = Path(args.file)
         out = Path(args.output) if args.output else Path("processed/trials") / (path.stem + ".npz")
-        ingest_one(path, out, subject=args.subject, condition=args.condition, height=args.height, mass=args.mass,
-                   settings=settings)
+        ingest_one(path, out, subject=args.subject, condition=args.condition,
+                   height=1.75 if args.height is None else args.height, mass=75.0 if args.mass is None else args.mass,
+                   settings=settings, cop_threshold_n=args.cop_threshold,
+                   defaults_used=args.height is None or args.mass is None)
         return 0
     manifest = load_manifest(args.manifest)
     for p in manifest.unlisted:
@@ -77,7 +98,8 @@ def main(args) -> int:
     for i, entry in enumerate(manifest.trials, start=1):
         log.info("[%d/%d] %s", i, len(manifest.trials), entry.id)
         ingest_one(entry.path, out_dir / f"{entry.id}.npz", subject=entry.subject.id, condition=entry.condition,
-                   height=entry.subject.height_m, mass=entry.subject.mass_kg, settings=settings, entry=entry)
+                   height=entry.subject.height_m, mass=entry.subject.mass_kg, settings=settings, entry=entry,
+                   cop_threshold_n=args.cop_threshold)
     return 0
 
 
@@ -89,8 +111,13 @@ def cli(argv=None) -> int:
     p.add_argument("--out", default="processed/trials", help="output folder for the manifest's trials")
     p.add_argument("--subject", default="", help="with FILE: subject id")
     p.add_argument("--condition", default="", help="with FILE: condition label (normal, robot-like, …)")
-    p.add_argument("--height", type=float, default=1.75, help="with FILE: subject height [m] (default 1.75)")
-    p.add_argument("--mass", type=float, default=75.0, help="with FILE: subject mass [kg] (default 75)")
+    p.add_argument("--height", type=float, help="with FILE: subject height [m] (default 1.75, logged as a default)")
+    p.add_argument("--mass", type=float, help="with FILE: subject mass [kg] (default 75, logged as a default)")
+    p.add_argument("--cop-threshold", type=float, default=20.0,
+                   help="force along the plate normal [N] below which the CoP is masked (default 20)")
+    p.add_argument("--min-speed", type=float, default=0.15,
+                   help="pelvis speed [m/s] above which a frame counts as walking, for turn cutting (default 0.15; "
+                        "lowered automatically for very slow walkers)")
     p.add_argument("--max-gap", type=float, default=0.1, help="longest gap filled by splines [s] (default 0.1)")
     p.add_argument("--marker-cutoff", type=float, default=6.0, help="marker low-pass cut-off [Hz] (default 6)")
     p.add_argument("--plate-cutoff", type=float, default=25.0, help="plate low-pass cut-off [Hz] (default 25)")

@@ -589,7 +589,15 @@ def cut_turns(trial: Trial, tolerance_deg: float = 30.0, min_straight_s: float =
     speed = np.hypot(vel[:, 0], vel[:, 1])
     heading = np.degrees(np.arctan2(vel[:, 1], vel[:, 0]))
     missing = ~np.isfinite(speed)
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore"), warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        # a very slow walker (e.g. Parkinson's shuffling at 0.1-0.2 m/s) walks straight below the default:
+        # the threshold is at most half the trial's median walking speed
+        typical = np.nanmedian(speed[speed > 0.05]) if np.any(speed > 0.05) else np.nan
+        if np.isfinite(typical) and min_speed > 0.5 * typical:
+            out.note(f"cut_turns: walking speed threshold lowered from {min_speed:g} to {0.5 * typical:.3f} m/s "
+                     f"(half the median pelvis speed {typical:.2f} m/s)")
+            min_speed = 0.5 * float(typical)
         moving = speed > min_speed
         slow = ~missing & ~moving
         off = moving & (np.abs(heading) > tolerance_deg)

@@ -125,7 +125,9 @@ def _read_events(params) -> tuple[list[Event], list[str]]:
     contexts = list(_param(params, "EVENT", "CONTEXTS", []) or [])
     contexts += [""] * (len(labels) - len(contexts))
     times = np.asarray(_param(params, "EVENT", "TIMES", np.zeros((2, 0))), float)
-    times = times.reshape(2, -1) if times.size == 2 * len(labels) else times.reshape(-1, len(labels))
+    if not (times.ndim == 2 and times.shape[0] == 2):
+        # stored flat: (minutes, seconds) pairs one after the other (the parameter's Fortran order)
+        times = times.ravel().reshape((2, -1), order="F") if times.size == 2 * len(labels) else times.reshape(1, -1)
     t = times[0] * 60.0 + times[1] if times.shape[0] == 2 else times[0]
     events, notes, unknown = [], [], []
     for ctx, lab, tt in zip(contexts, labels, t):
@@ -136,7 +138,20 @@ def _read_events(params) -> tuple[list[Event], list[str]]:
             events.append(Event(float(tt), *se))
     if unknown:
         notes.append(f"{len(unknown)} events not gait events, ignored: {sorted(set(unknown))}")
-    return events, notes
+    kept = dedupe_events(events)
+    if len(kept) < len(events):
+        notes.append(f"{len(events) - len(kept)} events duplicate another of the same side and kind within 1 ms "
+                     f"(e.g. RHS and RON): kept once")
+    return kept, notes
+
+
+def dedupe_events(events: list[Event], tol_s: float = 1e-3) -> list[Event]:
+    """Events sorted by time, each (side, kind) kept once within ``tol_s``."""
+    out: list[Event] = []
+    for e in sorted(events):
+        if not any(o.side == e.side and o.kind == e.kind and abs(o.time_s - e.time_s) <= tol_s for o in out[-4:]):
+            out.append(e)
+    return out
 
 
 def _ezc3d_plate(c, i: int):
@@ -195,18 +210,19 @@ def _read_plates(c, path: Path, length_scale: float, cop_threshold_n: float, not
             plate.force, plate.moment = -force, -moment
             vertical = -vertical
             notes.append(f"plate {i + 1}: forces stored as the action on the plate; negated to the reaction")
-        zero = _zero_frames(params, c["header"], len(force))
-        if zero is not None:
-            base_f, base_m = plate.force[zero].mean(axis=0), plate.moment[zero].mean(axis=0)
-            if np.abs(vertical[zero]).max() < cop_threshold_n and np.linalg.norm(base_f) > 1.0:
-                # FORCE_PLATFORM:ZERO names unloaded frames whose reading is the amplifier's offset: remove it
-                # and recompute the CoP of the corrected wrench on the plate surface.
+        base = _unloaded_samples(vertical, _zero_frames(params, c["header"], len(force)))
+        if base is not None:
+            base_f, base_m = plate.force[base].mean(axis=0), plate.moment[base].mean(axis=0)
+            if np.linalg.norm(base_f) > 1.0:
+                # an unloaded plate that reads a steady non-zero force carries an amplifier offset: remove it
+                # and recompute the CoP of the corrected wrench on the plate surface
                 plate.force = plate.force - base_f
                 plate.moment = plate.moment - base_m
                 vertical = plate.force @ n
                 plate.cop = _cop_on_surface(plate.force, plate.moment, plate.centre, n)
-                notes.append(f"plate {i + 1}: baseline {np.round(base_f, 1).tolist()} N over the FORCE_PLATFORM:ZERO "
-                             f"frames removed; CoP recomputed")
+                notes.append(f"plate {i + 1}: offset {np.round(base_f, 1).tolist()} N of the unloaded plate removed "
+                             f"({'FORCE_PLATFORM:ZERO frames' if isinstance(base, slice) else 'quietest fifth of the trial'}); "
+                             f"CoP recomputed")
         with np.errstate(invalid="ignore"):
             plate.cop[~(np.abs(vertical) >= cop_threshold_n)] = np.nan
         plates.append(plate)
@@ -224,6 +240,26 @@ def _zero_frames(params, header, n_analog: int) -> slice | None:
     per = n_analog // max(n_frames, 1)
     a, b = (max(z[0], 1) - 1) * per, min(z[1] * per, n_analog)
     return slice(a, b) if b > a else None
+
+
+def _unloaded_samples(vertical: np.ndarray, zero: slice | None, steady_n: float = 3.0,
+                      max_offset_n: float = 100.0):
+    """Samples where the plate is unloaded, to measure its offset; None when no such stretch is certain.
+
+    FORCE_PLATFORM:ZERO's frames when given and steady; otherwise the quietest fifth of the trial when it is
+    steady (SD < ``steady_n`` [N]) and small (< ``max_offset_n``): a subject standing there would not be either.
+    """
+    if zero is not None:
+        v = vertical[zero]
+        if v.size and np.std(v) < steady_n and abs(np.mean(v)) < max_offset_n:
+            return zero
+    if vertical.size < 10:
+        return None
+    low = np.abs(vertical) <= np.percentile(np.abs(vertical), 20)
+    v = vertical[low]
+    if np.std(v) < steady_n and abs(np.mean(v)) < max_offset_n:
+        return low
+    return None
 
 
 def _cop_on_surface(force: np.ndarray, moment: np.ndarray, centre: np.ndarray, n: np.ndarray) -> np.ndarray:
@@ -296,6 +332,9 @@ def read_c3d(path: str | Path, *, cop_threshold_n: float = 20.0) -> Trial:
                   sha256=sha256_file(path), frame="lab", log=notes)
     trial.meta["first_frame"] = first + 1
     trial.meta["n_points_in_file"] = n_points
+    trial.meta["n_event_labels"] = len(_param(params, "EVENT", "LABELS", []) or [])
+    trial.meta["n_plates_declared"] = int(np.ravel(_param(params, "FORCE_PLATFORM", "USED", [0]))[0]) \
+        if "FORCE_PLATFORM" in params else 0
     return trial
 
 

@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import re
 
-_STRIKE_WORDS = ("strike", "contact", "initial", "heel", "touch", "down")
-_OFF_WORDS = ("off", "toe", "lift", "push")
+_STRIKE = ("foot strike", "heel strike", "initial contact", "foot contact", "touch down", "touchdown",
+           "foot on", "strike", "contact")
+_OFF = ("foot off", "toe off", "terminal contact", "lift off", "liftoff", "foot lift")
+_NOT_EVENTS = ("opposite", "heel rise", "heel off", "general", "event")
 _ABBREV = re.compile(r"^(l|r|left|right)[ _.]?(hs|fs|ic|on|to|fo|off|tc)$")
 
 
@@ -48,8 +50,10 @@ def parse_event_label(context: str, label: str) -> tuple[str, str] | None:
     if side is None:
         return None
     rest = " ".join(w for w in words if w not in ("left", "right"))
-    if "off" in rest or any(w in rest for w in ("toe off", "lift", "push off")):
+    if any(p in rest for p in _NOT_EVENTS):  # "Heel Rise", "Opposite Foot Off": sub-events, not this foot's
+        return None
+    if any(p in rest for p in _OFF) or rest == "off":
         return side, "foot_off"
-    if any(w in rest for w in _STRIKE_WORDS):
+    if any(p in rest for p in _STRIKE):
         return side, "foot_strike"
     return None

@@ -37,11 +37,17 @@ _PELVIS_ALIASES = {
 }
 
 
+_DAVIS = {"THI": "thigh", "KNE": "knee", "TIB": "tibia", "ANK": "ankle", "HEE": "heel", "TOE": "toe"}
+
+
 def _build_aliases() -> dict[str, list[str]]:
-    out = dict(_PELVIS_ALIASES)
+    out = {k: list(v) for k, v in _PELVIS_ALIASES.items()}
     for s, side in (("L", "left"), ("R", "right")):
         for part, names in _SIDE_ALIASES.items():
-            out[s + part] = [n.format(s=s, side=side) for n in names]
+            # Davis-style "l heel" / "r knee" after the lab's own spellings
+            out[s + part] = [n.format(s=s, side=side) for n in names] + [f"{s.lower()} {_DAVIS[part]}"]
+        for p in ("ASI", "PSI"):
+            out[s + p].append(f"{s.lower()} {'asis' if p == 'ASI' else 'psis'}")
     return out
 
 

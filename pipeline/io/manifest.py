@@ -101,8 +101,16 @@ def load_manifest(path: str | Path, *, check_files: bool = True) -> Manifest:
             if req not in s:
                 raise ManifestError(path, f"{where}: {req} is required")
         extra = {k: _number(path, where, k, v) for k, v in sorted(s.items()) if k not in ("height_m", "mass_kg")}
-        subjects[sid] = Subject(sid, _number(path, where, "height_m", s["height_m"]),
-                                _number(path, where, "mass_kg", s["mass_kg"]), extra)
+        height, mass = _number(path, where, "height_m", s["height_m"]), _number(path, where, "mass_kg", s["mass_kg"])
+        if not 0.5 <= height <= 2.5:
+            raise ManifestError(path, f"{where}: height_m = {height:g} is not a stature in metres"
+                                      f"{' (centimetres?)' if height > 50 else ''}")
+        if not 10 <= mass <= 300:
+            raise ManifestError(path, f"{where}: mass_kg = {mass:g} is not a body mass in kilograms")
+        for k, v in extra.items():
+            if v > 3.0:
+                raise ManifestError(path, f"{where}: {k} = {v:g} is not a length in metres")
+        subjects[sid] = Subject(sid, height, mass, extra)
     trials, seen = [], set()
     root = path.parent
     for n, t in enumerate(data.get("trials", []), start=1):
@@ -136,6 +144,12 @@ def load_manifest(path: str | Path, *, check_files: bool = True) -> Manifest:
             if not (isinstance(fr, list) and len(fr) == 2 and all(isinstance(x, int) for x in fr) and fr[0] < fr[1]):
                 raise ManifestError(path, f"{where}: frames must be [first, last] frame numbers, got {fr!r}")
             frames = (int(fr[0]), int(fr[1]))
+        from pipeline.io.landmarks import CANONICAL
+
+        bad_marks = sorted(set(t.get("landmarks", {})) - set(CANONICAL))
+        if bad_marks:
+            raise ManifestError(path, f"{where}: unknown landmark names {bad_marks} in landmarks (known: "
+                                      f"{', '.join(CANONICAL)})")
         plates = {str(k): str(v) for k, v in sorted(t.get("plates", {}).items())}
         if any(v not in ("left", "right", "none") for v in plates.values()):
             raise ManifestError(path, f"{where}: plate hints must be 'left', 'right' or 'none'")
@@ -143,6 +157,8 @@ def load_manifest(path: str | Path, *, check_files: bool = True) -> Manifest:
                                  truth=truth, plates=plates, frames=frames,
                                  landmarks={str(k): str(v) for k, v in sorted(t.get("landmarks", {}).items())},
                                  export_of=t.get("export_of")))
+    if not trials:
+        raise ManifestError(path, "no [[trials]] entries")
     ids = {t.id for t in trials}
     for t in trials:
         if t.export_of is not None and t.export_of not in ids:

@@ -157,6 +157,7 @@ def read_vicon_csv(path, *, cop_threshold_n: float = 20.0) -> Trial:
     if delim != ",":
         note(f"delimiter {delim!r}")
     rows, lines = _parse_rows(path, text, delim)
+    _check_last_line(path, text, rows, lines)
     sections = _split_sections(path, rows, lines, note)
     titles = [s.title for s in sections]
     for t in set(titles):
@@ -243,6 +244,18 @@ def _parse_rows(path: Path, text: str, delim: str) -> tuple[list[list[str]], lis
     except csv.Error as e:
         raise InputError(path, f"line {prev + 1}: not valid CSV ({e})") from None
     return rows, lines
+
+
+def _check_last_line(path: Path, text: str, rows: list[list[str]], lines: list[int]) -> None:
+    """A file that stops inside a row (no line end, fewer cells than the row before) was cut short.
+
+    Exports end every row with a line break and pad every row to the section's width, so a short unfinished
+    last row is a copy or download that did not complete, not a gap."""
+    if text.endswith(("\n", "\r")) or len(rows) < 2:
+        return
+    if len(rows[-1]) < len(rows[-2]) and not _blank(rows[-2]):
+        raise InputError(path, f"truncated file: line {lines[-1]} stops after {len(rows[-1])} of its "
+                               f"{len(rows[-2])} cells")
 
 
 def _blank(row: list[str]) -> bool:

@@ -22,22 +22,43 @@ INVENTORY = {
     "btk/PiG_Motion-FlatFoot-Full.c3d": (100, 1000, 315, 193, 2, 2, 12),
     "btk/Gait.c3d": (100, 1000, 487, 33, 2, 2, 0),
     "opensim/walking2.c3d": (250, 2000, 1249, 44, 2, 2, 0),
-    "gaitkit/figshare_pd_SUB07_off_walk_7.c3d": (150, 450, 2371, 71, 7, 6, 57),
+    "gaitkit/figshare_pd_SUB07_off_walk_7.c3d": (150, 450, 2371, 71, 7, 6, 57),  # 7 declared, 6 wired
     "gaitkit/fukuchi_WBDS19walkT01.c3d": (150, 300, 4500, 22, 2, 2, 123),
     "pycgm/Movement_trial.c3d": (120, 1080, 323, 239, 4, 4, 0),
 }
 
 
+# Fukuchi labels every event twice (RHS and RON at the same instant, LTO and LOFF, …): kept once
+DUPLICATE_EVENTS = {"gaitkit/fukuchi_WBDS19walkT01.c3d": 61}
+# the first two labelled events (capture time [s], side, kind). FlatFoot-Full stores EVENT:TIMES flat, as
+# (minutes, seconds) pairs; read as pairs its events fall inside the capture (1.47-4.62 s), unlike the
+# INVENTORY's listing (0.000 s and 93.9 s …), which split the array the wrong way.
+FIRST_EVENTS = {
+    "omcs/exampleOverground.c3d": [(1.195, "right", "foot_strike"), (1.3, "left", "foot_off")],
+    "c3dorg/gait-pig.c3d": [(0.57, "left", "foot_strike"), (1.036, "right", "foot_strike")],
+    "gaitalytics/test_small.c3d": [(2.5, "right", "foot_off"), (2.89, "right", "foot_strike")],
+    "btk/PiG_Motion3_FF.c3d": [(7.31, "right", "foot_strike"), (7.43, "left", "foot_off")],
+    "btk/PiG_Motion-FlatFoot-Full.c3d": [(1.53, "right", "foot_strike"), (2.02, "left", "foot_strike")],
+    "gaitkit/figshare_pd_SUB07_off_walk_7.c3d": [(0.18, "right", "foot_off"), (0.46, "right", "foot_strike")],
+    "gaitkit/fukuchi_WBDS19walkT01.c3d": [(0.473, "right", "foot_strike"), (1.047, "left", "foot_off")],
+}
+
+
 @pytest.mark.parametrize("rel", sorted(INVENTORY))
 def test_real_file_matches_inventory(rel):
-    rate, arate, frames, points, _declared, wired, n_events = INVENTORY[rel]
+    rate, arate, frames, points, _declared, wired, n_events = INVENTORY[rel]  # noqa: F841
     t = read_c3d(shared_file(rel))
     assert t.point_rate == rate
     assert t.analog_rate == arate
     assert t.n_frames == frames
     assert t.meta["n_points_in_file"] == points
-    assert len(t.plates) == wired
-    assert len(t.events) == n_events
+    assert len(t.plates) == wired and t.meta["n_plates_declared"] == _declared
+    assert t.meta["n_event_labels"] == n_events
+    assert len(t.events) == n_events - DUPLICATE_EVENTS.get(rel, 0)
+    if rel in FIRST_EVENTS:
+        assert [(round(e.time_s, 3), e.side, e.kind) for e in t.events[:2]] == FIRST_EVENTS[rel]
+    span = (t.start_time_s - 0.5, t.start_time_s + t.duration_s + 0.5)
+    assert all(span[0] <= e.time_s <= span[1] for e in t.events), "labelled events outside the capture"
     assert all(":" not in n for n in t.marker_names)
     assert len(set(t.marker_names)) == len(t.marker_names)
     assert t.n_analog == frames * arate // rate
@@ -108,6 +129,8 @@ def test_cop_matches_hand_computation(rel):
     path = shared_file(rel)
     t = read_c3d(path)
     for k, plate in enumerate(t.plates):
+        if any(line.startswith(f"{plate.name}: offset") for line in t.log):
+            continue  # re-zeroed by the reader: its wrench is no longer the raw channels'
         hand = _hand_cop(path, k)
         both = np.isfinite(hand[:, 0]) & np.isfinite(plate.cop[:, 0])
         if not both.any():

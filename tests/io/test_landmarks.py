@@ -15,6 +15,8 @@ from pipeline.trial import Trial
     (["LHEE", "LTOE", "LASI"], {"LHEE": 0, "LTOE": 1, "LASI": 2}),
     (["L.Heel", "L.MT2", "L.ASIS"], {"LHEE": 0, "LTOE": 1, "LASI": 2}),
     (["left heel", "left toe", "left asis"], {"LHEE": 0, "LTOE": 1, "LASI": 2}),
+    (["l heel", "l toe", "l asis"], {"LHEE": 0, "LTOE": 1, "LASI": 2}),            # Davis
+    (["R Heel", "R Knee", "R ASIS"], {"RHEE": 0, "RKNE": 1, "RASI": 2}),
     (["L_FCC", "L_FM1", "L_IAS"], {"LHEE": 0, "LTOE": 1, "LASI": 2}),
     (["LCAL", "LMT2", "LASI"], {"LHEE": 0, "LTOE": 1, "LASI": 2}),
 ])

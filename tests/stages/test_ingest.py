@@ -78,11 +78,14 @@ GOOD_CSV = ("Trajectories\n100\n,,S:LASI,,\nFrame,Sub Frame,X,Y,Z\n,,mm,mm,mm\n"
     (lambda d: _csv(d, "Devices\n1000\n,,EMG\nFrame,Sub Frame,V1\n,,V\n1,0,0.1\n"), "Trajectories"),
     (lambda d: _csv(d, GOOD_CSV.replace("5.0,2.0", "5.0,abc")), "not a number"),
     (lambda d: _csv(d, GOOD_CSV.replace(",,mm,mm,mm", ",,furlong,mm,mm")), "unit"),
+    (lambda d: _csv(d, GOOD_CSV[:-8]), "truncated"),                      # cut inside the last row
+    (lambda d: _bytes(d, "x.c3d", (RAW / "S01_robot_01.c3d").read_bytes()), "Nyquist"),  # --marker-cutoff 60
 ])
 def test_bad_input(tmp_path, capsys, make, problem):
     f = make(tmp_path)
     out = tmp_path / "out" / "T.npz"
-    code, err = _run(capsys, str(f), "-o", str(out))
+    extra = ["--marker-cutoff", "60"] if problem == "Nyquist" else []
+    code, err = _run(capsys, str(f), "-o", str(out), *extra)
     assert code == 2
     assert len(err) == 1 and err[0].startswith(f"error: {f}") and problem.lower() in err[0].lower(), err
     assert not (tmp_path / "out").exists() or not any((tmp_path / "out").iterdir())
@@ -100,3 +103,28 @@ def test_help_exits_zero(capsys):
     with pytest.raises(SystemExit) as e:
         cli(["--help"])
     assert e.value.code == 0
+
+
+@pytest.mark.parametrize("subject, trial, problem", [
+    ("height_m = 185\nmass_kg = 76", "", "centimetres"),
+    ("height_m = 1.85\nmass_kg = 76", 'landmarks = { LHEEL = "X" }', "unknown landmark"),
+])
+def test_manifest_typos(tmp_path, capsys, subject, trial, problem):
+    shutil.copy(RAW / "S01_robot_01.c3d", tmp_path / "a.c3d")
+    (tmp_path / "trials.toml").write_text(f'[subjects.A]\n{subject}\n\n[[trials]]\nfile = "a.c3d"\n'
+                                          f'subject = "A"\ncondition = "normal"\n{trial}\n')
+    code, err = _run(capsys, "--manifest", str(tmp_path / "trials.toml"), "--out", str(tmp_path / "out"))
+    assert code == 2 and len(err) == 1 and problem in err[0] and "trials.toml" in err[0]
+
+
+def test_manifest_without_trials(tmp_path, capsys):
+    (tmp_path / "trials.toml").write_text("[subjects.A]\nheight_m = 1.7\nmass_kg = 70\n")
+    code, err = _run(capsys, "--manifest", str(tmp_path / "trials.toml"))
+    assert code == 2 and "no [[trials]]" in err[0]
+
+
+def test_unwritable_output(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    code, err = _run(capsys, str(RAW / "S01_robot_01.c3d"), "-o", str(blocker / "sub" / "T.npz"))
+    assert code == 2 and len(err) == 1 and err[0].startswith("error: ")

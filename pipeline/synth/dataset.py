@@ -44,10 +44,16 @@ def build_raw(folder: str | Path, seed: int = SEED, body: Body | None = None) ->
     body = body or Body()
     written, entries = [], []
     for c, (name, (cond, short, n)) in enumerate(sorted(PASSES.items())):
+        # pass offsets drawn for the whole condition and centred, so that the condition's means are the
+        # thesis' values while passes still differ from one another
+        zrng = np.random.default_rng(seed + 100 * c)
+        offsets = {k: zrng.normal(size=n) for k in ("cadence", "stride", "width", "clearance")}
+        offsets = {k: v - v.mean() for k, v in offsets.items()}
         for k in range(1, n + 1):
             tid = trial_id(short, k)
             direction = 1 if k % 2 else -1
-            p = simulate_pass(cond, body, seed=seed + 100 * c + k, direction=direction)
+            p = simulate_pass(cond, body, seed=seed + 100 * c + k, direction=direction,
+                              pass_z={key: float(v[k - 1]) for key, v in offsets.items()})
             log.info("%s: %d frames, %d events, %d strides", tid, p.trial.n_frames, len(p.trial.events),
                      len(p.truth["strides"]))
             p.truth["trial"] = tid

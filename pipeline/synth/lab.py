@@ -82,13 +82,13 @@ def _window(P_lab_y: np.ndarray, t: np.ndarray) -> tuple[int, int]:
 
 
 def simulate_pass(cond: Condition, body: Body, seed: int, direction: int = 1, *, first_frame: int | None = None,
-                  gaps: bool = True) -> Pass:
+                  gaps: bool = True, pass_z: dict[str, float] | None = None) -> Pass:
     """Simulate one pass of ``cond`` through the lab, walking toward ``direction`` (±1) along Y."""
     rng = np.random.default_rng(seed)
     speed = cond.speed
     n_strides = int(np.ceil((2 * VOLUME_HALF_LENGTH + 3.0) / cond.stride)) + 2
     x0 = -VOLUME_HALF_LENGTH - 1.8 - rng.uniform(0, cond.stride)  # steady walking well before the volume
-    sched = make_schedule(cond, rng, n_strides, x0=x0, t0=0.0)
+    sched = make_schedule(cond, rng, n_strides, x0=x0, t0=0.0, pass_z=pass_z)
     dt = 1.0 / ANALOG_RATE
     t = np.arange(np.ceil(sched.strike[1] / dt), np.floor(sched.strike[-1] / dt)) * dt
     feet, swings = {}, {}

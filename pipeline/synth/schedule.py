@@ -16,8 +16,21 @@ from pipeline.synth.conditions import Condition
 SIDE_SIGN = {"left": 1.0, "right": -1.0}
 
 
-def _draw(rng: np.random.Generator, mean: float, sd: float, n: int, lo: float | None = None) -> np.ndarray:
-    x = np.clip(rng.normal(mean, sd, n), mean - 1.5 * sd, mean + 1.5 * sd)
+PASS_SHARE = 0.7  # of a Table 5-3 SD, for the pass-to-pass part; the stride-to-stride part takes the rest
+
+
+def _draw(rng: np.random.Generator, mean: float, sd: float, n: int, lo: float | None = None,
+          pass_z: float | None = None) -> np.ndarray:
+    """``n`` values around ``mean``: a pass-level offset plus stride-level scatter, together of SD ``sd``.
+
+    The thesis' SDs pool strides from several trials, so part of the spread is between passes (a subject
+    walks each pass at a slightly different pace) and part between strides; both are clipped at 2 SD.
+    ``pass_z`` fixes the pass offset (in units of ``PASS_SHARE·sd``) instead of drawing it.
+    """
+    z = rng.normal() if pass_z is None else pass_z
+    pass_part = np.clip(z * PASS_SHARE * sd, -2 * sd, 2 * sd)
+    stride_sd = np.sqrt(max(1.0 - PASS_SHARE**2, 0.0)) * sd
+    x = np.clip(mean + pass_part + rng.normal(0.0, stride_sd, n), mean - 2 * sd, mean + 2 * sd)
     return np.maximum(x, lo) if lo is not None else x
 
 
@@ -43,13 +56,18 @@ class Schedule:
 
 
 def make_schedule(cond: Condition, rng: np.random.Generator, n_strides: int, x0: float = 0.0,
-                  t0: float = 0.0) -> Schedule:
-    """Draw a steady walk of ``n_strides`` strides (2 n_strides + 2 steps, so that every stance is complete)."""
+                  t0: float = 0.0, pass_z: dict[str, float] | None = None) -> Schedule:
+    """Draw a steady walk of ``n_strides`` strides (2 n_strides + 2 steps, so that every stance is complete).
+
+    ``pass_z`` optionally fixes this pass' offsets (keys cadence, stride, width, clearance; see :func:`_draw`).
+    """
+    z = pass_z or {}
     n_steps = 2 * n_strides + 2
-    cadence = _draw(rng, cond.cadence, cond.cadence_sd, n_strides + 1)
-    stride = _draw(rng, cond.stride, cond.stride_sd, n_strides + 1, lo=0.2 * cond.stride)
-    width = _draw(rng, cond.step_width, cond.step_width_sd, n_steps, lo=0.04)
-    clearance = _draw(rng, cond.clearance, cond.clearance_sd, n_steps, lo=0.4 * cond.clearance)
+    cadence = _draw(rng, cond.cadence, cond.cadence_sd, n_strides + 1, pass_z=z.get("cadence"))
+    stride = _draw(rng, cond.stride, cond.stride_sd, n_strides + 1, lo=0.2 * cond.stride, pass_z=z.get("stride"))
+    width = _draw(rng, cond.step_width, cond.step_width_sd, n_steps, lo=0.04, pass_z=z.get("width"))
+    clearance = _draw(rng, cond.clearance, cond.clearance_sd, n_steps, lo=0.4 * cond.clearance,
+                      pass_z=z.get("clearance"))
     k = np.arange(n_steps) // 2
     T = 120.0 / cadence[k]
     L = stride[k]
@@ -61,7 +79,8 @@ def make_schedule(cond: Condition, rng: np.random.Generator, n_strides: int, x0:
     x = x0 + np.concatenate([[0.0], np.cumsum(L[:-1] / 2)])
     heel = np.column_stack([x, sign * width / 2, np.zeros(n_steps)])
     yaw = sign * np.deg2rad(cond.toe_out_deg)  # toe out: left foot turns left (+), right foot right (−)
-    ds = (cond.stance - 0.5) * T
+    # double support varies by about a point of the cycle from stride to stride
+    ds = np.clip((cond.stance - 0.5) + rng.normal(0.0, 0.01, n_steps), 0.04, 0.2) * T
     off = np.full(n_steps, np.nan)
     off[:-1] = strike[1:] + ds[1:]
     return Schedule(side=side, strike=strike, off=off, heel=heel, yaw=np.asarray(yaw, float),

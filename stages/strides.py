@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.errors import InputError
-from pipeline.gait.cop import contacts, foot_length, grf_curves, region_times
+from pipeline.gait.cop import contacts, cop_in_foot_frame, foot_length, grf_curves, region_times
 from pipeline.gait.parameters import belt_speed, standing_hip_height, stride_curves, stride_parameters
 from pipeline.gait.strides import find_strides
 from pipeline.io.artifacts import load_trial, read_json, write_json, write_npz
@@ -33,27 +33,6 @@ def _gaps(trial) -> list[tuple[float, float]]:
     idx = resolve(trial.marker_names, trial.meta.get("landmarks", {}))
     names = {trial.marker_names[i] for k, i in idx.items() if k in NEEDED}
     return [(g["start_s"], g["end_s"]) for g in trial.meta.get("gaps", []) if not g["filled"] and g["marker"] in names]
-
-
-def _foot_frame_cop(trial, contact) -> np.ndarray:
-    """CoP [101, 2] of a contact in foot coordinates: along the heel→toe axis and to the left of it [m]."""
-    from pipeline.io.landmarks import landmark
-
-    s = "L" if contact.side == "left" else "R"
-    heel, toe = landmark(trial, s + "HEE"), landmark(trial, s + "TOE")
-    m = (trial.times >= contact.foot_strike_s) & (trial.times <= contact.foot_off_s)
-    z = heel[m, 2]
-    flat = z <= np.nanpercentile(z, 33)
-    h, t = np.nanmedian(heel[m][flat], 0)[:2], np.nanmedian(toe[m][flat], 0)[:2]
-    ax = (t - h) / np.linalg.norm(t - h)
-    left = np.array([-ax[1], ax[0]])
-    grid = np.linspace(contact.foot_strike_s, contact.foot_off_s, 101)
-    ok = np.isfinite(contact.cop[:, 0])
-    if ok.sum() < 2:
-        return np.full((101, 2), np.nan)
-    xy = np.column_stack([np.interp(grid, contact.times[ok], contact.cop[ok, k], left=np.nan, right=np.nan)
-                          for k in range(2)])
-    return np.column_stack([(xy - h) @ ax, (xy - h) @ left])
 
 
 def analyse(trial_path: Path, events_path: Path, out: Path) -> dict:
@@ -87,7 +66,7 @@ def analyse(trial_path: Path, events_path: Path, out: Path) -> dict:
                              "foot_off_s": c.foot_off_s, "regions": region_times(trial, c)})
         for k, v in grf_curves(trial, c).items():
             grf.setdefault(k, []).append(v)
-        cop_foot.append(_foot_frame_cop(trial, c))
+        cop_foot.append(cop_in_foot_frame(trial, c)[0])
     doc = {
         "schema": SCHEMA, "trial": trial.meta.get("trial_id", trial_path.stem), "condition": trial.condition,
         "subject": trial.subject, "export_of": trial.meta.get("export_of"), "treadmill": treadmill,

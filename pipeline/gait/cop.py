@@ -131,3 +131,37 @@ def grf_curves(trial, contact: Contact, n: int = 101) -> dict[str, np.ndarray]:
     grid = np.linspace(contact.foot_strike_s, contact.foot_off_s, n)
     f = np.column_stack([np.interp(grid, contact.times, contact.force[:, k]) for k in range(3)]) / bw
     return {"grf_vertical_bw": f[:, 2], "grf_lateral_bw": f[:, 1], "grf_foreaft_bw": f[:, 0]}
+
+
+def footprint(trial, contact: Contact) -> tuple[np.ndarray, np.ndarray, float] | None:
+    """Heel point [2], unit heel→toe axis [2] and heel-to-toe-marker distance [m] of a flat stance foot."""
+    heel, toe = _marker(trial, contact.side, "HEE"), _marker(trial, contact.side, "TOE")
+    if heel is None or toe is None:
+        return None
+    mt = (trial.times >= contact.foot_strike_s) & (trial.times <= contact.foot_off_s)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        z = heel[mt, 2]
+        flat = z <= np.nanpercentile(z, 33)
+        h, t = np.nanmedian(heel[mt][flat], 0)[:2], np.nanmedian(toe[mt][flat], 0)[:2]
+    d = float(np.linalg.norm(t - h))
+    if not np.isfinite(d) or d < 1e-3:
+        return None
+    return h, (t - h) / d, d
+
+
+def cop_in_foot_frame(trial, contact: Contact, n: int = 101) -> tuple[np.ndarray, float]:
+    """CoP [n, 2] over the stance in foot coordinates (along the heel→toe axis from the heel marker, and to
+    the left of it) [m], and the heel-to-toe-marker distance [m]."""
+    fp = footprint(trial, contact)
+    if fp is None:
+        return np.full((n, 2), np.nan), float("nan")
+    h, ax, d = fp
+    left = np.array([-ax[1], ax[0]])
+    grid = np.linspace(contact.foot_strike_s, contact.foot_off_s, n)
+    ok = np.isfinite(contact.cop[:, 0])
+    if ok.sum() < 2:
+        return np.full((n, 2), np.nan), d
+    xy = np.column_stack([np.interp(grid, contact.times[ok], contact.cop[ok, k], left=np.nan, right=np.nan)
+                          for k in range(2)])
+    return np.column_stack([(xy - h) @ ax, (xy - h) @ left]), d

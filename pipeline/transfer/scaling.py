@@ -1,0 +1,190 @@
+"""Spatiotemporal scaling of the demonstration to a robot, and the walking plan (thesis ch. 6.1.1).
+
+Scaling rules of ch. 6.1.1: (1) vertical and forward lengths scale by the robot/human height ratio (or, with
+``by="leg"``, the leg-length ratio), (2) lateral lengths by the hip-breadth ratio, (3) the cadence is kept.
+The ``froude`` option keeps the Froude number v²/(g L) instead (dynamic similarity): lengths scale by the leg
+ratio λ and times by √λ, so a smaller robot takes quicker steps.
+
+The plan (world frame: x forward, y left, z up, floor z = 0) turns the scaled cycle into N strides with a start
+from standing and a stop: footholds every half stride, each swing following the demonstration's swing profile
+(its forward progress and height over the swing, scaled), the desired CoP following the demonstration's path
+under and between the feet, and the pelvis height from the scaled demonstration.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from pipeline.transfer.demo import N, Demonstration, other_leg
+
+
+@dataclass(frozen=True)
+class Scale:
+    """Factors from human to robot: lengths along x and z, along y, and time (robot time / human time)."""
+
+    vertical: float
+    lateral: float
+    time: float
+    rule: str
+
+
+def scale_factors(human_height: float, human_leg: float, human_hip_width: float, robot_height: float,
+                  robot_leg: float, robot_hip_width: float, rule: str = "height") -> Scale:
+    """Scale factors by ``rule``: "height" (thesis rule 1), "leg" (leg-length ratio) or "froude"."""
+    if rule == "height":
+        v = robot_height / human_height
+    elif rule in ("leg", "froude"):
+        v = robot_leg / human_leg
+    else:
+        raise ValueError(f"unknown scaling rule {rule!r} (height, leg, froude)")
+    return Scale(vertical=v, lateral=robot_hip_width / human_hip_width, time=np.sqrt(v) if rule == "froude" else 1.0,
+                 rule=rule)
+
+
+def scale_demonstration(demo: Demonstration, s: Scale) -> Demonstration:
+    """The demonstration in the robot's proportions (pelvis-relative signals scaled, events kept)."""
+    k = np.array([s.vertical, s.lateral, s.vertical])
+    return replace(demo, cycle_time_s=demo.cycle_time_s * s.time, ankle=demo.ankle * k, sole=demo.sole * k,
+                   cop=demo.cop * k[:2], pelvis_height=demo.pelvis_height * s.vertical,
+                   hip_width_m=demo.hip_width_m * s.lateral, stride_length_m=demo.stride_length_m * s.vertical,
+                   step_width_m=demo.step_width_m * s.lateral)
+
+
+@dataclass
+class Plan:
+    """A walk sampled every ``dt`` [s]: soles [N, 3] m, yaw [N] rad, support per sample ("left", "right",
+    "double"), desired CoP [N, 2] m, pelvis height [N] m, footholds [(side, x, y, t_strike)]."""
+
+    t: np.ndarray
+    left: np.ndarray
+    right: np.ndarray
+    left_yaw: np.ndarray
+    right_yaw: np.ndarray
+    support: np.ndarray
+    cop: np.ndarray
+    pelvis_z: np.ndarray
+    footholds: list
+    stride_length_m: float
+    step_width_m: float
+    cycle_time_s: float
+    foot_clearance_m: float
+
+    @property
+    def dt(self) -> float:
+        return float(self.t[1] - self.t[0])
+
+
+def swing_profile(demo: Demonstration) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The left foot's swing in the demonstration: phase grid [M], forward progress 0→1 [M], height [M] [m]."""
+    ph = demo.phase
+    m = (ph >= demo.off) & (ph <= 1.0)
+    x = demo.sole[m, 0]
+    # the foot moves forward over the ground by the pelvis travel plus its motion relative to the pelvis
+    travel = (ph[m] - demo.off) / (1.0 - demo.off)
+    ground = x - x[0] + travel * 0  # relative to the pelvis; the pelvis' own travel is added below
+    stride = demo_stride_length(demo)
+    progress = (ground + (ph[m] - demo.off) * stride) / (ground[-1] + (1 - demo.off) * stride)
+    progress = np.clip(np.maximum.accumulate(progress), 0.0, 1.0)
+    return travel, progress, demo.sole[m, 2]
+
+
+def demo_stride_length(demo: Demonstration) -> float:
+    """Stride length [m] of the demonstration: the measured mean when known, else the stance foot's backward
+    travel relative to the pelvis in single support, extrapolated over the cycle."""
+    if np.isfinite(demo.stride_length_m):
+        return float(demo.stride_length_m)
+    ph = demo.phase
+    m = (ph >= demo.opposite_off) & (ph <= demo.opposite_strike)
+    return float(-np.polyfit(ph[m], demo.sole[m, 0], 1)[0])
+
+
+def make_plan(demo: Demonstration, n_strides: int = 10, dt: float = 0.01, stand_s: float = 1.0) -> Plan:
+    """``n_strides`` strides of the (scaled) demonstration with a start from standing and a stop."""
+    T = demo.cycle_time_s
+    L = demo_stride_length(demo)
+    width = float(demo.step_width_m) if np.isfinite(demo.step_width_m) else \
+        float(np.median(demo.sole[demo.phase <= demo.off, 1]) * 2)
+    clearance = float(demo.sole[:, 2].max())
+    tau_s, progress, height = swing_profile(demo)
+    ds = demo.opposite_off  # opening double support [cycle fraction]
+    step_T = T / 2
+    swing_T = (1.0 - demo.off) * T
+    # footholds: right foot starts beside the left; the left leads with a half step, then full steps
+    holds = []  # (side, x, y, strike time)
+    t0 = stand_s
+    y = {"left": width / 2, "right": -width / 2}
+    x = {"left": 0.0, "right": 0.0}
+    n_steps = 2 * n_strides
+    t_strike = t0
+    for k in range(n_steps + 1):
+        side = "left" if k % 2 == 0 else "right"
+        length = L / 4 if k == 0 else (L / 4 if k == n_steps else L / 2)
+        other = "right" if side == "left" else "left"
+        x[side] = x[other] + length if k > 0 else length
+        t_strike = t0 + swing_T + k * step_T
+        holds.append((side, x[side], y[side], t_strike))
+    t_end = holds[-1][3] + ds * T + stand_s
+    t = np.arange(0.0, t_end + 1e-9, dt)
+    feet = {s: np.zeros((len(t), 3)) for s in ("left", "right")}
+    for s in feet:
+        feet[s][:, 1] = y[s]
+    on = {s: np.ones(len(t), bool) for s in feet}
+    last = {"left": (0.0, -np.inf), "right": (0.0, -np.inf)}  # x, strike time of the current foothold
+    for side, hx, hy, ts in holds:
+        x_prev = last[side][0]
+        lift = ts - swing_T
+        m_swing = (t > lift) & (t < ts)
+        u = (t[m_swing] - lift) / swing_T
+        feet[side][m_swing, 0] = x_prev + np.interp(u, tau_s, progress) * (hx - x_prev)
+        feet[side][m_swing, 2] = np.interp(u, tau_s, height)
+        on[side][m_swing] = False
+        after = t >= ts
+        feet[side][after, 0] = hx
+        feet[side][after, 2] = 0.0
+        last[side] = (hx, ts)
+    support = np.where(on["left"] & on["right"], "double", np.where(on["left"], "left", "right"))
+    cop = _plan_cop(t, feet, on, demo, holds, stand_s)
+    pelvis = np.interp((t - t0) % T / T, demo.phase, demo.pelvis_height)
+    pelvis[t < t0] = demo.pelvis_height.mean()
+    pelvis[t > holds[-1][3]] = demo.pelvis_height.mean()
+    return Plan(t=t, left=feet["left"], right=feet["right"], left_yaw=np.zeros(len(t)), right_yaw=np.zeros(len(t)),
+                support=support, cop=cop, pelvis_z=pelvis, footholds=holds, stride_length_m=L, step_width_m=width,
+                cycle_time_s=T, foot_clearance_m=clearance)
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """(first, last) index of each run of True in ``mask``."""
+    d = np.diff(np.concatenate([[0], mask.astype(int), [0]]))
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1))
+
+
+def _plan_cop(t, feet, on, demo: Demonstration, holds, stand_s: float) -> np.ndarray:
+    """Desired CoP [N, 2]: between the feet while standing; under the stance foot along the demonstration's
+    path relative to that foot in single support; moving across in double support."""
+    # the demonstration's CoP relative to the left sole during left single support, as a function of phase
+    ph = demo.phase
+    ss = (ph >= demo.opposite_off) & (ph <= demo.opposite_strike)
+    rel = demo.cop[ss] - demo.sole[ss, :2]
+    sigma = (ph[ss] - demo.opposite_off) / (demo.opposite_strike - demo.opposite_off)
+    cop = np.zeros((len(t), 2))
+    mid = 0.5 * (feet["left"][:, :2] + feet["right"][:, :2])
+    single_l, single_r = on["left"] & ~on["right"], on["right"] & ~on["left"]
+    for side, mask, lat in (("left", single_l, 1.0), ("right", single_r, -1.0)):
+        for a, b in _runs(mask):
+            u = np.linspace(0, 1, b - a + 1)
+            r = np.column_stack([np.interp(u, sigma, rel[:, 0]), lat * np.interp(u, sigma, rel[:, 1])])
+            cop[a:b + 1] = feet[side][a:b + 1, :2] + r
+    both = on["left"] & on["right"]
+    # double support: blend from where the CoP was to where it will be (ends of the adjacent single supports)
+    for a, b in _runs(both):
+        p0 = cop[a - 1] if a > 0 and not both[a - 1] else mid[a]
+        p1 = cop[b + 1] if b + 1 < len(t) and not both[b + 1] else mid[b]
+        if a == 0:
+            p0 = mid[a]
+        if b == len(t) - 1:
+            p1 = mid[b]
+        u = np.linspace(0, 1, b - a + 1)
+        s = 0.5 * (1 - np.cos(np.pi * u))
+        cop[a:b + 1] = (1 - s)[:, None] * p0 + s[:, None] * p1
+    return cop

@@ -1,0 +1,81 @@
+"""Stage `scale`: the demonstration in the robot's proportions, a walking plan of N strides, and the CoG from
+the plan's CoP by the linear inverted pendulum (thesis ch. 6.1.1, eq. 6.2) → processed/robots/<robot>/plan.npz.
+
+    python -m stages.scale [--robot g1] [--rule height|leg|froude] [--strides 10]
+"""
+from __future__ import annotations
+
+import logging
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.errors import InputError
+from pipeline.io.artifacts import read_json, write_json, write_npz
+from pipeline.transfer.lipm import SineHeight, cog_from_cop
+from pipeline.transfer.robot import load_robot
+from pipeline.transfer.scaling import make_plan, scale_demonstration, scale_factors
+from stages._cli import parser, run
+from stages.demo import load_demo
+
+log = logging.getLogger("stages.scale")
+SCHEMA = "plan/1"
+
+
+def main(args) -> int:
+    robot = load_robot(args.robot, robots_dir=args.robots)
+    demo_path = Path(args.demo)
+    if not demo_path.exists():
+        raise InputError(demo_path, "demonstration missing (run the demo stage first)")
+    demo = load_demo(demo_path)
+    subject = read_json(Path(args.trials) / f"{demo.trials[0]}.json", "trial/1") if demo.trials else {}
+    height = float(subject.get("subject_height_m") or 1.75)
+    leg = float((subject.get("meta", {}).get("subject_extra") or {}).get("leg_length_m") or 0.53 * height)
+    s = scale_factors(height, leg, demo.hip_width_m, robot.height_m, robot.leg_length_m, robot.hip_width_m, args.rule)
+    scaled = scale_demonstration(demo, s)
+    plan = make_plan(scaled, n_strides=args.strides, dt=1.0 / args.rate)
+    # CoG from the desired CoP: the vertical motion is the pelvis' sine fitted over the steady strides
+    robot_pelvis0 = float(robot.frame_placement(robot.q_nominal, robot.root_frame_id).translation[2])
+    com0 = float(robot.com(robot.q_nominal)[2])
+    cog_z = plan.pelvis_z - plan.pelvis_z.mean() + com0  # the CoG rides the pelvis' oscillation
+    height_model = SineHeight.fit(plan.t, cog_z, period_s=plan.cycle_time_s / 2)
+    cog = cog_from_cop(plan.t, plan.cop, height_model)
+    out = Path(args.out) / robot.name / "plan.npz"
+    write_npz(out, SCHEMA, {"t": plan.t, "left": plan.left, "right": plan.right, "left_yaw": plan.left_yaw,
+                            "right_yaw": plan.right_yaw, "support": plan.support.astype(str), "cop": plan.cop,
+                            "pelvis_z": plan.pelvis_z - plan.pelvis_z.mean() + robot_pelvis0,
+                            "cog_xy": cog.pos, "cog_z": cog.height, "cog_vel": cog.vel, "cog_acc": cog.acc,
+                            "zmp": cog.zmp})
+    write_json(out.with_suffix(".json"), {
+        "schema": SCHEMA, "robot": robot.name, "rule": s.rule,
+        "scale": {"vertical": s.vertical, "lateral": s.lateral, "time": s.time},
+        "human": {"height_m": height, "leg_length_m": leg, "hip_width_m": demo.hip_width_m},
+        "robot_dims": {"height_m": robot.height_m, "leg_length_m": robot.leg_length_m, "hip_width_m": robot.hip_width_m},
+        "strides": args.strides, "rate_hz": args.rate, "stride_length_m": plan.stride_length_m,
+        "step_width_m": plan.step_width_m, "cycle_time_s": plan.cycle_time_s, "foot_clearance_m": plan.foot_clearance_m,
+        "footholds": [{"side": a, "x_m": b, "y_m": c, "strike_s": d} for a, b, c, d in plan.footholds],
+        "cog_height": {"mean_m": height_model.mean_m, "amplitude_m": height_model.amplitude_m},
+        "zmp_error_max_m": float(np.max(np.abs(cog.zmp[1:-1] - plan.cop[1:-1]))),
+        "inputs": {"demo": str(demo_path)}})
+    log.info("%s: %d strides of %.3f m in %.3f s (scale %.3f vertical, %.3f lateral, rule %s), %d samples",
+             robot.name, args.strides, plan.stride_length_m, plan.cycle_time_s, s.vertical, s.lateral, s.rule,
+             len(plan.t))
+    return 0
+
+
+def cli(argv=None) -> int:
+    p = parser("scale", __doc__)
+    p.add_argument("--robot", default="g1", help="robot configuration in robots/ (default g1)")
+    p.add_argument("--robots", default="robots", help="folder of robot configurations")
+    p.add_argument("--rule", default="height", choices=["height", "leg", "froude"], help="scaling rule")
+    p.add_argument("--strides", type=int, default=10, help="strides in the plan (default 10)")
+    p.add_argument("--rate", type=float, default=100.0, help="plan rate [Hz] (default 100)")
+    p.add_argument("--demo", default="processed/demo.npz")
+    p.add_argument("--trials", default="processed/trials")
+    p.add_argument("--out", default="processed/robots")
+    return run(main, p.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(cli())

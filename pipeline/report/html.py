@@ -1,0 +1,102 @@
+"""Render a list of sections to one self-contained HTML page: inline CSS, figures as base64 PNG ``<img>`` tags,
+no script, no external reference. The same sections give the same bytes."""
+from __future__ import annotations
+
+import base64
+import html
+import io
+from typing import Sequence
+
+from matplotlib.figure import Figure as MplFigure
+
+from pipeline.report.figures import freeze_layout, render_style
+from pipeline.report.sections import Figure, Html, Section, Table, Text
+
+CSS = """
+:root { --ink: #1f2328; --muted: #59636e; --line: #d1d9e0; --band: #f6f8fa; --accent: #1f6feb; }
+* { box-sizing: border-box; }
+body { margin: 0; color: var(--ink); background: #fff; font: 15px/1.55 system-ui, -apple-system, "Segoe UI",
+       Roboto, "DejaVu Sans", Arial, sans-serif; }
+main { max-width: 1100px; margin: 0 auto; padding: 28px 28px 60px; }
+header h1 { margin: 0 0 4px; font-size: 28px; }
+header .subtitle { margin: 0; color: var(--muted); }
+nav { margin: 22px 0 8px; padding: 12px 18px; background: var(--band); border: 1px solid var(--line);
+      border-radius: 6px; }
+nav h2 { margin: 0 0 6px; font-size: 15px; border: 0; padding: 0; }
+nav ol { margin: 0; padding-left: 22px; }
+nav ol ol { list-style: none; padding-left: 14px; font-size: 13.5px; color: var(--muted); }
+a { color: var(--accent); text-decoration: none; }
+a:hover { text-decoration: underline; }
+section { margin-top: 34px; }
+h2 { font-size: 21px; margin: 0 0 10px; padding-bottom: 5px; border-bottom: 2px solid var(--line); }
+p { margin: 8px 0; max-width: 75em; }
+p.note { color: var(--muted); font-size: 13px; }
+.table-wrap { overflow-x: auto; margin: 14px 0; }
+table { border-collapse: collapse; font-size: 13px; font-variant-numeric: tabular-nums; }
+caption { text-align: left; font-weight: 600; padding: 4px 0 6px; font-size: 14px; }
+th, td { border: 1px solid var(--line); padding: 4px 9px; vertical-align: top; }
+th { background: #eef1f4; font-weight: 600; text-align: left; }
+tbody tr:nth-child(even) td { background: var(--band); }
+td.r, th.r { text-align: right; white-space: nowrap; }
+figure { margin: 22px 0; padding: 12px; border: 1px solid var(--line); border-radius: 6px; }
+figure img { display: block; width: 100%; max-width: 960px; height: auto; margin: 0 auto; }
+figcaption { margin-top: 8px; font-size: 13.5px; color: var(--ink); }
+figcaption .ref { color: var(--muted); }
+@media print { main { max-width: none; padding: 0; } figure, table { break-inside: avoid; } nav { display: none; } }
+"""
+
+DPI = 110
+
+
+def figure_png(block: Figure, dpi: int = DPI) -> bytes:
+    """The figure block drawn on a fresh canvas, as PNG bytes without a timestamp or software tag."""
+    with render_style():
+        fig = MplFigure(figsize=block.size, layout="constrained")
+        block.draw(fig=fig)
+        freeze_layout(fig)
+        buf = io.BytesIO()
+        fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None}, facecolor="white")
+    return buf.getvalue()
+
+
+def _figure_html(block: Figure, number: int, dpi: int) -> str:
+    b64 = base64.b64encode(figure_png(block, dpi)).decode("ascii")
+    w, h = (int(round(v * dpi)) for v in block.size)
+    ref = f' <span class="ref">(mirrors thesis {html.escape(block.ref)})</span>' if block.ref else ""
+    title = html.escape(block.title or block.ref or "Figure")
+    return (f'<figure id="figure-{number}">\n<img src="data:image/png;base64,{b64}" width="{w}" height="{h}" '
+            f'alt="{title}">\n<figcaption><strong>Figure {number}. {title}.</strong>{ref} '
+            f'{html.escape(block.caption)}</figcaption>\n</figure>')
+
+
+def render_html(sections: Sequence[Section], *, title: str = "Report", subtitle: str = "", dpi: int = DPI) -> str:
+    """One HTML document holding every section; figures numbered in order across sections."""
+    out = ["<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
+           '<meta name="viewport" content="width=device-width, initial-scale=1">',
+           f"<title>{html.escape(title)}</title>", f"<style>{CSS}</style>", "</head>", "<body>", "<main>",
+           f"<header><h1>{html.escape(title)}</h1>"
+           + (f'<p class="subtitle">{html.escape(subtitle)}</p>' if subtitle else "") + "</header>"]
+    toc, number = ["<nav><h2>Contents</h2><ol>"], 0
+    for s in sections:
+        sub = []
+        for b in s.figures:
+            number += 1
+            sub.append(f'<li><a href="#figure-{number}">Figure {number}</a>: {html.escape(b.label())}</li>')
+        toc.append(f'<li><a href="#{s.id}">{html.escape(s.title)}</a>'
+                   + (f"<ol>{''.join(sub)}</ol>" if sub else "") + "</li>")
+    toc.append("</ol></nav>")
+    out.extend(toc)
+    number = 0
+    for s in sections:
+        out.append(f'<section id="{s.id}">\n<h2>{html.escape(s.title)}</h2>')
+        for b in s.blocks:
+            if isinstance(b, Figure):
+                number += 1
+                out.append(_figure_html(b, number, dpi))
+            elif isinstance(b, (Text, Html, Table)):
+                out.append(b.to_html())
+            else:
+                raise TypeError(f"unknown block {type(b).__name__}")
+        out.append("</section>")
+    out.extend(["</main>", "</body>", "</html>", ""])
+    return "\n".join(out)

@@ -16,9 +16,15 @@ EVENTS_STAMP := processed/events/.stamp
 STRIDES_STAMP := processed/strides/.stamp
 COMPARISON := processed/comparison.csv
 REPORT := reports/gait_report.html
+JOINTS_STAMP := processed/joints/.stamp
+DEMO := processed/demo.npz
+PLAN := processed/robots/$(ROBOT)/plan.npz
+DEMO_CONDITION ?= robot-like
+SCALE_RULE ?= height
+STRIDES_N ?= 10
 EVENTS_METHOD ?= auto
 
-.PHONY: help setup all test bench raw clean ingest events strides compare report
+.PHONY: help setup all test bench raw clean ingest events strides compare report filter demo scale
 
 help: ## list the targets
 	@grep -hE '^[a-z_-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{ printf "  %-8s %s\n", $$1, $$2 }'
@@ -31,7 +37,7 @@ $(VENV)/.installed: pyproject.toml
 
 setup: $(VENV)/.installed ## create .venv and install the project with its dependencies
 
-all: setup ingest events strides compare report ## build every artifact from raw/ (rebuilds only what is stale)
+all: setup ingest events strides compare report filter demo scale ## build every artifact from raw/ (rebuilds only what is stale)
 
 ingest: $(INGEST_STAMP) ## read raw/trials.toml → processed/trials/<trial>.npz + .json
 
@@ -60,6 +66,22 @@ report: $(REPORT) ## gait report → reports/gait_report.html + .pdf
 
 $(REPORT): $(COMPARISON) $(sort $(wildcard pipeline/report/*.py)) stages/report.py
 	$(STAGE).report $(Q)
+
+filter: $(JOINTS_STAMP) ## joint centres with constant segment lengths (eqs. 4.11-4.12) → processed/joints/
+
+$(JOINTS_STAMP): $(INGEST_STAMP) stages/filter.py
+	$(STAGE).filter $(Q)
+	touch $@
+
+demo: $(DEMO) ## the single demonstration (DEMO_CONDITION=robot-like) → processed/demo.npz
+
+$(DEMO): $(EVENTS_STAMP) stages/demo.py
+	$(STAGE).demo --condition $(DEMO_CONDITION) $(Q)
+
+scale: $(PLAN) ## scaled walking plan + LIPM CoG for ROBOT (default g1) → processed/robots/<robot>/plan.npz
+
+$(PLAN): $(DEMO) stages/scale.py $(wildcard robots/$(ROBOT).toml)
+	$(STAGE).scale --robot $(ROBOT) --rule $(SCALE_RULE) --strides $(STRIDES_N) $(Q)
 
 raw: $(VENV)/.installed ## regenerate the synthetic default data in raw/ (byte for byte)
 	$(STAGE).raw $(Q)

@@ -1,0 +1,62 @@
+"""Benchmark of the whole-body IK (pipeline.transfer.ik): frames/s per robot on a 12-step walk at 100 Hz.
+
+The baseline is :func:`pipeline.transfer.ik.generic_ik` — a plain floating-base damped-least-squares Newton loop
+in numpy on the full Pinocchio model (stacked sole, CoM and trunk Jacobians, one 18×18 solve per iteration,
+warm start from the previous frame) — on the same targets, to the same tolerance, in the same run; the ratio is
+baseline time / our time. Both timings cover the whole call (every frame, the velocity and time-scaling pass).
+Rows: the baseline; :func:`solve_ik` with the gain of eqs. 6.21-6.31 recomputed at every Newton iteration
+(``reuse=False``); :func:`solve_ik` as the pipeline calls it (gain reused while it contracts, chord-Newton).
+Before timing, the solutions are checked to agree. ``python -m bench.bench_ik`` prints the rows alone.
+"""
+from __future__ import annotations
+
+import sys
+import time
+
+import numpy as np
+
+ROBOTS = ("g1", "talos", "romeo", "icub")
+STEPS = 12
+RATE_HZ = 100.0
+
+
+def _best_of(fn, repeat: int = 5) -> float:
+    """Best wall time [s] of ``repeat`` calls."""
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def bench_ik(rows: list) -> None:
+    from pipeline.transfer.ik import example_walk, generic_ik, solve_ik
+    from pipeline.transfer.robot import RobotConfigError, load_robot
+
+    for name in ROBOTS:
+        try:
+            robot = load_robot(name)
+        except RobotConfigError as exc:  # e.g. a URDF the installed example-robot-data lacks
+            print(f"bench_ik: skipping {name}: {exc}", file=sys.stderr)
+            continue
+        tg = example_walk(robot, steps=STEPS, rate_hz=RATE_HZ)
+        ours, base = solve_ik(robot, tg), generic_ik(robot, tg)   # also warms up caches
+        assert np.abs(ours.q - base.q).max() < 1e-3, f"{name}: solve_ik and generic_ik disagree"
+        label = f"{name}: {STEPS}-step walk, {tg.n} frames at {RATE_HZ:.0f} Hz"
+        t_base = _best_of(lambda: generic_ik(robot, tg), 5)
+        t_newton = _best_of(lambda: solve_ik(robot, tg, reuse=False), 5)
+        t_ours = _best_of(lambda: solve_ik(robot, tg), 5)
+        rows.append(("ik", "generic_ik: floating-base DLS, full model (baseline)", label, tg.n / t_base,
+                     "frames/s", 1.0))
+        rows.append(("ik", "solve_ik(reuse=False): embedded-motion Newton", label, tg.n / t_newton, "frames/s",
+                     t_base / t_newton))
+        rows.append(("ik", "solve_ik: embedded-motion chord-Newton", label, tg.n / t_ours, "frames/s",
+                     t_base / t_ours))
+
+
+if __name__ == "__main__":
+    out: list = []
+    bench_ik(out)
+    for b, w, i, r, u, x in out:
+        print(f"{b:3s}  {w:52s}  {i:40s}  {r:>10,.0f}  {u}  {x:6.2f}")

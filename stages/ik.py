@@ -1,0 +1,117 @@
+"""Stage `ik`: whole-body IK of the walking plan with the CoG-Jacobian (thesis eqs. 6.6-6.31) →
+processed/robots/<robot>/joints.csv, joints_30hz.csv, feet.npz, ik.json.
+
+    python -m stages.ik [--robot g1]
+
+joints.csv: time [s], root position [m], root quaternion (x, y, z, w), one column per joint [rad], at the plan
+rate; joints_30hz.csv the same columns at 30 Hz (configurations interpolated on the joint manifold).
+feet.npz: the soles and the CoP relative to the pelvis (root frame) by forward kinematics of the result
+(Fig. 6.6), for the DMP stage.
+"""
+from __future__ import annotations
+
+import io
+import logging
+import sys
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from pipeline.errors import InputError
+from pipeline.io.artifacts import read_json, read_npz, write_json, write_npz, write_text
+from pipeline.transfer.ik import IKTargets, solve_ik
+from pipeline.transfer.robot import load_robot
+from stages._cli import parser, run
+
+log = logging.getLogger("stages.ik")
+SCHEMA = "ik/1"
+EXPORT_RATE = 30.0
+
+
+def joint_columns(model) -> list[str]:
+    """CSV column names: time, root pose, then every one-DoF joint of the model in q order."""
+    names = ["time_s", "root_x_m", "root_y_m", "root_z_m", "root_qx", "root_qy", "root_qz", "root_qw"]
+    for j in range(2, model.njoints):  # 0 universe, 1 the free flyer
+        if model.joints[j].nq == 1:
+            names.append(f"{model.names[j]}_rad")
+    return names
+
+
+def _csv(t: np.ndarray, q: np.ndarray, columns: list[str]) -> str:
+    buf = io.StringIO()
+    buf.write(",".join(columns) + "\n")
+    for tt, row in zip(t, q):
+        buf.write(",".join([f"{tt:.6f}"] + [f"{x:.9f}" for x in row]) + "\n")
+    return buf.getvalue()
+
+
+def resample(model, t: np.ndarray, q: np.ndarray, rate: float) -> tuple[np.ndarray, np.ndarray]:
+    """Configurations at ``rate`` [Hz], interpolated on the configuration manifold (quaternion slerp)."""
+    tn = np.arange(t[0], t[-1] + 1e-9, 1.0 / rate)
+    out = np.empty((len(tn), q.shape[1]))
+    for k, tt in enumerate(tn):
+        i = min(int(np.searchsorted(t, tt, side="right")) - 1, len(t) - 2)
+        a = (tt - t[i]) / (t[i + 1] - t[i])
+        out[k] = pin.interpolate(model, q[i], q[i + 1], float(np.clip(a, 0.0, 1.0)))
+    return tn, out
+
+
+def feet_relative_to_pelvis(robot, q: np.ndarray, cop_world: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """Soles [N, 3] (and the CoP [N, 3] if given) in the root frame, by forward kinematics."""
+    out = {"left": np.empty((len(q), 3)), "right": np.empty((len(q), 3))}
+    cop = np.empty((len(q), 3)) if cop_world is not None else None
+    for k, qk in enumerate(q):
+        root = robot.frame_placement(qk, robot.root_frame_id)
+        soles = robot.sole_placements(qk)
+        for s in out:
+            out[s][k] = root.actInv(soles[s].translation)
+        if cop is not None:
+            cop[k] = root.actInv(np.array([cop_world[k, 0], cop_world[k, 1], 0.0]))
+    if cop is not None:
+        out["cop"] = cop
+    return out
+
+
+def main(args) -> int:
+    robot = load_robot(args.robot, robots_dir=args.robots)
+    plan_path = Path(args.plan) if args.plan else Path(args.out) / robot.name / "plan.npz"
+    if not plan_path.exists():
+        raise InputError(plan_path, "walking plan missing (run the scale stage first)")
+    p = read_npz(plan_path, "plan/1")
+    targets = IKTargets(t=p["t"], left_foot=p["left"], right_foot=p["right"], left_yaw=p["left_yaw"],
+                        right_yaw=p["right_yaw"], cog_xy=p["cog_xy"], cog_z=p["cog_z"], support=p["support"])
+    res = solve_ik(robot, targets)
+    folder = plan_path.parent
+    cols = joint_columns(robot.model)
+    write_text(folder / "joints.csv", _csv(res.t, res.q, cols))
+    t30, q30 = resample(robot.model, res.t, res.q, EXPORT_RATE)
+    write_text(folder / "joints_30hz.csv", _csv(t30, q30, cols))
+    feet = feet_relative_to_pelvis(robot, res.q, p["cop"])
+    write_npz(folder / "feet.npz", "feet/1", {"t": res.t, "left": feet["left"], "right": feet["right"],
+                                             "cop": feet["cop"], "support": p["support"].astype(str)})
+    summary = res.summary()
+    write_json(folder / "ik.json", {"schema": SCHEMA, "robot": robot.name, "method": res.method, **summary,
+                                    "frames": int(len(res.t)), "notes": res.notes, "limiting_joint": res.limiting_joint,
+                                    "columns": cols, "export_rate_hz": EXPORT_RATE,
+                                    "inputs": {"plan": str(plan_path), "plan_meta": read_json(plan_path.with_suffix(".json"),
+                                                                                              "plan/1").get("rule")}})
+    log.info("%s: %d frames, foot error %.3f mm / %.3f°, CoG error %.3f mm, drift %.3f mm, time scale %.2f",
+             robot.name, len(res.t), 1e3 * summary["foot_pos_err_m"], summary["foot_ori_err_deg"],
+             1e3 * summary["cog_err_m"], 1e3 * summary["stance_drift_m"], summary["time_scale"])
+    for n in res.notes:
+        log.info("  %s", n)
+    return 0
+
+
+def cli(argv=None) -> int:
+    p = parser("ik", __doc__)
+    p.add_argument("--robot", default="g1")
+    p.add_argument("--robots", default="robots")
+    p.add_argument("--plan", help="plan .npz (default processed/robots/<robot>/plan.npz)")
+    p.add_argument("--out", default="processed/robots")
+    return run(main, p.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(cli())

@@ -2,7 +2,7 @@
 foot's CoP, and what two force plates measure (progression frame, [N], [N·m], [m]).
 
 - Total ground reaction ``F = m (a_CoM + g ẑ)`` (Newton's second law on the whole body).
-- In double support the load passes from the trailing to the leading foot with a cosine ramp; each foot's
+- In double support the load passes from the trailing to the leading foot (:func:`_handover`); each foot's
   force acts at its CoP (a point load).
 - Each foot's CoP moves along the foot axis, heel (u = 0) to toe tip (u = 1), through knots that give the
   condition's rear / mid / fore dwell times (Table 5-4) and respect the rigid foot: at the heel while the foot
@@ -72,6 +72,19 @@ def smooth_com(t: np.ndarray, com_segments: np.ndarray) -> np.ndarray:
     return sosfiltfilt(sos, com_segments, axis=0, padtype="even")
 
 
+HANDOVER_SHAPE = 0.3
+
+
+def _handover(u: np.ndarray) -> np.ndarray:
+    """Share of the load on the leading foot over a double support, u = 0 → 1: u − a sin(2πu) / 2π.
+
+    It leaves 0 and reaches 1 with slope 1 − a (a real foot loads at once at contact: a plate crosses 20 N
+    within milliseconds) and is smooth in between; a = :data:`HANDOVER_SHAPE`.
+    """
+    a = HANDOVER_SHAPE
+    return u - a * np.sin(2 * np.pi * u) / (2 * np.pi)
+
+
 def foot_loads(t: np.ndarray, com: np.ndarray, sched: Schedule, cond: Condition, body: Body) -> FootLoads:
     """Foot loads from the generated CoM ``com`` [T, 3] (see :func:`smooth_com`)."""
     dt = t[1] - t[0]
@@ -99,10 +112,10 @@ def foot_loads(t: np.ndarray, com: np.ndarray, sched: Schedule, cond: Condition,
         prev_off = sched.off[i - 1] if i > 0 else s
         w = np.ones(m.sum())
         rise = t[m] < prev_off
-        w[rise] = 0.5 * (1 - np.cos(np.pi * (t[m][rise] - s) / (prev_off - s)))
+        w[rise] = _handover((t[m][rise] - s) / (prev_off - s))
         nxt = sched.strike[i + 1] if i + 1 < sched.n_steps else np.inf
         fall = t[m] > nxt
-        w[fall] = 0.5 * (1 + np.cos(np.pi * (t[m][fall] - nxt) / (f - nxt)))
+        w[fall] = 1.0 - _handover((t[m][fall] - nxt) / (f - nxt))
         weight[side][m] = w
     total_w = weight["left"] + weight["right"]
     if np.any(total_w < 1e-9):

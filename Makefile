@@ -19,12 +19,13 @@ REPORT := reports/gait_report.html
 JOINTS_STAMP := processed/joints/.stamp
 DEMO := processed/demo.npz
 PLAN := processed/robots/$(ROBOT)/plan.npz
+JOINTS_CSV := processed/robots/$(ROBOT)/joints.csv
 DEMO_CONDITION ?= robot-like
 SCALE_RULE ?= height
 STRIDES_N ?= 10
 EVENTS_METHOD ?= auto
 
-.PHONY: help setup all test bench raw clean ingest events strides compare report filter demo scale
+.PHONY: help setup all test bench raw clean ingest events strides compare report filter demo scale ik
 
 help: ## list the targets
 	@grep -hE '^[a-z_-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{ printf "  %-8s %s\n", $$1, $$2 }'
@@ -37,7 +38,7 @@ $(VENV)/.installed: pyproject.toml
 
 setup: $(VENV)/.installed ## create .venv and install the project with its dependencies
 
-all: setup ingest events strides compare report filter demo scale ## build every artifact from raw/ (rebuilds only what is stale)
+all: setup ingest events strides compare report filter demo scale ik ## build every artifact from raw/ (rebuilds only what is stale)
 
 ingest: $(INGEST_STAMP) ## read raw/trials.toml → processed/trials/<trial>.npz + .json
 
@@ -82,6 +83,11 @@ scale: $(PLAN) ## scaled walking plan + LIPM CoG for ROBOT (default g1) → proc
 
 $(PLAN): $(DEMO) stages/scale.py $(wildcard robots/$(ROBOT).toml)
 	$(STAGE).scale --robot $(ROBOT) --rule $(SCALE_RULE) --strides $(STRIDES_N) $(Q)
+
+ik: $(JOINTS_CSV) ## whole-body IK (CoG-Jacobian) → processed/robots/<robot>/joints.csv, joints_30hz.csv, feet.npz
+
+$(JOINTS_CSV): $(PLAN) stages/ik.py
+	$(STAGE).ik --robot $(ROBOT) $(Q)
 
 raw: $(VENV)/.installed ## regenerate the synthetic default data in raw/ (byte for byte)
 	$(STAGE).raw $(Q)

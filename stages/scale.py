@@ -34,10 +34,14 @@ def main(args) -> int:
     leg = float((subject.get("meta", {}).get("subject_extra") or {}).get("leg_length_m") or 0.53 * height)
     s = scale_factors(height, leg, demo.hip_width_m, robot.height_m, robot.leg_length_m, robot.hip_width_m, args.rule)
     scaled = scale_demonstration(demo, s)
-    plan = make_plan(scaled, n_strides=args.strides, dt=1.0 / args.rate)
+    walking = robot.config.get("walking", {}) if isinstance(robot.config, dict) else {}
+    cap = args.max_clearance if args.max_clearance is not None else walking.get("foot_clearance_max_m")
+    stride_cap = args.max_stride if args.max_stride is not None else walking.get("stride_max_m")
+    plan = make_plan(scaled, n_strides=args.strides, dt=1.0 / args.rate, max_clearance_m=cap, max_stride_m=stride_cap)
     # CoG from the desired CoP: the vertical motion is the pelvis' sine fitted over the steady strides
-    robot_pelvis0 = float(robot.frame_placement(robot.q_nominal, robot.root_frame_id).translation[2])
-    com0 = float(robot.com(robot.q_nominal)[2])
+    raise_m = args.pelvis_offset if args.pelvis_offset is not None else float(walking.get("pelvis_offset_m", 0.0))
+    robot_pelvis0 = float(robot.frame_placement(robot.q_nominal, robot.root_frame_id).translation[2]) + raise_m
+    com0 = float(robot.com(robot.q_nominal)[2]) + raise_m
     cog_z = plan.pelvis_z - plan.pelvis_z.mean() + com0  # the CoG rides the pelvis' oscillation
     height_model = SineHeight.fit(plan.t, cog_z, period_s=plan.cycle_time_s / 2)
     cog = cog_from_cop(plan.t, plan.cop, height_model)
@@ -54,6 +58,7 @@ def main(args) -> int:
         "robot_dims": {"height_m": robot.height_m, "leg_length_m": robot.leg_length_m, "hip_width_m": robot.hip_width_m},
         "strides": args.strides, "rate_hz": args.rate, "stride_length_m": plan.stride_length_m,
         "step_width_m": plan.step_width_m, "cycle_time_s": plan.cycle_time_s, "foot_clearance_m": plan.foot_clearance_m,
+        "foot_clearance_cap_m": cap, "stride_cap_m": stride_cap, "pelvis_offset_m": raise_m,
         "footholds": [{"side": a, "x_m": b, "y_m": c, "strike_s": d} for a, b, c, d in plan.footholds],
         "cog_height": {"mean_m": height_model.mean_m, "amplitude_m": height_model.amplitude_m},
         "zmp_error_max_m": float(np.max(np.abs(cog.zmp[1:-1] - plan.cop[1:-1]))),
@@ -71,6 +76,14 @@ def cli(argv=None) -> int:
     p.add_argument("--rule", default="height", choices=["height", "leg", "froude"], help="scaling rule")
     p.add_argument("--strides", type=int, default=10, help="strides in the plan (default 10)")
     p.add_argument("--rate", type=float, default=100.0, help="plan rate [Hz] (default 100)")
+    p.add_argument("--max-clearance", type=float,
+                   help="cap on the swing foot's height [m] (default: the robot config's [walking] "
+                        "foot_clearance_max_m, else none)")
+    p.add_argument("--max-stride", type=float,
+                   help="cap on the stride length [m] (default: the robot config's [walking] stride_max_m)")
+    p.add_argument("--pelvis-offset", type=float,
+                   help="raise (+) or lower (−) the walking pelvis from the nominal posture's height [m] "
+                        "(default: the robot config's [walking] pelvis_offset_m, else 0)")
     p.add_argument("--demo", default="processed/demo.npz")
     p.add_argument("--trials", default="processed/trials")
     p.add_argument("--out", default="processed/robots")

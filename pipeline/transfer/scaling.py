@@ -99,14 +99,25 @@ def demo_stride_length(demo: Demonstration) -> float:
     return float(-np.polyfit(ph[m], demo.sole[m, 0], 1)[0])
 
 
-def make_plan(demo: Demonstration, n_strides: int = 10, dt: float = 0.01, stand_s: float = 1.0) -> Plan:
-    """``n_strides`` strides of the (scaled) demonstration with a start from standing and a stop."""
+def make_plan(demo: Demonstration, n_strides: int = 10, dt: float = 0.01, stand_s: float = 1.0,
+              max_clearance_m: float | None = None, max_stride_m: float | None = None) -> Plan:
+    """``n_strides`` strides of the (scaled) demonstration with a start from standing and a stop.
+
+    ``max_clearance_m`` caps the swing height (the demonstration's swing profile scaled down to it): a robot
+    whose ankle cannot bend as far as the scaled human's would otherwise be asked for a flat foot it cannot
+    hold. ``max_stride_m`` likewise caps the stride length (the cadence is kept, so the walk is slower).
+    """
     T = demo.cycle_time_s
     L = demo_stride_length(demo)
+    if max_stride_m is not None:
+        L = min(L, float(max_stride_m))
     width = float(demo.step_width_m) if np.isfinite(demo.step_width_m) else \
         float(np.median(demo.sole[demo.phase <= demo.off, 1]) * 2)
     clearance = float(demo.sole[:, 2].max())
     tau_s, progress, height = swing_profile(demo)
+    if max_clearance_m is not None and clearance > max_clearance_m:
+        height = height * (max_clearance_m / clearance)
+        clearance = float(max_clearance_m)
     ds = demo.opposite_off  # opening double support [cycle fraction]
     step_T = T / 2
     swing_T = (1.0 - demo.off) * T

@@ -38,7 +38,7 @@ $(VENV)/.installed: pyproject.toml
 
 setup: $(VENV)/.installed ## create .venv and install the project with its dependencies
 
-all: setup ingest events strides compare report filter demo scale ik ## build every artifact from raw/ (rebuilds only what is stale)
+all: setup ingest events strides compare filter demo scale ik report ## build every artifact from raw/ (rebuilds only what is stale)
 
 ingest: $(INGEST_STAMP) ## read raw/trials.toml → processed/trials/<trial>.npz + .json
 
@@ -65,8 +65,8 @@ $(COMPARISON): $(STRIDES_STAMP) stages/compare.py
 
 report: $(REPORT) ## gait report → reports/gait_report.html + .pdf
 
-$(REPORT): $(COMPARISON) $(sort $(wildcard pipeline/report/*.py)) stages/report.py
-	$(STAGE).report $(Q)
+$(REPORT): $(COMPARISON) $(JOINTS_CSV) $(sort $(wildcard pipeline/report/*.py)) stages/report.py
+	$(STAGE).report --robot $(ROBOT) $(Q)
 
 filter: $(JOINTS_STAMP) ## joint centres with constant segment lengths (eqs. 4.11-4.12) → processed/joints/
 

@@ -1,0 +1,155 @@
+"""Report sections of the human-to-robot transfer (thesis ch. 6): the single demonstration (Figs. 6.5, 6.6),
+the scaled plan with its CoP and LIPM CoG, and the whole-body IK errors.
+
+Inputs (``ctx.paths``): ``demo`` (processed/demo.npz), ``robot_dir`` (processed/robots/<robot>/ with plan.npz,
+plan.json, feet.npz, ik.json). Each part appears only when its files exist.
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+from matplotlib.figure import Figure as MplFigure
+
+from pipeline.io.artifacts import read_npz
+from pipeline.report.sections import Figure, Section, Table, Text, register
+
+SHADE = "0.88"
+
+
+def _fig(fig, size):
+    return fig if fig is not None else MplFigure(figsize=size)
+
+
+def _shade_ds(ax, intervals, scale=100.0):
+    for a, b in intervals:
+        ax.axvspan(scale * a, scale * b, color=SHADE, lw=0, zorder=0)
+
+
+def draw_demo_cop(demo: dict, meta: dict):
+    def draw(fig=None):
+        fig = _fig(fig, (6.0, 5.5))
+        ax = fig.subplots()
+        cop, sole = demo["cop"], demo["sole"]
+        right = np.roll(sole[:-1], 50, axis=0) * [1, -1, 1]
+        ax.plot(1e2 * cop[:, 1], 1e2 * cop[:, 0], color="tab:orange", lw=2, label="CoP (demonstration)")
+        ax.plot(1e2 * cop[0, 1], 1e2 * cop[0, 0], "*", color="tab:green", ms=12, label="start (left foot strike)")
+        ax.plot(1e2 * cop[-2, 1], 1e2 * cop[-2, 0], "x", color="tab:red", ms=10, mew=2, label="end")
+        ax.plot(1e2 * sole[:, 1], 1e2 * sole[:, 0], color="tab:blue", lw=1, alpha=0.6, label="left sole point")
+        ax.plot(1e2 * right[:, 1], 1e2 * right[:, 0], color="tab:purple", lw=1, alpha=0.6, label="right sole point")
+        ax.set_xlabel("lateral, + left of the pelvis [cm]")
+        ax.set_ylabel("forward of the pelvis [cm]")
+        ax.invert_xaxis()
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="best")
+        return fig
+    return draw
+
+
+def draw_feet(feet: dict, t_cycle: float | None):
+    def draw(fig=None):
+        fig = _fig(fig, (8.0, 6.0))
+        axes = fig.subplots(3, 1, sharex=True)
+        t = feet["t"]
+        sup = feet["support"]
+        for ax, k, lab in zip(axes, range(3), ("x (forward)", "y (left)", "z (up)")):
+            both = sup == "double"
+            edges = np.diff(np.concatenate([[0], both.astype(int), [0]]))
+            for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1):
+                ax.axvspan(t[a], t[b], color=SHADE, lw=0, zorder=0)
+            ax.plot(t, feet["left"][:, k], color="tab:blue", label="left sole")
+            ax.plot(t, feet["right"][:, k], color="tab:red", label="right sole")
+            ax.set_ylabel(f"{lab} [m]")
+            ax.grid(alpha=0.3)
+        axes[0].legend(fontsize=8, loc="upper right")
+        axes[-1].set_xlabel("time [s]  (grey: double support)")
+        return fig
+    return draw
+
+
+def draw_plan(plan: dict):
+    def draw(fig=None):
+        fig = _fig(fig, (8.0, 6.5))
+        ax1, ax2 = fig.subplots(2, 1)
+        for foot, c in (("left", "tab:blue"), ("right", "tab:red")):
+            on = plan[foot][:, 2] <= 1e-9
+            ax1.plot(plan[foot][on, 0], plan[foot][on, 1], "s", ms=3, color=c, alpha=0.3, label=f"{foot} foot on the floor")
+        ax1.plot(plan["cop"][:, 0], plan["cop"][:, 1], color="tab:orange", lw=1.5, label="desired CoP")
+        ax1.plot(plan["cog_xy"][:, 0], plan["cog_xy"][:, 1], color="k", lw=1.2, label="CoG (LIPM)")
+        ax1.set_xlabel("x [m]")
+        ax1.set_ylabel("y [m]")
+        ax1.grid(alpha=0.3)
+        ax1.legend(fontsize=7, ncol=2, loc="upper left")
+        t = plan["t"]
+        ax2.plot(t, plan["cop"][:, 1], color="tab:orange", label="desired CoP y")
+        ax2.plot(t, plan["zmp"][:, 1], "--", color="tab:green", label="ZMP of the LIPM CoG (eq. 6.2)")
+        ax2.plot(t, plan["cog_xy"][:, 1], color="k", label="CoG y")
+        ax2.set_xlabel("time [s]")
+        ax2.set_ylabel("lateral [m]")
+        ax2.grid(alpha=0.3)
+        ax2.legend(fontsize=7, loc="upper right")
+        return fig
+    return draw
+
+
+@register
+def transfer_sections(ctx):
+    out = []
+    demo_path = ctx.paths.get("demo")
+    if demo_path and demo_path.exists():
+        demo = read_npz(demo_path, "demo/1")
+        meta = json.loads(demo_path.with_suffix(".json").read_text())
+        ds = [(0.0, meta["opposite_off"]), (meta["opposite_strike"], meta["off"])]
+        rows = [["condition", meta["condition"]], ["strides averaged", str(meta["n_strides"])],
+                ["trials", ", ".join(meta["trials"])], ["cycle time", f"{meta['cycle_time_s']:.3f} s"],
+                ["stride length", f"{meta['stride_length_m']:.3f} m"], ["step width", f"{meta['step_width_m']:.3f} m"],
+                ["double support", f"0-{100 * ds[0][1]:.1f} % and {100 * ds[1][0]:.1f}-{100 * ds[1][1]:.1f} %"],
+                ["CoP from", meta["cop_source"]]]
+        out.append(Section("Single demonstration (thesis ch. 6.4)", [
+            Text("One averaged stride of the chosen condition, from the left foot strike, relative to the mid hip "
+                 "joint centre (progression frame). The right leg is the left half a cycle later, mirrored "
+                 "laterally (thesis 7.2.2). Each signal is made exactly periodic."),
+            Table(["", "value"], rows, caption="The demonstration"),
+            Figure(draw_demo_cop(demo, meta), "The CoP of the demonstration relative to the pelvis over one stride "
+                   "(the thesis plots it in Asti's frame: forward up, lateral across).", ref="Fig. 6.5",
+                   title="CoP of the single demonstration", size=(6.0, 5.5)),
+        ]))
+    rd = ctx.paths.get("robot_dir")
+    if rd and (rd / "plan.npz").exists():
+        plan = read_npz(rd / "plan.npz", "plan/1")
+        pj = json.loads((rd / "plan.json").read_text())
+        rows = [["robot", pj["robot"]], ["scaling rule", pj["rule"]],
+                ["scale (vertical / lateral / time)", f"{pj['scale']['vertical']:.3f} / {pj['scale']['lateral']:.3f} / "
+                                                      f"{pj['scale']['time']:.3f}"],
+                ["strides", str(pj["strides"])], ["stride length", f"{pj['stride_length_m']:.3f} m"],
+                ["step width", f"{pj['step_width_m']:.3f} m"], ["cycle time", f"{pj['cycle_time_s']:.3f} s"],
+                ["foot clearance", f"{pj['foot_clearance_m']:.3f} m"
+                 + (f" (capped at {pj['foot_clearance_cap_m']} m)" if pj.get("foot_clearance_cap_m") else "")],
+                ["max |ZMP − CoP| (LIPM)", f"{1e3 * pj['zmp_error_max_m']:.2g} mm"]]
+        blocks = [Text("The demonstration scaled to the robot (ch. 6.1.1: lengths by the height ratio, lateral by the "
+                       "hip-width ratio, cadence kept) and laid out as a walk from standing to standing; the CoG "
+                       "follows from the desired CoP through the linear inverted pendulum (eq. 6.2)."),
+                  Table(["", "value"], rows, caption="Walking plan"),
+                  Figure(draw_plan(plan), "Footholds, the desired CoP and the LIPM CoG on the floor (top); the "
+                         "lateral CoP, the ZMP the CoG implies and the CoG over time (bottom).",
+                         title="Plan, CoP and CoG", size=(8.0, 6.5))]
+        if (rd / "ik.json").exists():
+            ik = json.loads((rd / "ik.json").read_text())
+            rows = [["frames", str(ik["frames"])], ["foot position error (max)", f"{1e3 * ik['foot_pos_err_m']:.4f} mm"],
+                    ["foot orientation error (max)", f"{ik['foot_ori_err_deg']:.4f}°"],
+                    ["CoG horizontal error (max)", f"{1e3 * ik['cog_err_m']:.4f} mm"],
+                    ["stance foot drift (max)", f"{1e3 * ik['stance_drift_m']:.4f} mm"],
+                    ["trunk tilt (max)", f"{ik['trunk_err_deg']:.2g}°"],
+                    ["time scale (velocity limits)", f"{ik['time_scale']:.3f}"
+                     + (f" ({ik['limiting_joint']})" if ik["time_scale"] > 1 else "")]]
+            blocks.append(Table(["", "value"], rows, caption="Whole-body IK (CoG-Jacobian, eqs. 6.6-6.31)",
+                                notes=" ".join(ik.get("notes", []))))
+        if (rd / "feet.npz").exists():
+            feet = read_npz(rd / "feet.npz", "feet/1")
+            blocks.append(Figure(draw_feet(feet, pj.get("cycle_time_s")), "The robot's soles relative to its "
+                                 "pelvis by forward kinematics of the IK result, double support shaded; these are "
+                                 "what the DMPs learn.", ref="Fig. 6.6", title="Feet relative to the pelvis",
+                                 size=(8.0, 6.0)))
+        out.append(Section(f"Transfer to the robot: {pj['robot']}", blocks))
+    return out

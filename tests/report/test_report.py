@@ -72,7 +72,9 @@ def inputs(tmp_path_factory):
 def _args(p: dict, out: Path, **override) -> list[str]:
     q = {**p, **override}
     return ["-q", "--trials", str(q["trials"]), "--events", str(q["events"]), "--strides", str(q["strides"]),
-            "--comparison", str(q["comparison"]), "--out", str(out)]
+            "--comparison", str(q["comparison"]), "--out", str(out),
+            # the gait sections only: no transfer artifacts (the project's own processed/ may hold some)
+            "--demo", str(out / "no-demo.npz"), "--robots-out", str(out / "no-robots")]
 
 
 @pytest.fixture(scope="module")

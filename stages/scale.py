@@ -29,9 +29,9 @@ def main(args) -> int:
     if not demo_path.exists():
         raise InputError(demo_path, "demonstration missing (run the demo stage first)")
     demo = load_demo(demo_path)
-    subject = read_json(Path(args.trials) / f"{demo.trials[0]}.json", "trial/1") if demo.trials else {}
-    height = float(subject.get("subject_height_m") or 1.75)
-    leg = float((subject.get("meta", {}).get("subject_extra") or {}).get("leg_length_m") or 0.53 * height)
+    height, leg = float(demo.subject_height_m), float(demo.subject_leg_m)
+    if not (np.isfinite(height) and np.isfinite(leg)):
+        raise InputError(demo_path, "the demonstration does not record the subject's height and leg length")
     s = scale_factors(height, leg, demo.hip_width_m, robot.height_m, robot.leg_length_m, robot.hip_width_m, args.rule)
     scaled = scale_demonstration(demo, s)
     walking = robot.config.get("walking", {}) if isinstance(robot.config, dict) else {}
@@ -85,7 +85,6 @@ def cli(argv=None) -> int:
                    help="raise (+) or lower (−) the walking pelvis from the nominal posture's height [m] "
                         "(default: the robot config's [walking] pelvis_offset_m, else 0)")
     p.add_argument("--demo", default="processed/demo.npz")
-    p.add_argument("--trials", default="processed/trials")
     p.add_argument("--out", default="processed/robots")
     return run(main, p.parse_args(argv))
 

@@ -22,7 +22,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
+from pathlib import Path
+
 from pipeline.errors import PipelineError
+from pipeline.gait.parameters import standing_hip_height
 from pipeline.gait.cop import contacts as plate_contacts
 from pipeline.gait.cop import cop_in_foot_frame, grf_curves
 from pipeline.gait.strides import Stride, normalise
@@ -55,6 +58,8 @@ class Demonstration:
     hip_width_m: float                # measured distance between the hip joint centres
     stride_length_m: float = float("nan")  # mean forward distance between two strikes of a foot
     step_width_m: float = float("nan")     # mean lateral distance between the feet
+    subject_height_m: float = float("nan")  # the demonstrator's stature and standing hip height, for scaling
+    subject_leg_m: float = float("nan")
     trials: list[str] = field(default_factory=list)
 
     @property
@@ -200,7 +205,7 @@ def extract_demonstration(items: list[tuple[object, list[Stride]]], condition: s
                           foot_length_m: float | None = None) -> Demonstration:
     """Average the left strides of ``items`` ((trial, kept strides) pairs, trials in the progression frame)."""
     ankles, soles, cops, heights, modelled, events, durations, widths, names = [], [], [], [], [], [], [], [], []
-    strides_len, widths_step = [], []
+    strides_len, widths_step, heights_subject = [], [], []
     for trial, strides in items:
         left = [s for s in strides if s.side == "left"]
         if not left:
@@ -238,7 +243,8 @@ def extract_demonstration(items: list[tuple[object, list[Stride]]], condition: s
             strides_len.append(at(sole_l_abs, s.end_s)[0] - at(sole_l_abs, s.start_s)[0])
             widths_step.append(abs(at(sole_l_abs, s.start_s)[1] - at(sole_r_abs, s.opposite_strike_s)[1]))
             durations.append(s.duration_s)
-            names.append(str(trial.meta.get("trial_id", trial.source)))
+            names.append(str(trial.meta.get("trial_id") or Path(trial.source).stem))
+            heights_subject.append((float(trial.subject_height_m), standing_hip_height(trial)))
     if not soles:
         raise DemonstrationError(None, f"no complete left stride of condition {condition!r} with the landmarks the "
                                        f"demonstration needs (hip, knee, ankle, heel and toe markers)")
@@ -262,4 +268,5 @@ def extract_demonstration(items: list[tuple[object, list[Stride]]], condition: s
         pelvis_height=make_periodic(np.mean(heights, axis=0)), opposite_off=float(ev[0]),
         opposite_strike=float(ev[1]), off=float(ev[2]), n_strides=len(soles), cop_source=cop_source,
         hip_width_m=float(np.median(widths)), stride_length_m=float(np.mean(strides_len)),
-        step_width_m=float(np.mean(widths_step)), trials=sorted(set(names)))
+        step_width_m=float(np.mean(widths_step)), subject_height_m=float(np.mean([h for h, _ in heights_subject])),
+        subject_leg_m=float(np.mean([g for _, g in heights_subject])), trials=sorted(set(names)))

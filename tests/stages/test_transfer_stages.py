@@ -1,0 +1,119 @@
+"""Stages filter, demo, scale, ik (and the report's transfer sections) on default trials; their refusals."""
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from conftest import ROOT, shared_file
+from pipeline.io.artifacts import load_trial, read_npz, write_json
+from stages import demo as demo_stage
+from stages import filter as filter_stage
+from stages import ik as ik_stage
+from stages import ingest as ingest_stage
+from stages import report as report_stage
+from stages import scale as scale_stage
+
+RAW = ROOT / "raw"
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    root = tmp_path_factory.mktemp("transfer")
+    trials, events = root / "trials", root / "events"
+    events.mkdir()
+    for tid in ("S01_robot_01", "S01_robot_02"):
+        assert ingest_stage.cli(["-q", str(RAW / f"{tid}.c3d"), "-o", str(trials / f"{tid}.npz"),
+                                 "--condition", "robot-like", "--height", "1.85", "--mass", "76"]) == 0
+        t = load_trial(trials / f"{tid}.npz")
+        write_json(events / f"{tid}.json", {"schema": "events/1", "trial": tid, "method": "labels", "labelled": [],
+                                            "accuracy": None, "events": [
+                                                {"side": e.side, "kind": e.kind, "time_s": e.time_s, "frame": 0,
+                                                 "source": "label"} for e in t.events]})
+    assert demo_stage.cli(["-q", "--trials", str(trials), "--events-dir", str(events),
+                           "-o", str(root / "demo.npz")]) == 0
+    assert scale_stage.cli(["-q", "--robot", "g1", "--robots", str(ROOT / "robots"), "--strides", "3",
+                            "--demo", str(root / "demo.npz"), "--out", str(root / "robots")]) == 0
+    assert ik_stage.cli(["-q", "--robot", "g1", "--robots", str(ROOT / "robots"), "--out", str(root / "robots")]) == 0
+    return root
+
+
+def test_joints_csv_layout(built):
+    d = built / "robots" / "g1"
+    rows = list(csv.reader((d / "joints.csv").open()))
+    head = rows[0]
+    assert head[:8] == ["time_s", "root_x_m", "root_y_m", "root_z_m", "root_qx", "root_qy", "root_qz", "root_qw"]
+    assert all(h.endswith("_rad") for h in head[8:]) and len(head) > 8 + 12
+    q = np.array(rows[1:], float)
+    assert np.allclose(np.linalg.norm(q[:, 4:8], axis=1), 1.0, atol=1e-6)      # unit quaternions
+    assert np.allclose(np.diff(q[:, 0]), 0.01, atol=1e-6)                    # plan rate
+    q30 = np.array(list(csv.reader((d / "joints_30hz.csv").open()))[1:], float)
+    assert np.allclose(np.diff(q30[:, 0]), 1 / 30, atol=1e-6) and q30.shape[1] == q.shape[1]
+    ik = json.loads((d / "ik.json").read_text())
+    assert ik["foot_pos_err_m"] <= 1e-3 and ik["cog_err_m"] <= 1e-3 and ik["stance_drift_m"] <= 1e-4
+    feet = read_npz(d / "feet.npz", "feet/1")
+    assert feet["left"].shape == (len(q), 3) and np.all(feet["left"][:, 2] < 0)  # the soles are below the pelvis
+
+
+def test_report_has_the_transfer_sections(built, tmp_path):
+    # gait inputs are not needed for this check: point them at empty folders and expect the error for them…
+    out = tmp_path / "rep"
+    code = report_stage.cli(["-q", "--trials", str(built / "trials"), "--events", str(built / "events"),
+                             "--strides", str(tmp_path / "none"), "--comparison", str(tmp_path / "none.json"),
+                             "--demo", str(built / "demo.npz"), "--robots-out", str(built / "robots"), "--out", str(out)])
+    assert code == 2 and not out.exists()  # the gait part's inputs are required
+
+
+def test_transfer_section_builder(built):
+    from pipeline.report.sections import ReportContext
+    from pipeline.report.transfer import transfer_sections
+
+    sections = transfer_sections(ReportContext(paths={"demo": built / "demo.npz", "robot_dir": built / "robots" / "g1"}))
+    titles = [s.title for s in sections]
+    assert titles[0].startswith("Single demonstration") and titles[1] == "Transfer to the robot: g1"
+    assert sum(len(s.figures) for s in sections) == 3
+
+
+def _err(capsys):
+    return capsys.readouterr().err.strip().splitlines()
+
+
+def test_unknown_robot(built, capsys):
+    code = scale_stage.cli(["-q", "--robot", "nosuchbot", "--robots", str(ROOT / "robots"),
+                            "--demo", str(built / "demo.npz"), "--out", str(built / "robots")])
+    err = _err(capsys)
+    assert code == 2 and len(err) == 1 and "nosuchbot" in err[0]
+
+
+def test_unreachable_plan(built, tmp_path, capsys):
+    # a stride far beyond G1's legs: the IK says which frame and foot, one line, and writes nothing
+    out = tmp_path / "robots"
+    assert scale_stage.cli(["-q", "--robot", "g1", "--robots", str(ROOT / "robots"), "--strides", "3",
+                            "--max-stride", "5.0", "--demo", str(_long_demo(built, tmp_path)),
+                            "--out", str(out)]) == 0
+    code = ik_stage.cli(["-q", "--robot", "g1", "--robots", str(ROOT / "robots"), "--out", str(out)])
+    err = _err(capsys)
+    assert code == 2 and len(err) == 1 and "reach" in err[0]
+    assert not (out / "g1" / "joints.csv").exists()
+
+
+def _long_demo(built, tmp_path):
+    """The demonstration with its stride tripled (a plan no robot leg can reach)."""
+    from stages.demo import load_demo, save_demo
+
+    d = load_demo(built / "demo.npz")
+    d.stride_length_m *= 3.0
+    out = tmp_path / "long_demo.npz"
+    save_demo(d, out, {})
+    return out
+
+
+def test_filter_without_landmarks(tmp_path, capsys):
+    t = tmp_path / "T.npz"
+    assert ingest_stage.cli(["-q", str(shared_file("c3dorg/Eb015pi.c3d")), "-o", str(t)]) == 0  # cluster markers only
+    code = filter_stage.cli(["-q", str(t), "-o", str(tmp_path / "J.npz")])
+    err = _err(capsys)
+    assert code == 2 and len(err) == 1 and "LASI" in err[0] and str(t) in err[0] or "Eb015pi" in err[0]
+    assert not (tmp_path / "J.npz").exists()

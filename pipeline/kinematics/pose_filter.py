@@ -13,6 +13,7 @@ static calibration when given, else the median over the trial (robust to gaps an
 """
 from __future__ import annotations
 
+import functools
 import logging
 from dataclasses import dataclass
 
@@ -74,48 +75,71 @@ def _interpolate(x: np.ndarray) -> np.ndarray:
     return out
 
 
-def filter_poses(measured: np.ndarray, lengths: dict[tuple[str, str], float] | None = None, *,
-                 points=POINTS, segments=SEGMENTS, tol: float = 1e-12) -> FilterResult:
-    """Solve eqs. 4.11-4.12 for all frames of ``measured`` [T, P, 3] [m] (NaN = missing)."""
+BATCH = 128  # frames per NLP: one solver per (batch, segments) is built once and reused for every batch
+
+
+@functools.lru_cache(maxsize=8)
+def _solver(n_frames: int, points: tuple[str, ...], segments: tuple[tuple[str, str], ...], tol: float):
+    """An IPOPT solver of eqs. 4.11-4.12 for ``n_frames`` frames; lengths² and measurements are parameters."""
     import casadi as ca
 
-    measured = np.asarray(measured, float)
-    T, P, _ = measured.shape
-    if P != len(points):
-        raise ValueError(f"measured has {P} points, expected {len(points)} ({', '.join(points)})")
-    lengths = lengths or reference_lengths(measured, points, segments)
+    P, S = len(points), len(segments)
     idx = {p: k for k, p in enumerate(points)}
-    guess = _interpolate(measured)
-    if not np.isfinite(guess).all():
-        raise ValueError("a point is missing on every frame")
-    weight = np.where(np.isfinite(measured).all(axis=2), 1.0, MISSING_WEIGHT)
-
     x = ca.SX.sym("x", 3 * P)
     xh = ca.SX.sym("xh", 3 * P)
     w = ca.SX.sym("w", P)
+    d2 = ca.SX.sym("d2", S)
     obj = 0
     for k in range(P):
         e = x[3 * k:3 * k + 3] - xh[3 * k:3 * k + 3]
         obj += w[k] * ca.dot(e, e)
     g = []
-    for a, b in segments:
+    for s, (a, b) in enumerate(segments):
         d = x[3 * idx[a]:3 * idx[a] + 3] - x[3 * idx[b]:3 * idx[b] + 3]
-        g.append(ca.dot(d, d) - lengths[(a, b)] ** 2)
-    frame = ca.Function("frame", [x, xh, w], [obj, ca.vertcat(*g)])
-    X, XH, W = ca.MX.sym("X", 3 * P, T), ca.MX.sym("XH", 3 * P, T), ca.MX.sym("W", P, T)
-    objs, gs = frame.map(T)(X, XH, W)
-    nlp = {"x": ca.vec(X), "f": ca.sum2(objs), "g": ca.vec(gs), "p": ca.vertcat(ca.vec(XH), ca.vec(W))}
-    solver = ca.nlpsol("pose_filter", "ipopt", nlp, {
+        g.append(ca.dot(d, d) - d2[s])
+    frame = ca.Function("frame", [x, xh, w, d2], [obj, ca.vertcat(*g)])
+    X, XH, W = ca.MX.sym("X", 3 * P, n_frames), ca.MX.sym("XH", 3 * P, n_frames), ca.MX.sym("W", P, n_frames)
+    D2 = ca.MX.sym("D2", S)
+    objs, gs = frame.map(n_frames)(X, XH, W, ca.repmat(D2, 1, n_frames))
+    nlp = {"x": ca.vec(X), "f": ca.sum2(objs), "g": ca.vec(gs), "p": ca.vertcat(ca.vec(XH), ca.vec(W), D2)}
+    return ca.nlpsol("pose_filter", "ipopt", nlp, {
         "ipopt": {"print_level": 0, "sb": "yes", "tol": tol, "constr_viol_tol": tol, "max_iter": 200,
-                  "hessian_constant": "no", "mu_strategy": "adaptive"},
-        "print_time": False})
-    xh_val = guess.reshape(T, 3 * P).T  # [3P, T], column = frame
-    sol = solver(x0=ca.DM(xh_val).reshape((-1, 1)), p=np.concatenate([xh_val.T.ravel(), weight.ravel()]),
-                 lbg=0, ubg=0)
-    stats = solver.stats()
-    filtered = np.asarray(sol["x"]).reshape(T, P, 3)
+                  "mu_strategy": "adaptive"}, "print_time": False})
+
+
+def filter_poses(measured: np.ndarray, lengths: dict[tuple[str, str], float] | None = None, *,
+                 points=POINTS, segments=SEGMENTS, tol: float = 1e-10, batch: int = BATCH) -> FilterResult:
+    """Solve eqs. 4.11-4.12 for all frames of ``measured`` [T, P, 3] [m] (NaN = missing).
+
+    Frames are independent given the reference lengths, so they are solved in batches of ``batch`` frames,
+    each one sparse NLP; the last batch is padded with repeats of its last frame.
+    """
+    measured = np.asarray(measured, float)
+    T, P, _ = measured.shape
+    if P != len(points):
+        raise ValueError(f"measured has {P} points, expected {len(points)} ({', '.join(points)})")
+    lengths = lengths or reference_lengths(measured, points, segments)
+    guess = _interpolate(measured)
+    if not np.isfinite(guess).all():
+        raise ValueError("a point is missing on every frame")
+    weight = np.where(np.isfinite(measured).all(axis=2), 1.0, MISSING_WEIGHT)
+    d2 = np.array([lengths[s] ** 2 for s in segments])
+    n = min(batch, T)
+    solver = _solver(n, tuple(points), tuple(tuple(s) for s in segments), tol)
+    filtered = np.empty_like(guess)
+    statuses, iters = [], 0
+    for a in range(0, T, n):
+        b = min(a + n, T)
+        idx = np.r_[np.arange(a, b), np.full(n - (b - a), b - 1)]
+        xh = guess[idx].reshape(n, 3 * P).T  # [3P, n], column = frame
+        sol = solver(x0=xh.T.ravel(), p=np.concatenate([xh.T.ravel(), weight[idx].ravel(), d2]), lbg=0, ubg=0)
+        filtered[a:b] = np.asarray(sol["x"]).reshape(n, P, 3)[: b - a]
+        st = solver.stats()
+        statuses.append(str(st["return_status"]))
+        iters += int(st["iter_count"])
+    status = "Solve_Succeeded" if all(s == "Solve_Succeeded" for s in statuses) else \
+        next(s for s in statuses if s != "Solve_Succeeded")
     correction = np.linalg.norm(filtered - measured, axis=2)
-    log.info("pose filter: %d frames, %d points, IPOPT %s in %d iterations", T, P, stats["return_status"],
-             stats["iter_count"])
-    return FilterResult(tuple(points), filtered, correction, dict(lengths), str(stats["return_status"]),
-                        int(stats["iter_count"]))
+    log.info("pose filter: %d frames, %d points, %d batches, IPOPT %s, %d iterations", T, P, len(statuses), status,
+             iters)
+    return FilterResult(tuple(points), filtered, correction, dict(lengths), status, iters)

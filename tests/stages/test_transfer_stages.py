@@ -117,3 +117,24 @@ def test_filter_without_landmarks(tmp_path, capsys):
     err = _err(capsys)
     assert code == 2 and len(err) == 1 and "LASI" in err[0] and str(t) in err[0] or "Eb015pi" in err[0]
     assert not (tmp_path / "J.npz").exists()
+
+
+@pytest.mark.parametrize("robot", ["g1", "talos", "romeo", "icub"])
+def test_every_robot_walks_the_default_demonstration(built, tmp_path, robot):
+    """Done-when of the transfer issue, on the default data: IK errors, stance drift, limits."""
+    from pipeline.transfer.robot import load_robot
+
+    out = tmp_path / "robots"
+    assert scale_stage.cli(["-q", "--robot", robot, "--robots", str(ROOT / "robots"), "--strides", "3",
+                            "--demo", str(built / "demo.npz"), "--out", str(out)]) == 0
+    assert ik_stage.cli(["-q", "--robot", robot, "--robots", str(ROOT / "robots"), "--out", str(out)]) == 0
+    ik = json.loads((out / robot / "ik.json").read_text())
+    assert ik["foot_pos_err_m"] <= 1e-3 and ik["foot_ori_err_deg"] <= 0.5
+    assert ik["cog_err_m"] <= 1e-3 and ik["stance_drift_m"] <= 1e-4
+    r = load_robot(robot, robots_dir=ROOT / "robots")
+    q = np.array(list(csv.reader((out / robot / "joints.csv").open()))[1:], float)
+    t, joints = q[:, 0], q[:, 8:]
+    lo, hi = r.model.lowerPositionLimit[7:], r.model.upperPositionLimit[7:]
+    assert np.all(joints >= lo - 1e-9) and np.all(joints <= hi + 1e-9)
+    speed = np.abs(np.diff(joints, axis=0)) / np.diff(t)[:, None]
+    assert np.all(speed <= r.model.velocityLimit[6:] * 1.001)

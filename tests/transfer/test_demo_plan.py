@@ -99,6 +99,24 @@ def test_demonstration_from_a_real_normal_trial():
     ev = [{"side": e.side, "kind": e.kind, "time_s": e.time_s} for e in t.events]
     strides = find_strides(ev, t_first=t.times[0], t_last=t.times[-1]).kept
     d = extract_demonstration([(t, strides)], "normal")
+    assert d.subject_height_m == 1.75
     assert d.n_strides >= 1 and 0.9 < d.cycle_time_s < 1.4 and 0.9 < d.stride_length_m < 1.6
-    plan = make_plan(scale_demonstration(d, scale_factors(1.75, 0.93, d.hip_width_m, 1.32, 0.69, 0.24)), n_strides=3)
+    from pipeline.transfer.ik import IKTargets, solve_ik
+    from pipeline.transfer.lipm import SineHeight, cog_from_cop
+    from pipeline.transfer.robot import load_robot
+
+    robot = load_robot("g1", robots_dir=ROOT / "robots")
+    s = scale_factors(d.subject_height_m, d.subject_leg_m, d.hip_width_m, robot.height_m, robot.leg_length_m,
+                      robot.hip_width_m)
+    # a person's normal stride is too long for straight robot legs kept under a bent-knee pelvis: cap it
+    plan = make_plan(scale_demonstration(d, s), n_strides=3, max_clearance_m=0.05, max_stride_m=0.35)
     assert np.isfinite(plan.cop).all() and np.isfinite(plan.left).all()
+    # … and on to the robot's joints, as the stages do
+    com0 = float(robot.com(robot.q_nominal)[2])
+    # the CoG rides the demonstration's pelvis oscillation (lowest in double support), as in the scale stage
+    height = SineHeight.fit(plan.t, plan.pelvis_z - plan.pelvis_z.mean() + com0, period_s=plan.cycle_time_s / 2)
+    cog = cog_from_cop(plan.t, plan.cop, height)
+    res = solve_ik(robot, IKTargets(plan.t, plan.left, plan.right, plan.left_yaw, plan.right_yaw, cog.pos,
+                                    cog.height, plan.support))
+    summary = res.summary()
+    assert summary["foot_pos_err_m"] <= 1e-3 and summary["cog_err_m"] <= 1e-3

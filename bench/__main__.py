@@ -8,20 +8,11 @@ from __future__ import annotations
 import argparse
 import logging
 import sys
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
-
-def best_of(fn, repeat: int = 5) -> float:
-    """Best wall time [s] of ``repeat`` calls (the least disturbed by the rest of the machine)."""
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+from bench.timing import best_of  # noqa: E402
 
 
 def bench_ingest(rows: list) -> None:
@@ -80,7 +71,7 @@ def main(argv=None) -> int:
         print(f"running {name} …", file=sys.stderr) if not args.quiet else None
         BENCHES[name](rows)
     head = ("bench", "what", "input", "rate", "unit", "× baseline")
-    table = [head] + [(b, w, i, f"{r:,.0f}", u, f"{x:.2f}") for b, w, i, r, u, x in rows]
+    table = [head] + [(b, w, i, f"{r:,.0f}" if r >= 10 else f"{r:.3g}", u, f"{x:.2f}") for b, w, i, r, u, x in rows]
     widths = [max(len(str(r[k])) for r in table) for k in range(len(head))]
     for k, r in enumerate(table):
         print("  ".join(str(c).ljust(w) if j < 3 or j == 4 else str(c).rjust(w) for j, (c, w) in enumerate(zip(r, widths))))

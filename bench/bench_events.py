@@ -7,19 +7,14 @@ searches per foot), so the ratios (baseline time / our time) compare the detecto
 from __future__ import annotations
 
 import time
+
+from bench.timing import best_of
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _best_of(fn, repeat: int = 5) -> float:
-    """Best wall time [s] of ``repeat`` calls."""
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+_best_of = best_of
 
 
 def bench_events(rows: list) -> None:

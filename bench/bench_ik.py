@@ -13,6 +13,8 @@ from __future__ import annotations
 import sys
 import time
 
+from bench.timing import best_of
+
 import numpy as np
 
 ROBOTS = ("g1", "talos", "romeo", "icub")
@@ -20,14 +22,7 @@ STEPS = 12
 RATE_HZ = 100.0
 
 
-def _best_of(fn, repeat: int = 5) -> float:
-    """Best wall time [s] of ``repeat`` calls."""
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+_best_of = best_of
 
 
 def bench_ik(rows: list) -> None:

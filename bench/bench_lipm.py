@@ -8,20 +8,15 @@ from __future__ import annotations
 
 import time
 
+from bench.timing import best_of
+
 import numpy as np
 
 N = 1_000_000
 FS = 1000.0  # [Hz]: 10^6 samples are 1000 s of walking
 
 
-def _best_of(fn, repeat: int = 5) -> float:
-    """Best wall time [s] of ``repeat`` calls."""
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+_best_of = best_of
 
 
 def _inputs(n: int = N):

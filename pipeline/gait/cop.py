@@ -102,25 +102,15 @@ def _marker(trial, side: str, name: str = "HEE") -> np.ndarray | None:
 
 def region_times(trial, contact: Contact) -> dict[str, float] | None:
     """Percent of the contact the CoP spends in the rear, mid and fore thirds of the foot (Table 5-4)."""
-    heel, toe = _marker(trial, contact.side, "HEE"), _marker(trial, contact.side, "TOE")
-    if heel is None or toe is None:
+    fp = footprint(trial, contact)
+    if fp is None:
         return None
-    mt = (trial.times >= contact.foot_strike_s) & (trial.times <= contact.foot_off_s)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        # the footprint: where the heel and toe markers sit while the foot is flat (their lowest third)
-        z = heel[mt, 2]
-        flat = z <= np.nanpercentile(z, 33)
-        h, tt = np.nanmedian(heel[mt][flat], axis=0), np.nanmedian(toe[mt][flat], axis=0)
-    axis = (tt - h)[:2]
-    if not np.isfinite(axis).all() or np.linalg.norm(axis) < 1e-3:
-        return None
-    axis /= np.linalg.norm(axis)
+    h, axis, _ = fp
     cop = contact.cop[:, :2]
     ok = np.isfinite(cop).all(axis=1)
     if ok.sum() < 10:
         return None
-    u = ((cop[ok] - h[:2]) @ axis) / foot_length(trial)
+    u = ((cop[ok] - h) @ axis) / foot_length(trial)
     return {"rear_pct": 100 * float(np.mean(u < 1 / 3)), "mid_pct": 100 * float(np.mean((u >= 1 / 3) & (u < 2 / 3))),
             "fore_pct": 100 * float(np.mean(u >= 2 / 3))}
 

@@ -25,7 +25,13 @@ SCALE_RULE ?= height
 STRIDES_N ?= 10
 EVENTS_METHOD ?= auto
 
-.PHONY: help setup all test bench raw clean ingest events strides compare report filter demo scale ik
+.PHONY: help setup all test bench raw clean ingest events strides compare report filter demo scale ik FORCE
+
+# A setting's file changes only when its value does, so changing a variable (ROBOT=talos, EVENTS_METHOD=…)
+# rebuilds what depends on it, and nothing else.
+SETTINGS := processed/.settings
+$(SETTINGS)/%.var: FORCE
+	@mkdir -p $(SETTINGS); echo '$($*)' | cmp -s - $@ || echo '$($*)' > $@
 
 help: ## list the targets
 	@grep -hE '^[a-z_-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{ printf "  %-8s %s\n", $$1, $$2 }'
@@ -48,7 +54,7 @@ $(INGEST_STAMP): $(VENV)/.installed $(RAW_FILES) $(PIPELINE_SRC) stages/ingest.p
 
 events: $(EVENTS_STAMP) ## detect foot strikes / offs → processed/events/<trial>.json (EVENTS_METHOD=auto)
 
-$(EVENTS_STAMP): $(INGEST_STAMP) stages/events.py
+$(EVENTS_STAMP): $(INGEST_STAMP) stages/events.py $(SETTINGS)/EVENTS_METHOD.var
 	$(STAGE).events --method $(EVENTS_METHOD) $(Q)
 	touch $@
 
@@ -65,7 +71,7 @@ $(COMPARISON): $(STRIDES_STAMP) stages/compare.py
 
 report: $(REPORT) ## gait report → reports/gait_report.html + .pdf
 
-$(REPORT): $(COMPARISON) $(JOINTS_CSV) $(sort $(wildcard pipeline/report/*.py)) stages/report.py
+$(REPORT): $(COMPARISON) $(JOINTS_CSV) $(sort $(wildcard pipeline/report/*.py)) stages/report.py $(SETTINGS)/ROBOT.var
 	$(STAGE).report --robot $(ROBOT) $(Q)
 
 filter: $(JOINTS_STAMP) ## joint centres with constant segment lengths (eqs. 4.11-4.12) → processed/joints/
@@ -76,12 +82,12 @@ $(JOINTS_STAMP): $(INGEST_STAMP) stages/filter.py
 
 demo: $(DEMO) ## the single demonstration (DEMO_CONDITION=robot-like) → processed/demo.npz
 
-$(DEMO): $(EVENTS_STAMP) stages/demo.py
+$(DEMO): $(EVENTS_STAMP) stages/demo.py $(SETTINGS)/DEMO_CONDITION.var
 	$(STAGE).demo --condition $(DEMO_CONDITION) $(Q)
 
 scale: $(PLAN) ## scaled walking plan + LIPM CoG for ROBOT (default g1) → processed/robots/<robot>/plan.npz
 
-$(PLAN): $(DEMO) stages/scale.py $(wildcard robots/$(ROBOT).toml)
+$(PLAN): $(DEMO) stages/scale.py $(wildcard robots/$(ROBOT).toml) $(SETTINGS)/SCALE_RULE.var $(SETTINGS)/STRIDES_N.var
 	$(STAGE).scale --robot $(ROBOT) --rule $(SCALE_RULE) --strides $(STRIDES_N) $(Q)
 
 ik: $(JOINTS_CSV) ## whole-body IK (CoG-Jacobian) → processed/robots/<robot>/joints.csv, joints_30hz.csv, feet.npz

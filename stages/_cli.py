@@ -6,6 +6,7 @@ A :class:`~pipeline.errors.PipelineError` becomes ``error: <file>: <problem>`` o
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import sys
 from typing import Callable
@@ -31,3 +32,15 @@ def run(main: Callable[[argparse.Namespace], int | None], args: argparse.Namespa
         where = e.filename or "output"
         print(f"error: {where}: {e.strerror or e}", file=sys.stderr)
         return 2
+
+
+@contextlib.contextmanager
+def about(path):
+    """Report a user error met while processing the artifact ``path`` as an error of ``path`` (the file the user
+    gave), keeping the original file in the message: ``error: T.npz: <problem> (trial read from lab.c3d)``."""
+    try:
+        yield
+    except PipelineError as e:
+        if e.path is not None and str(e.path) != str(path):
+            raise type(e)(path, f"{e.problem} (trial read from {e.path})") from None
+        raise

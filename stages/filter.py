@@ -18,7 +18,7 @@ from pipeline.errors import InputError
 from pipeline.io.artifacts import load_trial, write_json, write_npz
 from pipeline.kinematics.joint_centres import leg_joint_centres
 from pipeline.kinematics.pose_filter import POINTS, filter_poses
-from stages._cli import parser, run
+from stages._cli import about, parser, run
 
 log = logging.getLogger("stages.filter")
 SCHEMA = "joints/1"
@@ -49,14 +49,16 @@ def filter_trial(trial_path: Path, out: Path) -> dict:
 def main(args) -> int:
     if args.trial:
         out = Path(args.output) if args.output else Path(args.out) / Path(args.trial).name
-        filter_trial(Path(args.trial), out)
+        with about(args.trial):
+            filter_trial(Path(args.trial), out)
         return 0
     trials = sorted(Path(args.trials).glob("*.npz"))
     if not trials:
         raise InputError(args.trials, "no trial artifacts (run the ingest stage first)")
     for i, t in enumerate(trials, 1):
         log.info("[%d/%d] %s", i, len(trials), t.stem)
-        filter_trial(t, Path(args.out) / t.name)
+        with about(t):
+            filter_trial(t, Path(args.out) / t.name)
     return 0
 
 

@@ -22,7 +22,7 @@ from pipeline.gait.strides import find_strides
 from pipeline.io.artifacts import load_trial, read_json, write_json, write_npz
 from pipeline.io.landmarks import PELVIS, resolve
 from pipeline.kinematics.joint_centres import hip_joint_centres
-from stages._cli import parser, run
+from stages._cli import about, parser, run
 
 log = logging.getLogger("stages.strides")
 SCHEMA = "strides/1"
@@ -35,11 +35,13 @@ def _gaps(trial) -> list[tuple[float, float]]:
     return [(g["start_s"], g["end_s"]) for g in trial.meta.get("gaps", []) if not g["filled"] and g["marker"] in names]
 
 
-def analyse(trial_path: Path, events_path: Path, out: Path) -> dict:
-    """Strides, parameters and contacts of one trial; writes ``out`` (.json) and its .npz."""
+def analyse(trial_path: Path, events_path: Path, out: Path) -> tuple[dict, dict]:
+    """Strides, parameters and contacts of one trial: the JSON document and the arrays (nothing written)."""
     trial = load_trial(trial_path)
     ev = read_json(events_path, "events/1")
-    events = ev["events"]
+    events = ev.get("events")
+    if not isinstance(events, list) or any(not {"side", "kind", "time_s"} <= set(e) for e in events):
+        raise InputError(events_path, "not an events file: each event needs side, kind and time_s")
     sides = {e["side"] for e in events}
     if sides != {"left", "right"}:
         raise InputError(events_path, f"events on one side only ({', '.join(sorted(sides)) or 'none'}): a stride "
@@ -81,11 +83,21 @@ def analyse(trial_path: Path, events_path: Path, out: Path) -> dict:
     arrays["stride_side"] = np.asarray([s.side for s in sset.kept], dtype=str)
     arrays["contact_side"] = np.asarray([c.side for c in cts], dtype=str)
     arrays["contact_cop_foot_m"] = np.asarray(cop_foot).reshape(len(cts), 101, 2)
-    write_npz(out.with_suffix(".npz"), SCHEMA, arrays)
-    write_json(out.with_suffix(".json"), doc)
+    notes = []
+    idx = resolve(trial.marker_names, trial.meta.get("landmarks", {}))
+    for s in ("L", "R"):
+        if s + "HEE" not in idx:
+            used = "ANK" if s + "ANK" in idx else "TOE"
+            notes.append(f"no {s}HEE marker: heel position, step length and width and clearance measured on {s}{used}")
+    doc["notes"] = notes
     log.info("%s: %d strides kept, %d dropped %s, %d plate contacts", doc["trial"], len(sset.kept),
              len(sset.dropped), sset.reasons() or "", len(cts))
-    return doc
+    return doc, arrays
+
+
+def write(out: Path, doc: dict, arrays: dict) -> None:
+    write_npz(out.with_suffix(".npz"), SCHEMA, arrays)
+    write_json(out.with_suffix(".json"), doc)
 
 
 def main(args) -> int:
@@ -93,17 +105,22 @@ def main(args) -> int:
         if not args.events:
             raise InputError(args.trial, "give the events file too: python -m stages.strides T.npz E.json")
         out = Path(args.output) if args.output else Path(args.out) / (Path(args.trial).stem + ".json")
-        analyse(Path(args.trial), Path(args.events), out)
+        with about(args.trial):
+            write(out, *analyse(Path(args.trial), Path(args.events), out))
         return 0
     trials = sorted(Path(args.trials).glob("*.npz"))
     if not trials:
         raise InputError(args.trials, "no trial artifacts (run the ingest stage first)")
+    results = []
     for i, t in enumerate(trials, 1):
         log.info("[%d/%d] %s", i, len(trials), t.stem)
         ev = Path(args.events_dir) / f"{t.stem}.json"
         if not ev.exists():
             raise InputError(ev, "events file missing (run the events stage first)")
-        analyse(t, ev, Path(args.out) / f"{t.stem}.json")
+        with about(t):
+            results.append((Path(args.out) / f"{t.stem}.json", *analyse(t, ev, Path(args.out) / f"{t.stem}.json")))
+    for out, doc, arrays in results:  # every trial analysed before anything is written: no partial output
+        write(out, doc, arrays)
     return 0
 
 

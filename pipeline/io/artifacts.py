@@ -12,6 +12,7 @@ import io
 import json
 import os
 import tempfile
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -124,7 +125,7 @@ def read_npz(path: str | Path, schema: str | None = None) -> dict[str, np.ndarra
             data = {k: z[k] for k in z.files}
     except FileNotFoundError:
         raise InputError(path, "file not found") from None
-    except (OSError, ValueError) as e:
+    except (OSError, ValueError, zipfile.BadZipFile) as e:
         raise InputError(path, f"not a readable .npz artifact ({e})") from None
     if schema is not None and str(data.get("schema", "")) != schema:
         raise InputError(path, f"schema is {str(data.get('schema', ''))!r}, expected {schema!r}")
@@ -174,8 +175,15 @@ def save_trial(trial: Trial, npz_path: str | Path) -> Path:
 
 
 def load_trial(npz_path: str | Path) -> Trial:
-    """Read a trial artifact written by :func:`save_trial`."""
+    """Read a trial artifact written by :func:`save_trial`; InputError naming the file if it is malformed."""
     npz_path = Path(npz_path)
+    try:
+        return _load_trial(npz_path)
+    except (KeyError, TypeError, ValueError) as e:
+        raise InputError(npz_path, f"not a complete trial artifact (missing or bad entry {e})") from None
+
+
+def _load_trial(npz_path: Path) -> Trial:
     arrays = read_npz(npz_path, TRIAL_SCHEMA)
     meta = read_json(npz_path.with_suffix(".json"), TRIAL_SCHEMA)
 

@@ -174,12 +174,11 @@ def test_contact_intervals_threshold_hysteresis_and_edges():
 def test_plates_on_synthetic_within_one_frame(synthetic):
     """Plate events against the exact truth, C3D and CSV exports alike.
 
-    The synthetic lab hands the load over with a raised cosine (zero slope at contact), so its plates reach
-    20 N about 11 ms after the contact (real impacts: 2-3 ms). At 5 N the events are within one marker frame;
-    at the default 20 N within two.
+    The synthetic lab hands the load over with a non-zero starting slope, so its plates cross 20 N within a
+    few milliseconds of the contact, as real plates do: within one marker frame at 5 N and at the default 20 N.
     """
     for name, (trial, truth) in synthetic.items():
-        for threshold, frames in ((5.0, 1), (20.0, 2)):
+        for threshold, frames in ((5.0, 1), (20.0, 1)):
             det = E.detect_plates(trial, threshold_n=threshold)
             assert {d.side for d in det} == set(E.SIDES), name
             for d in det:

@@ -72,3 +72,20 @@ def test_compare_needs_both_conditions(tmp_path, capsys):
     code = compare_stage.cli(["-q", "--strides", str(tmp_path / "s"), "-o", str(tmp_path / "c.csv")])
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and "robot-like" in err[0] and not (tmp_path / "c.csv").exists()
+
+
+def test_batch_writes_nothing_when_one_trial_fails(ingested, tmp_path, capsys):
+    ev, out = tmp_path / "events", tmp_path / "strides"
+    ev.mkdir()
+    _label_events(ingested / "S01_normal_01.npz", ev / "S01_normal_01.json")
+    _label_events(ingested / "S01_robot_01.npz", ev / "S01_robot_01.json", keep=lambda e: e.side == "left")
+    code = strides_stage.cli(["-q", "--trials", str(ingested), "--events-dir", str(ev), "--out", str(out)])
+    assert code == 2 and not out.exists()
+
+
+def test_malformed_events_file(ingested, tmp_path, capsys):
+    ev = tmp_path / "E.json"
+    write_json(ev, {"schema": "events/1", "events": [{"side": "left", "kind": "foot_strike"}]})
+    code = strides_stage.cli(["-q", str(ingested / "S01_robot_01.npz"), str(ev), "-o", str(tmp_path / "S.json")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and str(ev) in err[0]

@@ -115,7 +115,8 @@ def test_filter_without_landmarks(tmp_path, capsys):
     assert ingest_stage.cli(["-q", str(shared_file("c3dorg/Eb015pi.c3d")), "-o", str(t)]) == 0  # cluster markers only
     code = filter_stage.cli(["-q", str(t), "-o", str(tmp_path / "J.npz")])
     err = _err(capsys)
-    assert code == 2 and len(err) == 1 and "LASI" in err[0] and str(t) in err[0] or "Eb015pi" in err[0]
+    assert code == 2 and len(err) == 1 and "LASI" in err[0]
+    assert err[0].startswith(f"error: {t}:") and "Eb015pi" in err[0]  # the file given, and where it came from
     assert not (tmp_path / "J.npz").exists()
 
 

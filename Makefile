@@ -20,12 +20,13 @@ JOINTS_STAMP := processed/joints/.stamp
 DEMO := processed/demo.npz
 PLAN := processed/robots/$(ROBOT)/plan.npz
 JOINTS_CSV := processed/robots/$(ROBOT)/joints.csv
+DMP_JSON := processed/robots/$(ROBOT)/dmp.json
 DEMO_CONDITION ?= robot-like
 SCALE_RULE ?= height
 STRIDES_N ?= 10
 EVENTS_METHOD ?= auto
 
-.PHONY: help setup all test bench raw clean ingest events strides compare report filter demo scale ik FORCE
+.PHONY: help setup all test bench raw clean ingest events strides compare report filter demo scale ik dmp FORCE
 
 # A setting's file changes only when its value does, so changing a variable (ROBOT=talos, EVENTS_METHOD=…)
 # rebuilds what depends on it, and nothing else.
@@ -44,7 +45,7 @@ $(VENV)/.installed: pyproject.toml
 
 setup: $(VENV)/.installed ## create .venv and install the project with its dependencies
 
-all: setup ingest events strides compare filter demo scale ik report ## build every artifact from raw/ (rebuilds only what is stale)
+all: setup ingest events strides compare filter demo scale ik dmp report ## build every artifact from raw/ (rebuilds only what is stale)
 
 ingest: $(INGEST_STAMP) ## read raw/trials.toml → processed/trials/<trial>.npz + .json
 
@@ -71,7 +72,7 @@ $(COMPARISON): $(STRIDES_STAMP) stages/compare.py
 
 report: $(REPORT) ## gait report → reports/gait_report.html + .pdf
 
-$(REPORT): $(COMPARISON) $(JOINTS_CSV) $(sort $(wildcard pipeline/report/*.py)) stages/report.py $(SETTINGS)/ROBOT.var
+$(REPORT): $(COMPARISON) $(JOINTS_CSV) $(DMP_JSON) $(sort $(wildcard pipeline/report/*.py)) stages/report.py $(SETTINGS)/ROBOT.var
 	$(STAGE).report --robot $(ROBOT) $(Q)
 
 filter: $(JOINTS_STAMP) ## joint centres with constant segment lengths (eqs. 4.11-4.12) → processed/joints/
@@ -94,6 +95,11 @@ ik: $(JOINTS_CSV) ## whole-body IK (CoG-Jacobian) → processed/robots/<robot>/j
 
 $(JOINTS_CSV): $(PLAN) stages/ik.py
 	$(STAGE).ik --robot $(ROBOT) $(Q)
+
+dmp: $(DMP_JSON) ## gait DMPs of feet and CoP → processed/robots/<robot>/dmp.json + dmp.npz
+
+$(DMP_JSON): $(JOINTS_CSV) stages/dmp.py $(sort $(wildcard pipeline/dmp/*.py))
+	$(STAGE).dmp --robot $(ROBOT) $(Q)
 
 raw: $(VENV)/.installed ## regenerate the synthetic default data in raw/ (byte for byte)
 	$(STAGE).raw $(Q)

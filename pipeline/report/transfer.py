@@ -93,6 +93,37 @@ def draw_plan(plan: dict):
     return draw
 
 
+def draw_dmp(feet: dict, dmp: dict):
+    """Demonstrated feet and CoP (feet.npz) against the DMP reference rollout, aligned on a left strike."""
+    ref = dmp["reference"]
+    t0 = float(dmp["source"]["strides_used_start_s"][0])
+
+    def draw(fig=None):
+        fig = _fig(fig, (8.0, 7.0))
+        axes = fig.subplots(4, 1, sharex=True)
+        dt, n = float(ref["dt_s"]), int(ref["steps"])
+        tr = t0 + dt * np.arange(n + 1)
+        t = feet["t"]
+        m = (t >= tr[0]) & (t <= tr[-1])
+        sup = feet["support"][m]
+        edges = np.diff(np.concatenate([[0], (sup == "double").astype(int), [0]]))
+        spans = [(t[m][a], t[m][b]) for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1)]
+        left, cop = np.asarray(ref["left_foot"]), np.asarray(ref["cop"])
+        panels = [("left foot x [m]", feet["left"][m, 0], left[:, 0]), ("left foot z [m]", feet["left"][m, 2], left[:, 2]),
+                  ("CoP x [m]", feet["cop"][m, 0], cop[:, 0]), ("CoP y [m]", feet["cop"][m, 1], cop[:, 1])]
+        for ax, (lab, demo, dmp_y) in zip(axes, panels):
+            for a, b in spans:
+                ax.axvspan(a, b, color=SHADE, lw=0, zorder=0)
+            ax.plot(t[m], demo, color="0.3", lw=2.5, alpha=0.6, label="single demonstration")
+            ax.plot(tr, dmp_y, color="tab:orange", lw=1.2, label="rhythmic DMP")
+            ax.set_ylabel(lab, fontsize=8)
+            ax.grid(alpha=0.3)
+        axes[0].legend(fontsize=8, loc="upper right")
+        axes[-1].set_xlabel("time [s]  (grey: double support)")
+        return fig
+    return draw
+
+
 @register
 def transfer_sections(ctx):
     out = []
@@ -152,4 +183,22 @@ def transfer_sections(ctx):
                                  "what the DMPs learn.", ref="Fig. 6.6", title="Feet relative to the pelvis",
                                  size=(8.0, 6.0)))
         out.append(Section(f"Transfer to the robot: {pj['robot']}", blocks))
+        if (rd / "dmp.json").exists() and (rd / "feet.npz").exists():
+            dmp = json.loads((rd / "dmp.json").read_text())
+            feet = read_npz(rd / "feet.npz", "feet/1")
+            rms = dmp.get("fit_rms_m", {})
+            nominal = dmp["mapping"]["nominal"]
+            rows = [[k, f"{1e3 * v:.3f} mm"] for k, v in sorted(rms.items())]
+            task = [[k, f"{v:.4g}"] for k, v in sorted(nominal.items())]
+            out.append(Section("Dynamic movement primitives (thesis ch. 4.2, 7.2)", [
+                Text("Rhythmic DMPs of the feet and of the CoP relative to the pelvis, learned from one steady stride "
+                     "of the robot's demonstration; the right foot is the left half a cycle later, mirrored; the "
+                     "legs' phases are coupled (eq. 7.1). File: dmp.json / dmp.npz (docs/dmp_format.md)."),
+                Table(["signal", "fit RMS"], rows, caption="Fit of the rhythmic primitives"),
+                Table(["task parameter", "nominal value"], task, caption="Task parameters of the learned gait "
+                      "(m, steps/min); GaitDMP.modulate changes them online"),
+                Figure(draw_dmp(feet, dmp), "The demonstration the DMPs learned and their reference rollout, over "
+                       "four cycles from a left foot strike.", ref="Figs. 6.8, 7.2", title="Demonstration and DMP",
+                       size=(8.0, 7.0)),
+            ]))
     return out

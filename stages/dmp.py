@@ -51,6 +51,12 @@ def main(args) -> int:
               "strides_used_start_s": stride["strides"].tolist(), "stride_spread_m": stride["spread"],
               "samples_per_cycle": int(stride["t"].size),
               "other_strike_phase_rad": stride["other_strike_phase"]}
+    demo_path = Path((plan.get("inputs") or {}).get("demo", ""))
+    if demo_path.suffix and demo_path.with_suffix(".json").exists():
+        demo = read_json(demo_path.with_suffix(".json"), "demo/1")
+        # where the demonstration came from: the human trials and their condition
+        source.update({"trials": demo.get("trials", []), "condition": demo.get("condition"),
+                       "demo_sha256": sha256_file(demo_path)})
     export.save(model, folder, source=source, fit_rms=rms)
     log.info("%s: %d steady strides, period %.4f s; fit RMS per axis [mm]: %s", args.robot,
              len(stride["strides"]), cycle, ", ".join(f"{k} {1e3 * v:.3f}" for k, v in rms.items()))

@@ -11,14 +11,10 @@ import time
 
 import numpy as np
 
+from bench.timing import best_of
 
-def _best_of(fn, repeat: int = 5) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+
+_best_of = best_of
 
 
 def bench_dmp(rows: list) -> None:

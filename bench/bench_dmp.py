@@ -7,7 +7,6 @@ is the Python step loop (what a controller calls each tick), the vectorised batc
 """
 from __future__ import annotations
 
-import time
 
 import numpy as np
 

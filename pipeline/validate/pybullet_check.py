@@ -1,0 +1,468 @@
+"""Dynamic check of a joint trajectory in PyBullet (DESIGN §8): does the robot walk it, open loop?
+
+:func:`run_check` replays ``q(t)`` (the IK result, Pinocchio free-flyer configurations) on the robot's URDF in a
+PyBullet DIRECT-mode world (a plane at z = 0) with joint position servos, and measures what happens. A robot
+that falls is a *result* (``fell: True`` and when), never an exception.
+
+Modelling choices
+-----------------
+- **URDF copy.** The robot's URDF is rewritten into a temporary folder before loading: mesh file names
+  (``package://<pkg>/...`` or relative) become absolute paths, links without ``<inertial>`` or with zero mass
+  get a tiny mass (:data:`TINY_MASS_KG`, inertia :data:`TINY_INERTIA`) — PyBullet would otherwise give them
+  1 kg each (the G1 has 6 such sensor frames: 6 kg of invented mass) — and, with ``box_soles``, the collision
+  geometry of each foot link (``[feet].<side>.frame`` of the robot file, which must name a URDF link) is
+  replaced by one box: the support rectangle ``foot_length_m × foot_width_m`` of the robot file (or
+  ``sole_size``), :data:`SOLE_THICKNESS_M` thick, its bottom face on the sole plane, centred on the sole frame.
+  Measured on the G1: its four 5 mm contact spheres let the stance foot yaw; a box of the same extent holds.
+  Loaded with ``URDF_USE_INERTIA_FROM_FILE``; self-collision off (PyBullet's default).
+- **Control.** Every one-DoF joint (legs and locked joints alike) is a PyBullet ``POSITION_CONTROL`` servo
+  tracking ``q(t)`` linearly interpolated at the simulation rate, with the feed-forward velocity of the
+  trajectory, ``force`` = the URDF effort limit, ``positionGain`` ``kp`` (default 0.1) and ``velocityGain``
+  ``kd`` (default 1.0). PyBullet's servo is a velocity constraint ``v* = kp·e_q/Δt + kd·e_v`` solved with a
+  torque bound: ``kp = 0.1`` corrects 10 % of a position error per step (a 10 ms time constant at 1 kHz) — a stiff
+  servo limited by the motor's effort, like a well-tuned position-controlled humanoid. Open loop: nothing
+  corrects the root's drift unless ``stabiliser`` (a small trunk-attitude feedback, see :func:`run_check`).
+- **Time.** ``dt`` = 1 ms physics and control step (``numSubSteps`` = ``substeps`` inside it),
+  ``solver_iterations`` = 100 (PyBullet's default is 50), gravity 9.81. The first pose is held ``settle_s``
+  (0.5 s) before the trajectory starts; every time reported is trajectory time (``t - t[0]``), settling excluded.
+- **Contact.** Lateral friction ``friction`` (1.0) on the plane and the feet, no rolling/spinning friction.
+
+Measurements (keys of the returned dict; SI units, angles in degrees where the key says ``_deg``)
+-------------------------------------------------------------------------------------------------
+``fell``, ``fall_time_s``, ``fall_reason``
+    Fall: pelvis height below 50 % of its height after settling, trunk (root frame z axis) tilt above 45°, or a
+    link other than the feet touching the plane. ``fall_time_s`` is trajectory time, ``None`` if upright.
+``duration_s``, ``simulated_s``
+    Length of the trajectory, and how much of it was simulated (up to the fall + :data:`AFTER_FALL_S`).
+``distance_m``, ``plan_distance_m``, ``distance_ratio``, ``mean_speed_mps``, ``plan_speed_mps``
+    Horizontal root displacement from the trajectory start to its end (or to the fall), the plan's, their ratio,
+    and both divided by the time elapsed. ``root_err_rms_m``, ``root_err_final_m``: horizontal distance between
+    the simulated and planned root, RMS and at the end.
+``pelvis_height_m`` (after settling), ``pelvis_height_min_m``, ``pelvis_height_final_m``, ``tilt_max_deg``
+``cop_rms_m``, ``cop_max_m``, ``cop_samples``
+    CoP of the foot contact forces with the plane (normal-force weighted contact points) against ``cop_ref``
+    (``[N, 2]`` at ``t``, interpolated), over the steps where the feet carry ≥ 20 % of the weight; ``None``
+    without ``cop_ref``.
+``slip``, ``slip_max_m``, ``slip_yaw_max_deg``
+    One entry per stance (a foot's contiguous on-floor interval of ``support``, ``[N]`` of ``"left"``, ``"right"``,
+    ``"double"``; without it, contiguous intervals where the foot carries ≥ 5 % of the weight): side, start and
+    end [s], the largest horizontal displacement [m] and yaw change [deg] of the sole from the interval's start.
+``tracking_rms_rad``, ``tracking_max_rad``, ``tracking_leg_rms_rad``
+    Joint position error (commanded − simulated), RMS over joints and steps, worst sample, legs only RMS.
+``saturation_fraction``, ``saturated_joints``
+    Share of (joint, step) samples at ≥ 99 % of the effort limit; the joints that saturate at all (name → share).
+``realtime_factor``, ``wall_s``
+    Simulated seconds per wall-clock second, and the wall time of the run.
+``settings``
+    The modelling parameters used (for the report).
+"""
+from __future__ import annotations
+
+import math
+import tempfile
+import time
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+TINY_MASS_KG = 1e-3          # mass given to URDF links without inertia (PyBullet would give them 1 kg)
+TINY_INERTIA = 1e-7          # [kg m²] their principal moments
+SOLE_THICKNESS_M = 0.02      # box sole thickness (its bottom face on the sole plane)
+AFTER_FALL_S = 0.2           # how long the simulation goes on after a fall is detected
+FALL_HEIGHT_RATIO = 0.5
+FALL_TILT_DEG = 45.0
+SIDES = ("left", "right")
+STAB_HIP = 0.5
+STAB_ANKLE = 0.0
+
+
+# ----------------------------------------------------------------------------------------------- URDF copy
+def _resolve_mesh(filename: str, urdf_dir: Path) -> str:
+    if filename.startswith("package://"):
+        rest = filename[len("package://"):]
+        pkg, _, sub = rest.partition("/")
+        for anc in [urdf_dir, *urdf_dir.parents]:
+            for cand in (anc / pkg / sub, anc / sub):
+                if cand.is_file():
+                    return str(cand)
+            if anc.name == pkg and (anc / sub).is_file():
+                return str(anc / sub)
+        return filename
+    p = Path(filename)
+    return filename if p.is_absolute() else str((urdf_dir / p).resolve())
+
+
+def _fmt(v) -> str:
+    return " ".join(f"{float(x):.9g}" for x in v)
+
+
+def _sole_local(robot, side: str) -> pin.SE3:
+    """Sole placement in its foot link frame (the robot file's offset and rpy)."""
+    f = robot.config["feet"][side]
+    off = np.array(f.get("sole_offset_m", [0.0, 0.0, 0.0]), dtype=float)
+    rpy = np.array(f.get("sole_rpy_rad", [0.0, 0.0, 0.0]), dtype=float)
+    return pin.SE3(pin.rpy.rpyToMatrix(rpy), off)
+
+
+def write_sim_urdf(robot, folder: Path, *, box_soles: bool = True,
+                   sole_size: tuple[float, float] | None = None) -> tuple[Path, list[str]]:
+    """Write the simulation copy of ``robot.urdf_path`` into ``folder`` (module docstring). Returns its path and
+    the names of the links that were given :data:`TINY_MASS_KG`."""
+    urdf = Path(robot.urdf_path)
+    tree = ET.parse(urdf)
+    root = tree.getroot()
+    for mesh in root.iter("mesh"):
+        if "filename" in mesh.attrib:
+            mesh.attrib["filename"] = _resolve_mesh(mesh.attrib["filename"], urdf.parent)
+    links = {ln.attrib["name"]: ln for ln in root.findall("link")}
+    tiny = []
+    for name, ln in links.items():
+        inert = ln.find("inertial")
+        mass = inert.find("mass") if inert is not None else None
+        if inert is None or mass is None or float(mass.attrib.get("value", 0.0)) <= 0.0:
+            if inert is not None:
+                ln.remove(inert)
+            ET.SubElement(ln, "inertial").extend([
+                ET.Element("origin", xyz="0 0 0", rpy="0 0 0"),
+                ET.Element("mass", value=f"{TINY_MASS_KG:g}"),
+                ET.Element("inertia", ixx=f"{TINY_INERTIA:g}", ixy="0", ixz="0", iyy=f"{TINY_INERTIA:g}",
+                           iyz="0", izz=f"{TINY_INERTIA:g}")])
+            tiny.append(name)
+    if box_soles:
+        L, W = sole_size if sole_size is not None else (robot.foot_length_m, robot.foot_width_m)
+        for side in SIDES:
+            frame = robot.config["feet"][side]["frame"]
+            if frame not in links:
+                raise ValueError(f"box_soles: feet.{side}.frame {frame!r} is not a link of {urdf.name}")
+            ln = links[frame]
+            for c in ln.findall("collision"):
+                ln.remove(c)
+            M = _sole_local(robot, side) * pin.SE3(np.eye(3), np.array([0.0, 0.0, SOLE_THICKNESS_M / 2]))
+            rpy = pin.rpy.matrixToRpy(M.rotation)
+            col = ET.SubElement(ln, "collision", name=f"{side}_box_sole")
+            ET.SubElement(col, "origin", xyz=_fmt(M.translation), rpy=_fmt(rpy))
+            ET.SubElement(ET.SubElement(col, "geometry"), "box", size=_fmt([L, W, SOLE_THICKNESS_M]))
+    out = Path(folder) / (urdf.stem + "_sim.urdf")
+    tree.write(out, encoding="utf-8", xml_declaration=True)
+    return out, tiny
+
+
+# ----------------------------------------------------------------------------------------------- helpers
+def _se3(pos, orn) -> pin.SE3:
+    x, y, z, w = orn
+    return pin.SE3(pin.Quaternion(w, x, y, z).toRotationMatrix(), np.array(pos, dtype=float))
+
+
+def _yaw(R: np.ndarray) -> float:
+    return math.atan2(R[1, 0], R[0, 0])
+
+
+def _intervals(mask: np.ndarray) -> list[tuple[int, int]]:
+    """Contiguous True runs of a bool array as (start, end) inclusive indices."""
+    out, start = [], None
+    for k, m in enumerate(mask):
+        if m and start is None:
+            start = k
+        elif not m and start is not None:
+            out.append((start, k - 1))
+            start = None
+    if start is not None:
+        out.append((start, len(mask) - 1))
+    return out
+
+
+def _rms(x) -> float | None:
+    x = np.asarray(x, dtype=float)
+    return float(np.sqrt(np.mean(x ** 2))) if x.size else None
+
+
+# ----------------------------------------------------------------------------------------------- the check
+def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, substeps: int = 1,
+              box_soles: bool = True, sole_size: tuple[float, float] | None = None, stabiliser: bool = False,
+              kp: float = 0.1, kd: float = 1.0, friction: float = 1.0, solver_iterations: int = 100,
+              settle_s: float = 0.5, stop_on_fall: bool = True) -> dict:
+    """Replay ``q(t)`` in PyBullet and measure it (module docstring for the model and every returned key).
+
+    Parameters
+    ----------
+    robot
+        From :func:`pipeline.transfer.robot.load_robot`.
+    t, q
+        ``[N]`` times [s] (increasing) and ``[N, nq]`` Pinocchio configurations (free flyer first, x y z qx qy qz
+        qw); the root pose of ``q[0]`` places the robot, the root of later frames is only the plan compared to.
+    support
+        Optional ``[N]`` ``"left"``/``"right"``/``"double"``: which foot the plan has on the floor (for slip).
+    cop_ref
+        Optional ``[N, 2]`` (or ``[N, 3]``) planned CoP [m], world frame.
+    dt, substeps, solver_iterations
+        Physics/control step [s], PyBullet sub-steps per step, constraint-solver iterations.
+    box_soles, sole_size
+        Replace the foot collision by a box (default size: the robot file's support rectangle).
+    stabiliser
+        EXPERIMENTAL, not validated: add a trunk-attitude feedback to the leg targets — the measured root
+        roll/pitch error against the plan (rotation vector in the root frame) times :data:`STAB_HIP` is
+        subtracted at the hips (times :data:`STAB_ANKLE` at the ankles) of the legs the plan has on the floor.
+        On the G1 example walk no sign/gain combination tried (±0.5 hip, ±0.5 ankle) kept the soft-servo case
+        (``kp = 0.02``) from falling, and with the default gains it made tracking worse. Off by default: the
+        check is meant to show what the open-loop trajectory does.
+    kp, kd
+        PyBullet ``positionGain``/``velocityGain`` of every joint servo; forces are the URDF effort limits.
+    friction
+        Lateral friction coefficient of the plane and the robot's links.
+    settle_s
+        How long the first pose is held before the trajectory starts.
+    stop_on_fall
+        Stop :data:`AFTER_FALL_S` after a fall (otherwise simulate the whole trajectory).
+    """
+    import pybullet as p
+    import pybullet_data
+
+    t = np.asarray(t, dtype=float)
+    q = np.asarray(q, dtype=float)
+    if t.ndim != 1 or q.ndim != 2 or q.shape != (t.size, robot.model.nq) or t.size < 2:
+        raise ValueError(f"run_check: t must be [N] and q [N, {robot.model.nq}], got {t.shape} and {q.shape}")
+    model = robot.model
+    t_rel = t - t[0]
+    T = float(t_rel[-1])
+    joints = [model.names[j] for j in range(2, model.njoints) if model.joints[j].nq == 1]
+    qidx = np.array([model.joints[model.getJointId(n)].idx_q for n in joints])
+    Qj = q[:, qidx]
+    Vj = np.gradient(Qj, t_rel, axis=0)
+    leg_set = set(robot.leg_joints["left"]) | set(robot.leg_joints["right"])
+    root_local = model.frames[robot.root_frame_id].placement  # root frame in the URDF root link frame
+    sole_local = {s: _sole_local(robot, s) for s in SIDES}
+    foot_links = {s: robot.config["feet"][s]["frame"] for s in SIDES}
+    sup = None if support is None else np.asarray(support).astype(str)
+    if sup is not None and sup.shape != t.shape:
+        raise ValueError(f"run_check: support must be [N] = {t.shape}, got {sup.shape}")
+    cref = None if cop_ref is None else np.asarray(cop_ref, dtype=float)[:, :2]
+
+    wall0 = time.perf_counter()
+    tmp = tempfile.TemporaryDirectory(prefix="pybullet_check_")
+    cid = p.connect(p.DIRECT)
+    try:
+        p.resetSimulation(physicsClientId=cid)
+        p.setGravity(0, 0, -9.81, physicsClientId=cid)
+        p.setPhysicsEngineParameter(fixedTimeStep=dt, numSubSteps=int(substeps),
+                                    numSolverIterations=int(solver_iterations), deterministicOverlappingPairs=1,
+                                    physicsClientId=cid)
+        p.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=cid)
+        plane = p.loadURDF("plane.urdf", physicsClientId=cid)
+        sim_urdf, tiny = write_sim_urdf(robot, Path(tmp.name), box_soles=box_soles, sole_size=sole_size)
+        M0 = pin.XYZQUATToSE3(q[0, :7])
+        body = p.loadURDF(str(sim_urdf), M0.translation.tolist(), pin.Quaternion(M0.rotation).coeffs().tolist(),
+                          flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=cid)
+
+        # joint map, limits, the base's inertial frame (PyBullet places the base by its centre of mass)
+        name_to_idx, link_idx, effort = {}, {}, {}
+        for j in range(p.getNumJoints(body, physicsClientId=cid)):
+            info = p.getJointInfo(body, j, physicsClientId=cid)
+            jn, ln = info[1].decode(), info[12].decode()
+            link_idx[ln] = j
+            if info[2] in (p.JOINT_REVOLUTE, p.JOINT_PRISMATIC):
+                name_to_idx[jn] = j
+                effort[jn] = float(info[10])
+        missing = [n for n in joints if n not in name_to_idx]
+        if missing:
+            raise ValueError(f"run_check: joints {missing} of the model are not movable joints of the URDF")
+        pb_idx = [name_to_idx[n] for n in joints]
+        forces = np.array([effort[n] if effort[n] > 0 else 1e3 for n in joints])
+        dyn = p.getDynamicsInfo(body, -1, physicsClientId=cid)
+        base_inertial = _se3(dyn[3], dyn[4])  # inertial frame in the base link frame
+        foot_idx = {s: link_idx[foot_links[s]] for s in SIDES}
+        foot_set = set(foot_idx.values())
+        total_mass = sum(p.getDynamicsInfo(body, j, physicsClientId=cid)[0]
+                         for j in range(-1, p.getNumJoints(body, physicsClientId=cid)))
+        weight = total_mass * 9.81
+        for j in range(-1, p.getNumJoints(body, physicsClientId=cid)):
+            p.changeDynamics(body, j, lateralFriction=friction, rollingFriction=0.0, spinningFriction=0.0,
+                             physicsClientId=cid)
+        p.changeDynamics(plane, -1, lateralFriction=friction, physicsClientId=cid)
+
+        def place(Mroot: pin.SE3):
+            Mc = Mroot * base_inertial
+            p.resetBasePositionAndOrientation(body, Mc.translation.tolist(),
+                                              pin.Quaternion(Mc.rotation).coeffs().tolist(), physicsClientId=cid)
+
+        place(M0)
+        for n, j, val in zip(joints, pb_idx, Qj[0]):
+            p.resetJointState(body, j, float(val), 0.0, physicsClientId=cid)
+
+        def root_pose() -> pin.SE3:
+            pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=cid)
+            return _se3(pos, orn) * base_inertial.inverse() * root_local
+
+        def sole_pose(side) -> pin.SE3:
+            st = p.getLinkState(body, foot_idx[side], computeForwardKinematics=True, physicsClientId=cid)
+            return _se3(st[4], st[5]) * sole_local[side]
+
+        def command(qt, vt):
+            p.setJointMotorControlArray(body, pb_idx, p.POSITION_CONTROL, targetPositions=qt.tolist(),
+                                        targetVelocities=vt.tolist(), forces=forces.tolist(),
+                                        positionGains=[kp] * len(pb_idx), velocityGains=[kd] * len(pb_idx),
+                                        physicsClientId=cid)
+
+        # settle in the first pose
+        zero_v = np.zeros(len(joints))
+        for _ in range(int(round(settle_s / dt))):
+            command(Qj[0], zero_v)
+            p.stepSimulation(physicsClientId=cid)
+        h0 = float(root_pose().translation[2])
+
+        # stabiliser bookkeeping
+        roles = robot.leg_roles
+        stab_idx = {s: {r: joints.index(robot.leg_joints[s][roles.index(r)])
+                        for r in ("hip_roll", "hip_pitch", "ankle_roll", "ankle_pitch")} for s in SIDES}
+
+        n_steps = int(math.floor(T / dt + 1e-9)) + 1
+        ts = np.arange(n_steps) * dt
+        Qc = np.column_stack([np.interp(ts, t_rel, Qj[:, i]) for i in range(len(joints))])
+        Vc = np.column_stack([np.interp(ts, t_rel, Vj[:, i]) for i in range(len(joints))])
+        root_plan = np.column_stack([np.interp(ts, t_rel, q[:, i]) for i in range(3)])
+        sup_k = None
+        if sup is not None:
+            sup_k = sup[np.clip(np.searchsorted(t_rel, ts + 1e-12, side="right") - 1, 0, t.size - 1)]
+
+        rec_root = np.full((n_steps, 3), np.nan)
+        rec_tilt = np.full(n_steps, np.nan)
+        rec_qerr = np.full((n_steps, len(joints)), np.nan)
+        rec_tau = np.full((n_steps, len(joints)), np.nan)
+        rec_cop = np.full((n_steps, 2), np.nan)
+        rec_fz = np.zeros((n_steps, 2))
+        rec_sole = np.full((n_steps, 2, 3), np.nan)   # x, y, yaw per foot
+        fell, fall_k, reason = False, None, None
+        last = n_steps - 1
+        for k in range(n_steps):
+            Mr = root_pose()
+            tilt = math.degrees(math.acos(float(np.clip(Mr.rotation[2, 2], -1.0, 1.0))))
+            qt = Qc[k].copy()
+            if stabiliser:
+                k_plan = min(int(np.searchsorted(t_rel, ts[k], side="right")) - 1, t.size - 1)
+                Rp = pin.XYZQUATToSE3(q[k_plan, :7]).rotation
+                err = pin.log3(Rp.T @ Mr.rotation)   # root attitude error in the root frame
+                on = {"left": True, "right": True}
+                if sup_k is not None:
+                    on = {"left": sup_k[k] != "right", "right": sup_k[k] != "left"}
+                for s in SIDES:
+                    if on[s]:
+                        qt[stab_idx[s]["hip_roll"]] -= STAB_HIP * err[0]
+                        qt[stab_idx[s]["hip_pitch"]] -= STAB_HIP * err[1]
+                        qt[stab_idx[s]["ankle_roll"]] -= STAB_ANKLE * err[0]
+                        qt[stab_idx[s]["ankle_pitch"]] -= STAB_ANKLE * err[1]
+            command(qt, Vc[k])
+            p.stepSimulation(physicsClientId=cid)
+
+            Mr = root_pose()
+            rec_root[k] = Mr.translation
+            rec_tilt[k] = math.degrees(math.acos(float(np.clip(Mr.rotation[2, 2], -1.0, 1.0))))
+            js = p.getJointStates(body, pb_idx, physicsClientId=cid)
+            rec_qerr[k] = Qc[k] - np.array([s_[0] for s_ in js])
+            rec_tau[k] = [s_[3] for s_ in js]
+            num, fz_tot, non_foot = np.zeros(2), 0.0, False
+            for c in p.getContactPoints(bodyA=body, bodyB=plane, physicsClientId=cid):
+                link, fn, pos = c[3], c[9], c[6]
+                if link in foot_set:
+                    num += fn * np.array(pos[:2])
+                    fz_tot += fn
+                    rec_fz[k, 0 if link == foot_idx["left"] else 1] += fn
+                elif fn > 0.0 or c[8] < 0.0:
+                    non_foot = True
+            if fz_tot > 0.2 * weight:
+                rec_cop[k] = num / fz_tot
+            for i, s in enumerate(SIDES):
+                Ms = sole_pose(s)
+                rec_sole[k, i] = (*Ms.translation[:2], _yaw(Ms.rotation))
+            if not fell:
+                why = None
+                if Mr.translation[2] < FALL_HEIGHT_RATIO * h0:
+                    why = "pelvis height"
+                elif rec_tilt[k] > FALL_TILT_DEG:
+                    why = "trunk tilt"
+                elif non_foot:
+                    why = "non-foot contact"
+                if why:
+                    fell, fall_k, reason = True, k, why
+                    if stop_on_fall:
+                        last = min(n_steps - 1, k + int(round(AFTER_FALL_S / dt)))
+            if k >= last:
+                break
+        wall = time.perf_counter() - wall0
+    finally:
+        p.disconnect(physicsClientId=cid)
+        tmp.cleanup()
+
+    n_sim = last + 1
+    sl = slice(0, n_sim)
+    end_k = fall_k if fell else n_sim - 1   # travel measured to the fall (or the end)
+    disp = rec_root[end_k, :2] - rec_root[0, :2]
+    plan_disp = q[-1, :2] - q[0, :2]
+    t_end = max(ts[end_k], 1e-9)
+    dist, plan_dist = float(np.linalg.norm(disp)), float(np.linalg.norm(plan_disp))
+    root_err = np.linalg.norm(rec_root[:end_k + 1, :2] - root_plan[:end_k + 1, :2], axis=1)
+
+    # CoP against the reference
+    cop_rms = cop_max = None
+    cop_n = int(np.sum(~np.isnan(rec_cop[:end_k + 1, 0])))
+    if cref is not None:
+        ref = np.column_stack([np.interp(ts[:end_k + 1], t_rel, cref[:, i]) for i in range(2)])
+        ok = ~np.isnan(rec_cop[:end_k + 1, 0])
+        e = np.linalg.norm(rec_cop[:end_k + 1][ok] - ref[ok], axis=1)
+        cop_rms, cop_max = _rms(e), (float(e.max()) if e.size else None)
+
+    # slip per stance
+    slips = []
+    for i, s in enumerate(SIDES):
+        if sup_k is not None:
+            on = sup_k[:end_k + 1] != ("right" if s == "left" else "left")
+        else:
+            on = rec_fz[:end_k + 1, i] > 0.05 * weight
+        for a, b in _intervals(on):
+            xy = rec_sole[a:b + 1, i, :2] - rec_sole[a, i, :2]
+            dyaw = np.angle(np.exp(1j * (rec_sole[a:b + 1, i, 2] - rec_sole[a, i, 2])))
+            slips.append({"side": s, "start_s": float(ts[a]), "end_s": float(ts[b]),
+                          "slip_m": float(np.linalg.norm(xy, axis=1).max()),
+                          "yaw_deg": float(np.degrees(np.abs(dyaw).max()))})
+
+    qerr = rec_qerr[:end_k + 1]
+    leg_cols = [i for i, n in enumerate(joints) if n in leg_set]
+    sat = np.abs(rec_tau[sl]) >= 0.99 * forces[None, :]
+    sat_share = sat.mean(axis=0)
+    return {
+        "fell": bool(fell),
+        "fall_time_s": None if not fell else float(ts[fall_k]),
+        "fall_reason": reason,
+        "duration_s": T,
+        "simulated_s": float(ts[n_sim - 1]),
+        "distance_m": dist,
+        "plan_distance_m": plan_dist,
+        "distance_ratio": dist / plan_dist if plan_dist > 1e-9 else None,
+        "mean_speed_mps": float(dist / t_end),
+        "plan_speed_mps": plan_dist / T if T > 0 else 0.0,
+        "root_err_rms_m": _rms(root_err),
+        "root_err_final_m": float(root_err[-1]),
+        "pelvis_height_m": h0,
+        "pelvis_height_min_m": float(np.nanmin(rec_root[sl, 2])),
+        "pelvis_height_final_m": float(rec_root[n_sim - 1, 2]),
+        "tilt_max_deg": float(np.nanmax(rec_tilt[sl])),
+        "cop_rms_m": cop_rms,
+        "cop_max_m": cop_max,
+        "cop_samples": cop_n,
+        "slip": slips,
+        "slip_max_m": max((s_["slip_m"] for s_ in slips), default=0.0),
+        "slip_yaw_max_deg": max((s_["yaw_deg"] for s_ in slips), default=0.0),
+        "tracking_rms_rad": _rms(qerr),
+        "tracking_max_rad": float(np.abs(qerr).max()),
+        "tracking_leg_rms_rad": _rms(qerr[:, leg_cols]),
+        "saturation_fraction": float(sat.mean()),
+        "saturated_joints": {n: float(v) for n, v in zip(joints, sat_share) if v > 0},
+        "realtime_factor": float((n_sim * dt + settle_s) / wall) if wall > 0 else None,
+        "wall_s": float(wall),
+        "settings": {"dt": dt, "substeps": int(substeps), "solver_iterations": int(solver_iterations),
+                     "kp": kp, "kd": kd, "friction": friction, "box_soles": bool(box_soles),
+                     "sole_size_m": list(sole_size) if sole_size is not None else
+                     [robot.foot_length_m, robot.foot_width_m],
+                     "settle_s": settle_s, "stabiliser": bool(stabiliser), "tiny_mass_links": tiny,
+                     "mass_kg": float(total_mass)},
+    }

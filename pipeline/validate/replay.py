@@ -1,0 +1,427 @@
+"""Kinematic replay of a joint trajectory on the robot model (DESIGN §8, thesis ch. 6.4, Figs. 6.7/6.9).
+
+:func:`replay_metrics` takes the configurations the IK produced (``processed/robots/<robot>/joints.csv``, read
+with :func:`read_joints_csv`, or ``IKResult.q``) and measures, by forward kinematics of the *full* Pinocchio
+model, what a robot executing them would do: foot position error against the plan, stance-foot slip, ground
+penetration of the sole corners, joint position and velocity limit violations, the ZMP of the multibody model
+and its margin to the support polygon, swing-foot clearance. :func:`draw_snapshots` draws stick-figure snapshots
+side by side, like the thesis' Figs. 6.7 and 6.9.
+
+Notation and units
+------------------
+World frame of DESIGN §3 (x forward, y left, z up, floor z = 0); lengths [m], angles [rad], time [s]. ``q``
+``[N, nq]`` are Pinocchio configurations (free-flyer first: position, quaternion x, y, z, w). ``m`` the total
+mass [kg], ``g`` = 9.81 m/s² (``model.gravity``), ``c`` the whole-body CoM, ``L_G`` the angular momentum about
+the CoM (world axes).
+
+Velocities and accelerations (finite differences on the configuration manifold)
+-------------------------------------------------------------------------------
+With ``d⁺_k = pin.difference(q_k, q_k+1)`` and ``d⁻_k = pin.difference(q_k, q_k-1)`` (both tangent vectors at
+``q_k``, so the free-flyer part is the SE(3) log in the root's local frame, Pinocchio's ``v`` convention):
+``v_k = (d⁺_k − d⁻_k) / 2Δt`` and ``a_k = (d⁺_k + d⁻_k) / Δt²`` (second-order accurate; with
+``log(exp(φ))`` the Lie-bracket term of the second derivative vanishes). At the two ends, ``v`` is the one-sided
+difference and ``a`` is copied from the neighbouring sample.
+
+Multibody ZMP
+-------------
+Newton-Euler for the whole robot, with ``f`` the sum of the contact forces and ``n_O`` their moment about the
+world origin O: ``ḣ = m c̈ = f + m g⃗`` (``g⃗ = (0, 0, −g)``) and ``L̇_O = n_O + c × m g⃗``, where
+``L_O = L_G + c × m ċ`` so ``L̇_O = L̇_G + c × m c̈``. The ZMP ``p`` is the point of the floor (``p_z = 0``) where
+the contact wrench has no horizontal moment: ``n_O = p × f + τ_z e_z``. Its x and y components give
+
+    p_x = −n_O,y / f_z,   p_y = n_O,x / f_z,   with  f = m (c̈ + g e_z),  n_O = L̇_G + c × f,
+
+that is ``p_x = c_x − c_z c̈_x / (c̈_z + g) − L̇_G,y / (m (c̈_z + g))`` and
+``p_y = c_y − c_z c̈_y / (c̈_z + g) + L̇_G,x / (m (c̈_z + g))`` (e.g. Kajita et al., *Introduction to Humanoid
+Robotics*, 2014, eq. 3.48 / Sugihara 2009). ``m c̈`` and ``L̇_G`` are the linear and angular parts of
+``pin.computeCentroidalMomentumTimeVariation(model, data, q, v, a)`` (``data.dhg``, the rate of the centroidal
+momentum, world axes at the CoM). For a static posture (``v = a = 0``) ``p`` is exactly the CoM's ground
+projection. ``f_z ≤ 0`` (the robot would be in free fall) gives NaN.
+
+Support polygon margin: the signed distance from the ZMP to the convex hull of the rectangles of the feet on the
+floor (their current placements), positive inside (distance to the nearest edge), negative outside (distance to
+the polygon).
+
+Pitfall: Pinocchio's dynamics algorithms do not refresh ``data.oMi`` / ``data.oMf``; here every sample runs
+``pin.forwardKinematics`` and ``pin.updateFramePlacements`` on a private ``model.createData()`` before reading
+placements.
+"""
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from pipeline.errors import InputError, PipelineError
+from pipeline.transfer.robot import SIDES, Robot, _convex_hull
+
+__all__ = ["ReplayError", "replay_metrics", "read_joints_csv", "support_margin", "joint_velocities",
+           "draw_snapshots", "summary", "CONTACT_TOL_M"]
+
+CONTACT_TOL_M = 1e-3  # a foot counts as on the floor (when no support is given) if all its corners are below this
+_LIMIT_TOL = 1e-9     # [rad] slack on position limits (a value written exactly at a limit is no violation)
+
+
+class ReplayError(PipelineError):
+    """The trajectory handed to the replay is malformed (shapes, times, support labels)."""
+
+    def __init__(self, problem: str):
+        super().__init__(None, problem)
+
+
+# ------------------------------------------------------------------------------------------------ inputs
+def read_joints_csv(robot: Robot, path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """``(t [N], q [N, nq])`` from a ``joints.csv`` of the ``ik`` stage (columns by name; joints the file lacks
+    keep their ``q_nominal`` value)."""
+    path = Path(path)
+    try:
+        with path.open(encoding="utf-8") as fh:
+            rows = list(csv.reader(fh))
+    except OSError as exc:
+        raise InputError(path, f"cannot read the file ({exc})") from None
+    if len(rows) < 3:
+        raise InputError(path, "needs a header and at least 2 rows")
+    head = rows[0]
+    try:
+        data = np.array(rows[1:], dtype=float)
+    except ValueError:
+        raise InputError(path, "non-numeric value in the table") from None
+    col = {n: i for i, n in enumerate(head)}
+    need = ["time_s", "root_x_m", "root_y_m", "root_z_m", "root_qx", "root_qy", "root_qz", "root_qw"]
+    missing = [n for n in need if n not in col]
+    if missing:
+        raise InputError(path, f"missing column(s) {', '.join(missing)}")
+    model = robot.model
+    q = np.tile(robot.q_nominal, (len(data), 1))
+    q[:, :7] = data[:, [col[n] for n in need[1:]]]
+    for j in range(2, model.njoints):
+        name = f"{model.names[j]}_rad"
+        if model.joints[j].nq == 1 and name in col:
+            q[:, model.joints[j].idx_q] = data[:, col[name]]
+    q[:, 3:7] /= np.linalg.norm(q[:, 3:7], axis=1, keepdims=True)
+    return data[:, col["time_s"]], q
+
+
+def joint_velocities(model: pin.Model, q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(v [N, nv], a [N, nv])``: central differences on the configuration manifold (module docstring)."""
+    n = len(q)
+    v, a = np.zeros((n, model.nv)), np.zeros((n, model.nv))
+    if n < 2:
+        return v, a
+    fwd = np.array([pin.difference(model, q[k], q[k + 1]) for k in range(n - 1)])  # d⁺_k, at q_k
+    bwd = np.array([pin.difference(model, q[k], q[k - 1]) for k in range(1, n)])   # d⁻_k, at q_k (k ≥ 1)
+    v[0], v[-1] = fwd[0] / dt, -bwd[-1] / dt
+    if n >= 3:
+        dp, dm = fwd[1:], bwd[:-1]  # samples 1 … n-2
+        v[1:-1] = (dp - dm) / (2 * dt)
+        a[1:-1] = (dp + dm) / dt**2
+        a[0], a[-1] = a[1], a[-2]
+    return v, a
+
+
+def support_margin(point: np.ndarray, polygon: np.ndarray) -> float:
+    """Signed distance [m] of a 2-D point to a convex counter-clockwise polygon: positive inside, negative outside."""
+    p = np.asarray(point, dtype=float)[:2]
+    P = np.asarray(polygon, dtype=float)
+    if not np.all(np.isfinite(p)) or len(P) < 3:
+        return float("nan")
+    A, B = P, np.roll(P, -1, axis=0)
+    E = B - A
+    L = np.linalg.norm(E, axis=1)
+    inward = np.column_stack([-E[:, 1], E[:, 0]]) / L[:, None]  # left normal of a CCW edge
+    d_line = np.einsum("ij,ij->i", p - A, inward)
+    if np.all(d_line >= 0):
+        return float(d_line.min())
+    tt = np.clip(np.einsum("ij,ij->i", p - A, E) / L**2, 0.0, 1.0)
+    return -float(np.min(np.linalg.norm(A + tt[:, None] * E - p, axis=1)))
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """``[(start, stop)]`` (stop exclusive) of the True runs of a 1-D bool array."""
+    m = np.concatenate([[False], np.asarray(mask, bool), [False]])
+    d = np.flatnonzero(np.diff(m.astype(int)))
+    return list(zip(d[::2].tolist(), d[1::2].tolist()))
+
+
+def _on_floor(support: np.ndarray) -> np.ndarray:
+    return np.column_stack([support != "right", support != "left"])
+
+
+# ------------------------------------------------------------------------------------------------ metrics
+def replay_metrics(robot: Robot, t: np.ndarray, q: np.ndarray, targets=None, support=None) -> dict:
+    """Replay a joint trajectory on the robot model and measure it (DESIGN §8).
+
+    Parameters
+    ----------
+    robot
+        The robot (:func:`pipeline.transfer.robot.load_robot`).
+    t, q
+        Sample times [s] ``[N]`` (uniform step) and full-model configurations ``[N, nq]``.
+    targets
+        Optional :class:`pipeline.transfer.ik.IKTargets` with the same ``N``: the planned sole centres and yaws
+        (foot error) and, unless ``support`` is given, the support phases.
+    support
+        Optional ``[N]`` ``"left"``/``"right"``/``"double"``: which feet are on the floor. Without it (and without
+        targets) a foot is on the floor where all its sole corners are below :data:`CONTACT_TOL_M`; the slip
+        then includes the first/last millimetre of each swing (a planned swing foot already moves there), so
+        pass the plan's support for a strict slip check.
+
+    Returns
+    -------
+    dict
+        Scalars (worst over the trajectory) and per-sample arrays:
+
+        - ``foot_pos_err_m`` / ``foot_ori_err_deg``: largest sole-centre distance / rotation to the target
+          (NaN without targets); ``foot_pos_err`` ``[N, 2]`` per frame (left, right).
+        - ``slip_m``: largest displacement of a foot from where its contact began, over all contacts;
+          ``contacts``: one dict per contact (``side``, ``start``, ``stop`` frame indices, ``t0``, ``t1``,
+          ``slip_m``, ``yaw_slip_deg``).
+        - ``min_corner_z_m``, ``penetration_m`` (= max(0, −min z)): lowest sole corner over all frames.
+        - ``position_limit_violations`` (count of (frame, joint) pairs outside ``[lower, upper]``),
+          ``position_limit_margin_rad`` (smallest distance to a limit, negative = violation) and
+          ``position_limit_joint``; the same for velocity (``velocity_limit_*``, margin in rad/s, ``|v|`` against
+          ``model.velocityLimit``).
+        - ``zmp`` ``[N, 2]``, ``com`` ``[N, 3]``, ``zmp_margin`` ``[N]`` (signed distance to the support polygon,
+          positive inside), ``zmp_margin_min_m`` and ``zmp_outside_frames``.
+        - ``swing_clearance``: one dict per swing (``side``, ``start``, ``stop``, ``max_sole_z_m``);
+          ``swing_clearance_min_m``: the lowest of those maxima (NaN without swings).
+        - ``on_floor`` ``[N, 2]`` bool, ``t``, ``n_frames``.
+    """
+    model = robot.model
+    t = np.asarray(t, dtype=float)
+    q = np.asarray(q, dtype=float)
+    n = t.size
+    if t.ndim != 1 or n < 2 or q.shape != (n, model.nq):
+        raise ReplayError(f"replay: t must be [N ≥ 2] and q [N, {model.nq}], got {t.shape} and {q.shape}")
+    dt = float((t[-1] - t[0]) / (n - 1))
+    if not dt > 0 or np.max(np.abs(np.diff(t) - dt)) > 1e-6 * max(dt, 1e-12) + 1e-9:
+        raise ReplayError("replay: t must be increasing with a uniform step")
+    if targets is not None and targets.n != n:
+        raise ReplayError(f"replay: targets have {targets.n} frames, the trajectory {n}")
+    if support is None and targets is not None:
+        support = targets.support
+    data = model.createData()
+    v, a = joint_velocities(model, q, dt)
+    mass = float(pin.computeTotalMass(model))
+    gz = -float(model.gravity.linear[2])
+    fids = [robot.sole_frame_ids[s] for s in SIDES]
+    local = np.column_stack([robot.foot_polygon, np.zeros(4)])  # corners in the sole frame
+
+    sole_p = np.empty((n, 2, 3))
+    sole_R = np.empty((n, 2, 3, 3))
+    com = np.empty((n, 3))
+    zmp = np.empty((n, 2))
+    for k in range(n):
+        pin.forwardKinematics(model, data, q[k], v[k], a[k])
+        pin.updateFramePlacements(model, data)
+        for i, fid in enumerate(fids):
+            M = data.oMf[fid]
+            sole_p[k, i], sole_R[k, i] = M.translation, M.rotation
+        dh = pin.computeCentroidalMomentumTimeVariation(model, data, q[k], v[k], a[k])
+        c = np.array(data.com[0])
+        f = np.array(dh.linear) + mass * gz * np.array([0.0, 0.0, 1.0])  # contact force m(c̈ + g e_z)
+        n_o = np.array(dh.angular) + np.cross(c, f)                     # contact moment about the origin
+        com[k] = c
+        zmp[k] = (-n_o[1] / f[2], n_o[0] / f[2]) if f[2] > 0 else (np.nan, np.nan)
+
+    corners = np.einsum("nsij,cj->nsci", sole_R, local) + sole_p[:, :, None, :]  # [N, 2, 4, 3]
+    if support is None:
+        on = np.all(corners[..., 2] < CONTACT_TOL_M, axis=2)
+        # both feet up would leave no polygon: keep whichever foot is lower
+        up = ~on.any(axis=1)
+        on[up, np.argmin(corners[up, :, :, 2].min(axis=2), axis=1)] = True
+        support_arr = np.where(on[:, 0] & on[:, 1], "double", np.where(on[:, 0], "left", "right"))
+    else:
+        support_arr = np.asarray(support).astype(str)
+        if support_arr.shape != (n,) or not np.all(np.isin(support_arr, ("left", "right", "double"))):
+            raise ReplayError("replay: support must be [N] of 'left', 'right', 'double'")
+        on = _on_floor(support_arr)
+
+    out: dict = {"t": t, "n_frames": n, "dt_s": dt, "on_floor": on, "support": support_arr,
+                 "sole_pos": sole_p, "com": com, "zmp": zmp}
+
+    # --- foot error against the plan
+    if targets is not None:
+        tgt = np.stack([targets.left_foot, targets.right_foot], axis=1)
+        yaw = np.stack([targets.left_yaw, targets.right_yaw], axis=1)
+        pos_err = np.linalg.norm(sole_p - tgt, axis=2)
+        cy, sy = np.cos(yaw), np.sin(yaw)
+        Rd = np.zeros((n, 2, 3, 3))
+        Rd[..., 0, 0], Rd[..., 0, 1], Rd[..., 1, 0], Rd[..., 1, 1], Rd[..., 2, 2] = cy, -sy, sy, cy, 1.0
+        tr = np.einsum("nsij,nsij->ns", Rd, sole_R)  # trace(Rdᵀ R)
+        ori_err = np.arccos(np.clip((tr - 1) / 2, -1.0, 1.0))
+        out.update(foot_pos_err=pos_err, foot_ori_err=ori_err, foot_pos_err_m=float(pos_err.max()),
+                   foot_ori_err_deg=float(np.degrees(ori_err.max())))
+    else:
+        out.update(foot_pos_err=None, foot_ori_err=None, foot_pos_err_m=float("nan"),
+                   foot_ori_err_deg=float("nan"))
+
+    # --- stance slip and swing clearance
+    heading = np.arctan2(sole_R[..., 1, 0], sole_R[..., 0, 0])
+    contacts, swings = [], []
+    for i, s in enumerate(SIDES):
+        for k0, k1 in _runs(on[:, i]):
+            d = np.linalg.norm(sole_p[k0:k1, i] - sole_p[k0, i], axis=1)
+            dy = np.abs(np.angle(np.exp(1j * (heading[k0:k1, i] - heading[k0, i]))))
+            contacts.append({"side": s, "start": k0, "stop": k1, "t0": float(t[k0]), "t1": float(t[k1 - 1]),
+                             "slip_m": float(d.max()), "yaw_slip_deg": float(np.degrees(dy.max()))})
+        for k0, k1 in _runs(~on[:, i]):
+            swings.append({"side": s, "start": k0, "stop": k1, "t0": float(t[k0]), "t1": float(t[k1 - 1]),
+                           "max_sole_z_m": float(sole_p[k0:k1, i, 2].max())})
+    contacts.sort(key=lambda c: c["start"])
+    swings.sort(key=lambda c: c["start"])
+    out.update(contacts=contacts, slip_m=max((c["slip_m"] for c in contacts), default=0.0),
+               swing_clearance=swings,
+               swing_clearance_min_m=min((s["max_sole_z_m"] for s in swings), default=float("nan")))
+
+    # --- ground penetration
+    zmin = float(corners[..., 2].min())
+    out.update(min_corner_z_m=zmin, penetration_m=max(0.0, -zmin))
+
+    # --- joint limits (1-DoF joints with finite limits; the free-flyer has none)
+    qi, vi, names = [], [], []
+    for j in range(2, model.njoints):
+        jm = model.joints[j]
+        if jm.nq == 1:
+            qi.append(jm.idx_q), vi.append(jm.idx_v), names.append(model.names[j])
+    qi, vi = np.array(qi, dtype=int), np.array(vi, dtype=int)
+    lo, hi = model.lowerPositionLimit[qi], model.upperPositionLimit[qi]
+    bounded = np.isfinite(lo) & np.isfinite(hi) & (lo <= hi)
+    pm = np.minimum(q[:, qi] - lo, hi - q[:, qi])[:, bounded]
+    pj = np.array(names)[bounded]
+    vl = model.velocityLimit[vi]
+    vb = np.isfinite(vl) & (vl > 0)
+    vm = (vl - np.abs(v[:, vi]))[:, vb]
+    vj = np.array(names)[vb]
+    for key, M, J, tol in (("position", pm, pj, _LIMIT_TOL), ("velocity", vm, vj, 0.0)):
+        if M.size:
+            k, jj = np.unravel_index(int(np.argmin(M)), M.shape)
+            out.update({f"{key}_limit_violations": int((M < -tol).sum()),
+                        f"{key}_limit_margin": float(M[k, jj]), f"{key}_limit_joint": str(J[jj]),
+                        f"{key}_limit_frame": int(k)})
+        else:
+            out.update({f"{key}_limit_violations": 0, f"{key}_limit_margin": float("inf"),
+                        f"{key}_limit_joint": "", f"{key}_limit_frame": -1})
+    out["position_limit_margin_rad"] = out.pop("position_limit_margin")
+    out["velocity_limit_margin_rad_s"] = out.pop("velocity_limit_margin")
+    out["v"] = v
+
+    # --- ZMP margin to the support polygon of the feet on the floor
+    margin = np.empty(n)
+    for k in range(n):
+        pts = corners[k, on[k]][..., :2].reshape(-1, 2)
+        margin[k] = support_margin(zmp[k], _convex_hull(pts)) if len(pts) else np.nan
+    out.update(zmp_margin=margin, zmp_margin_min_m=float(np.nanmin(margin)) if np.isfinite(margin).any() else
+               float("nan"), zmp_outside_frames=int(np.sum(~(margin > 0))))
+    return out
+
+
+def summary(metrics: dict) -> dict:
+    """The scalar entries of :func:`replay_metrics`' result (for a JSON report)."""
+    keep = (int, float, str)
+    return {k: v for k, v in metrics.items() if isinstance(v, keep) and not isinstance(v, bool)}
+
+
+
+# ------------------------------------------------------------------------------------------------ snapshots
+def _skeleton(robot: Robot, data: pin.Data, q: np.ndarray) -> tuple[list, dict]:
+    """Segments ``[(p_parent, p_child, side)]`` between joint origins (and ankle → sole), and the foot corners."""
+    model = robot.model
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacements(model, data)
+    leg_ids = {s: {model.getJointId(n) for n in robot.leg_joints[s]} for s in SIDES}
+    segs = []
+    for j in range(2, model.njoints):
+        p = model.parents[j]
+        side = next((s for s in SIDES if j in leg_ids[s]), None)
+        segs.append((data.oMi[p].translation.copy(), data.oMi[j].translation.copy(), side))
+    local = np.column_stack([robot.foot_polygon, np.zeros(4)])
+    feet = {}
+    for s in SIDES:
+        fid = robot.sole_frame_ids[s]
+        M = data.oMf[fid]
+        ankle = data.oMi[model.frames[fid].parentJoint].translation.copy()
+        segs.append((ankle, M.translation.copy(), s))
+        feet[s] = local @ M.rotation.T + M.translation
+    return segs, feet
+
+
+def draw_snapshots(robot: Robot, q_samples, path_png: str | Path, *, times=None, view: str = "oblique",
+                   title: str | None = None, dpi: int = 110) -> Path:
+    """Stick-figure snapshots of the robot at several configurations, side by side (thesis Figs. 6.7/6.9).
+
+    Each panel shows the segments between the joint origins from forward kinematics (left leg blue, right leg
+    red, the rest grey), the feet as their support rectangles (filled) and the floor line. ``view="side"`` is
+    the sagittal plane (x, z); ``"oblique"`` (default) is an orthographic view from the front-right (azimuth 25°,
+    elevation 15°) above a patch of floor, so that the feet appear as rectangles; ``"front"`` the frontal plane. All panels share one scale; each is
+    centred on the robot's root. Written with matplotlib's Agg canvas. Returns the path.
+    """
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.patches import Polygon
+
+    Q = np.atleast_2d(np.asarray(q_samples, dtype=float))
+    az, el = math.radians(25.0), math.radians(15.0)
+    u = np.array([math.sin(az) * math.cos(el), -math.cos(az) * math.cos(el), math.sin(el)])  # toward camera
+    e1 = np.cross([0.0, 0.0, 1.0], u)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(u, e1)
+    proj = {"side": lambda P: np.column_stack([P[:, 0], P[:, 2]]),
+            "front": lambda P: np.column_stack([-P[:, 1], P[:, 2]]),
+            "oblique": lambda P: np.column_stack([P @ e1, P @ e2])}
+    if view not in proj:
+        raise ValueError(f"view must be one of {', '.join(proj)}")
+    pr = proj[view]
+    data = robot.model.createData()
+    frames = [_skeleton(robot, data, qk) for qk in Q]
+    allpts = np.vstack([np.vstack([pr(np.array([a, b])) for a, b, _ in segs] + [pr(f) for f in feet.values()])
+                        for segs, feet in frames])
+    centres = [pr(qk[None, :3])[0, 0] for qk in Q]
+    if view == "oblique":
+        w = robot.foot_length_m * 2.5
+        allpts = np.vstack([allpts] + [pr(np.array([[qk[0] + a, qk[1] + b, 0.0] for a in (-w, w) for b in (-w, w)]))
+                                       for qk in Q])
+    half_w = max(0.6 * robot.height_m * 0.45, max(np.max(np.abs(pr(np.vstack(
+        [np.array([a, b]) for a, b, _ in segs] + list(feet.values())))[:, 0] - c)) for (segs, feet), c in
+        zip(frames, centres)) * 1.1)
+    zlo, zhi = min(-0.02, allpts[:, 1].min() - 0.02), allpts[:, 1].max() + 0.05
+    n = len(Q)
+    panel_h = 3.2
+    panel_w = panel_h * (2 * half_w) / (zhi - zlo)
+    fig = Figure(figsize=(max(2.0, panel_w * n + 0.4), panel_h + 0.5))
+    FigureCanvasAgg(fig)
+    colour = {"left": "tab:blue", "right": "tab:red", None: "0.35"}
+    axes = fig.subplots(1, n, squeeze=False)[0]
+    for i, (ax, (segs, feet), c) in enumerate(zip(axes, frames, centres)):
+        if view == "oblique":  # a patch of floor under the robot
+            x0, y0 = Q[i, 0], Q[i, 1]
+            w = robot.foot_length_m * 2.5
+            ax.add_patch(Polygon(pr(np.array([[x0 - w, y0 - w, 0], [x0 + w, y0 - w, 0], [x0 + w, y0 + w, 0],
+                                              [x0 - w, y0 + w, 0]])), closed=True, fc="0.93", ec="0.75", lw=0.6))
+        else:
+            ax.axhline(0.0, color="0.6", lw=0.8)
+        for s in SIDES:
+            ax.add_patch(Polygon(pr(feet[s]), closed=True, fc=colour[s], ec="k", lw=0.6, alpha=0.35))
+        for a, b, side in segs:
+            P = pr(np.array([a, b]))
+            ax.plot(P[:, 0], P[:, 1], "-", color=colour[side], lw=1.6, solid_capstyle="round")
+            ax.plot(P[1:, 0], P[1:, 1], "o", color=colour[side], ms=2.2)
+        ax.set_xlim(c - half_w, c + half_w)
+        ax.set_ylim(zlo, zhi)
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        for sp in ax.spines.values():
+            sp.set_visible(False)
+        if times is not None:
+            ax.set_title(f"t = {float(times[i]):.2f} s", fontsize=8)
+    if title:
+        fig.suptitle(title, fontsize=9)
+    fig.subplots_adjust(left=0.01, right=0.99, bottom=0.02, top=0.86 if title else 0.9, wspace=0.02)
+    path = Path(path_png)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, format="png", dpi=dpi)
+    return path

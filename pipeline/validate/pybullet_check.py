@@ -9,11 +9,11 @@ Modelling choices
 - **URDF copy.** The robot's URDF is rewritten into a temporary folder before loading: mesh file names
   (``package://<pkg>/...`` or relative) become absolute paths, links without ``<inertial>`` or with zero mass
   get a tiny mass (:data:`TINY_MASS_KG`, inertia :data:`TINY_INERTIA`) — PyBullet would otherwise give them
-  1 kg each (the G1 has 6 such sensor frames: 6 kg of invented mass) — and, with ``box_soles``, the collision
+  1 kg each (the default robot has 6 such sensor frames: 6 kg of invented mass) — and, with ``box_soles``, the collision
   geometry of each foot link (``[feet].<side>.frame`` of the robot file, which must name a URDF link) is
   replaced by one box: the support rectangle ``foot_length_m × foot_width_m`` of the robot file (or
   ``sole_size``), :data:`SOLE_THICKNESS_M` thick, its bottom face on the sole plane, centred on the sole frame.
-  Measured on the G1: its four 5 mm contact spheres let the stance foot yaw; a box of the same extent holds.
+  Measured on the default robot: its four 5 mm contact spheres let the stance foot yaw; a box of the same extent holds.
   Loaded with ``URDF_USE_INERTIA_FROM_FILE``; self-collision off (PyBullet's default).
 - **Control.** Every one-DoF joint (legs and locked joints alike) is a PyBullet ``POSITION_CONTROL`` servo
   tracking ``q(t)`` linearly interpolated at the simulation rate, with the feed-forward velocity of the
@@ -204,7 +204,7 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
         EXPERIMENTAL, not validated: add a trunk-attitude feedback to the leg targets — the measured root
         roll/pitch error against the plan (rotation vector in the root frame) times :data:`STAB_HIP` is
         subtracted at the hips (times :data:`STAB_ANKLE` at the ankles) of the legs the plan has on the floor.
-        On the G1 example walk no sign/gain combination tried (±0.5 hip, ±0.5 ankle) kept the soft-servo case
+        On the default robot's example walk no sign/gain combination tried (±0.5 hip, ±0.5 ankle) kept the soft-servo case
         (``kp = 0.02``) from falling, and with the default gains it made tracking worse. Off by default: the
         check is meant to show what the open-loop trajectory does.
     kp, kd

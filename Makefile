@@ -21,12 +21,14 @@ DEMO := processed/demo.npz
 PLAN := processed/robots/$(ROBOT)/plan.npz
 JOINTS_CSV := processed/robots/$(ROBOT)/joints.csv
 DMP_JSON := processed/robots/$(ROBOT)/dmp.json
+REPLAY_JSON := processed/robots/$(ROBOT)/replay.json
+DYNAMICS_JSON := processed/robots/$(ROBOT)/dynamics.json
 DEMO_CONDITION ?= robot-like
 SCALE_RULE ?= height
 STRIDES_N ?= 10
 EVENTS_METHOD ?= auto
 
-.PHONY: help setup all test bench raw clean ingest events strides compare report filter demo scale ik dmp FORCE
+.PHONY: help setup all test bench raw clean ingest events strides compare report filter demo scale ik dmp replay dynamics FORCE
 
 # A setting's file changes only when its value does, so changing a variable (ROBOT=talos, EVENTS_METHOD=…)
 # rebuilds what depends on it, and nothing else.
@@ -45,7 +47,7 @@ $(VENV)/.installed: pyproject.toml
 
 setup: $(VENV)/.installed ## create .venv and install the project with its dependencies
 
-all: setup ingest events strides compare filter demo scale ik dmp report ## build every artifact from raw/ (rebuilds only what is stale)
+all: setup ingest events strides compare filter demo scale ik dmp replay dynamics report ## build every artifact from raw/ (rebuilds only what is stale)
 
 ingest: $(INGEST_STAMP) ## read raw/trials.toml → processed/trials/<trial>.npz + .json
 
@@ -100,6 +102,16 @@ dmp: $(DMP_JSON) ## gait DMPs of feet and CoP → processed/robots/<robot>/dmp.j
 
 $(DMP_JSON): $(JOINTS_CSV) stages/dmp.py $(sort $(wildcard pipeline/dmp/*.py))
 	$(STAGE).dmp --robot $(ROBOT) $(Q)
+
+replay: $(REPLAY_JSON) ## kinematic replay: foot error, slip, limits, multibody ZMP → replay.json + replay.png
+
+$(REPLAY_JSON): $(JOINTS_CSV) stages/replay.py $(sort $(wildcard pipeline/validate/*.py))
+	$(STAGE).replay --robot $(ROBOT) $(Q)
+
+dynamics: $(DYNAMICS_JSON) ## PyBullet check of the joint trajectory → processed/robots/<robot>/dynamics.json
+
+$(DYNAMICS_JSON): $(JOINTS_CSV) stages/dynamics.py $(sort $(wildcard pipeline/validate/*.py))
+	$(STAGE).dynamics --robot $(ROBOT) $(Q)
 
 raw: $(VENV)/.installed ## regenerate the synthetic default data in raw/ (byte for byte)
 	$(STAGE).raw $(Q)

@@ -139,3 +139,26 @@ def test_every_robot_walks_the_default_demonstration(built, tmp_path, robot):
     assert np.all(joints >= lo - 1e-9) and np.all(joints <= hi + 1e-9)
     speed = np.abs(np.diff(joints, axis=0)) / np.diff(t)[:, None]
     assert np.all(speed <= r.model.velocityLimit[6:] * 1.001)
+
+
+def test_replay_and_dynamics_stages(built, capsys):
+    """Both checks run on the built trajectory and write their results (a fall is a result, not an error)."""
+    from stages import dynamics as dynamics_stage
+    from stages import replay as replay_stage
+
+    robots = ["-q", "--robot", "g1", "--robots", str(ROOT / "robots"), "--out", str(built / "robots")]
+    assert replay_stage.cli(robots) == 0
+    rep = json.loads((built / "robots" / "g1" / "replay.json").read_text())
+    assert rep["schema"] == "replay/1" and rep["foot_pos_err_m"] <= 1e-3 and rep["position_limit_violations"] == 0
+    assert (built / "robots" / "g1" / "replay.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert dynamics_stage.cli(robots) == 0
+    dyn = json.loads((built / "robots" / "g1" / "dynamics.json").read_text())
+    assert dyn["schema"] == "dynamics/1" and isinstance(dyn["fell"], bool) and dyn["plan_distance_m"] > 0
+
+
+def test_replay_needs_the_ik(tmp_path, capsys):
+    from stages import replay as replay_stage
+
+    code = replay_stage.cli(["-q", "--robot", "g1", "--robots", str(ROOT / "robots"), "--out", str(tmp_path)])
+    err = _err(capsys)
+    assert code == 2 and len(err) == 1 and "joints.csv" in err[0]

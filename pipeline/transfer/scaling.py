@@ -115,9 +115,13 @@ def make_plan(demo: Demonstration, n_strides: int = 10, dt: float = 0.01, stand_
         float(np.median(demo.sole[demo.phase <= demo.off, 1]) * 2)
     clearance = float(demo.sole[:, 2].max())
     tau_s, progress, height = swing_profile(demo)
+    from scipy.interpolate import PchipInterpolator
+
+    prog_fn = PchipInterpolator(tau_s, progress)
     if max_clearance_m is not None and clearance > max_clearance_m:
         height = height * (max_clearance_m / clearance)
         clearance = float(max_clearance_m)
+    height_fn = PchipInterpolator(tau_s, height)
     ds = demo.opposite_off  # opening double support [cycle fraction]
     step_T = T / 2
     swing_T = (1.0 - demo.off) * T
@@ -147,8 +151,10 @@ def make_plan(demo: Demonstration, n_strides: int = 10, dt: float = 0.01, stand_
         lift = ts - swing_T
         m_swing = (t > lift) & (t < ts)
         u = (t[m_swing] - lift) / swing_T
-        feet[side][m_swing, 0] = x_prev + np.interp(u, tau_s, progress) * (hx - x_prev)
-        feet[side][m_swing, 2] = np.interp(u, tau_s, height)
+        # shape-preserving cubic (C¹) through the demonstration's samples: linear interpolation would give the
+        # swing foot a velocity kink at every sample, i.e. impulses in the whole-body momentum rate
+        feet[side][m_swing, 0] = x_prev + prog_fn(u) * (hx - x_prev)
+        feet[side][m_swing, 2] = np.maximum(height_fn(u), 0.0)
         on[side][m_swing] = False
         after = t >= ts
         feet[side][after, 0] = hx

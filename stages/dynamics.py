@@ -9,14 +9,11 @@ from __future__ import annotations
 
 import logging
 import sys
-from pathlib import Path
 
-from pipeline.errors import InputError
-from pipeline.io.artifacts import read_npz, write_json
-from pipeline.transfer.robot import load_robot
+from pipeline.io.artifacts import write_json
 from pipeline.validate.pybullet_check import run_check
-from pipeline.validate.replay import read_joints_csv
 from stages._cli import parser, run
+from stages.replay import load_trajectory
 
 log = logging.getLogger("stages.dynamics")
 SCHEMA = "dynamics/1"
@@ -33,14 +30,7 @@ def _jsonable(d):
 
 
 def main(args) -> int:
-    robot = load_robot(args.robot, robots_dir=args.robots)
-    folder = Path(args.out) / robot.name
-    joints, plan_path = folder / "joints.csv", folder / "plan.npz"
-    for p, stage in ((joints, "ik"), (plan_path, "scale")):
-        if not p.exists():
-            raise InputError(p, f"missing (run the {stage} stage first)")
-    t, q = read_joints_csv(robot, joints)
-    plan = read_npz(plan_path, "plan/1")
+    robot, folder, joints, plan_path, t, q, plan = load_trajectory(args)
     res = run_check(robot, t, q, support=plan["support"], cop_ref=plan["cop"], box_soles=not args.no_box_soles,
                     stabiliser=args.stabiliser)
     write_json(folder / "dynamics.json", {"schema": SCHEMA, "robot": robot.name, **_jsonable(res),

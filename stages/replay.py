@@ -32,7 +32,8 @@ def plan_targets(plan: dict, t: np.ndarray) -> IKTargets:
                      right_yaw=plan["right_yaw"], cog_xy=plan["cog_xy"], cog_z=plan["cog_z"], support=plan["support"])
 
 
-def main(args) -> int:
+def load_trajectory(args):
+    """The robot, its folder, the paths of joints.csv and plan.npz, the trajectory ``t, q`` and the plan."""
     robot = load_robot(args.robot, robots_dir=args.robots)
     folder = Path(args.out) / robot.name
     joints, plan_path = folder / "joints.csv", folder / "plan.npz"
@@ -43,6 +44,11 @@ def main(args) -> int:
     plan = read_npz(plan_path, "plan/1")
     if len(plan["t"]) != len(t):
         raise InputError(joints, f"{len(t)} rows, but the plan has {len(plan['t'])} samples (rerun the ik stage)")
+    return robot, folder, joints, plan_path, t, q, plan
+
+
+def main(args) -> int:
+    robot, folder, joints, plan_path, t, q, plan = load_trajectory(args)
     m = replay_metrics(robot, t, q, targets=plan_targets(plan, t), support=plan["support"])
     picks = np.linspace(0, len(t) - 1, args.snapshots).round().astype(int)
     draw_snapshots(robot, q[picks], folder / "replay.png", times=t[picks],

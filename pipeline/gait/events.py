@@ -59,7 +59,8 @@ import numpy as np
 from scipy.signal import find_peaks
 
 from pipeline.errors import InputError, MissingLandmarkError
-from pipeline.gait.preprocess import _runs, body_centre
+from pipeline.gait.preprocess import body_centre
+from pipeline.runs import runs as _runs
 from pipeline.io.landmarks import resolve
 from pipeline.trial import EVENT_KINDS, SIDES, Trial
 

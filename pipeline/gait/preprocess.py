@@ -42,6 +42,7 @@ from scipy.signal import butter, sosfiltfilt
 
 from pipeline.errors import InputError, MissingLandmarkError
 from pipeline.io.landmarks import pelvis_centre, resolve
+from pipeline.runs import runs as _runs
 from pipeline.trial import Trial
 
 log = logging.getLogger(__name__)
@@ -83,12 +84,6 @@ class PreprocessSettings:
 
 
 # -- helpers ------------------------------------------------------------------------------------------------
-
-def _runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Starts and (exclusive) ends of the runs of True in a 1-D boolean array."""
-    d = np.diff(np.concatenate(([0], mask.astype(np.int8), [0])))
-    return np.flatnonzero(d == 1), np.flatnonzero(d == -1)
-
 
 def _nanmean(x: np.ndarray, axis) -> np.ndarray:
     with warnings.catch_warnings():

@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from pipeline.runs import run_list
 from pipeline.transfer.demo import N, Demonstration, other_leg
 
 
@@ -170,12 +171,6 @@ def make_plan(demo: Demonstration, n_strides: int = 10, dt: float = 0.01, stand_
                 cycle_time_s=T, foot_clearance_m=clearance)
 
 
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    """(first, last) index of each run of True in ``mask``."""
-    d = np.diff(np.concatenate([[0], mask.astype(int), [0]]))
-    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1) - 1))
-
-
 def _plan_cop(t, feet, on, demo: Demonstration, holds, stand_s: float) -> np.ndarray:
     """Desired CoP [N, 2]: between the feet while standing; under the stance foot along the demonstration's
     path relative to that foot in single support; moving across in double support."""
@@ -188,13 +183,13 @@ def _plan_cop(t, feet, on, demo: Demonstration, holds, stand_s: float) -> np.nda
     mid = 0.5 * (feet["left"][:, :2] + feet["right"][:, :2])
     single_l, single_r = on["left"] & ~on["right"], on["right"] & ~on["left"]
     for side, mask, lat in (("left", single_l, 1.0), ("right", single_r, -1.0)):
-        for a, b in _runs(mask):
+        for a, b in run_list(mask, inclusive=True):
             u = np.linspace(0, 1, b - a + 1)
             r = np.column_stack([np.interp(u, sigma, rel[:, 0]), lat * np.interp(u, sigma, rel[:, 1])])
             cop[a:b + 1] = feet[side][a:b + 1, :2] + r
     both = on["left"] & on["right"]
     # double support: blend from where the CoP was to where it will be (ends of the adjacent single supports)
-    for a, b in _runs(both):
+    for a, b in run_list(both, inclusive=True):
         p0 = cop[a - 1] if a > 0 and not both[a - 1] else mid[a]
         p1 = cop[b + 1] if b + 1 < len(t) and not both[b + 1] else mid[b]
         if a == 0:

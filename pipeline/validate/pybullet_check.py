@@ -67,6 +67,8 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from pipeline.runs import run_list
+
 TINY_MASS_KG = 1e-3          # mass given to URDF links without inertia (PyBullet would give them 1 kg)
 TINY_INERTIA = 1e-7          # [kg m²] their principal moments
 SOLE_THICKNESS_M = 0.02      # box sole thickness (its bottom face on the sole plane)
@@ -157,20 +159,6 @@ def _se3(pos, orn) -> pin.SE3:
 
 def _yaw(R: np.ndarray) -> float:
     return math.atan2(R[1, 0], R[0, 0])
-
-
-def _intervals(mask: np.ndarray) -> list[tuple[int, int]]:
-    """Contiguous True runs of a bool array as (start, end) inclusive indices."""
-    out, start = [], None
-    for k, m in enumerate(mask):
-        if m and start is None:
-            start = k
-        elif not m and start is not None:
-            out.append((start, k - 1))
-            start = None
-    if start is not None:
-        out.append((start, len(mask) - 1))
-    return out
 
 
 def _rms(x) -> float | None:
@@ -418,7 +406,7 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
             on = sup_k[:end_k + 1] != ("right" if s == "left" else "left")
         else:
             on = rec_fz[:end_k + 1, i] > 0.05 * weight
-        for a, b in _intervals(on):
+        for a, b in run_list(on, inclusive=True):
             xy = rec_sole[a:b + 1, i, :2] - rec_sole[a, i, :2]
             dyaw = np.angle(np.exp(1j * (rec_sole[a:b + 1, i, 2] - rec_sole[a, i, 2])))
             slips.append({"side": s, "start_s": float(ts[a]), "end_s": float(ts[b]),

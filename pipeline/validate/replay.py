@@ -56,6 +56,7 @@ import numpy as np
 import pinocchio as pin
 
 from pipeline.errors import InputError, PipelineError
+from pipeline.runs import run_list
 from pipeline.transfer.robot import SIDES, Robot, _convex_hull
 
 __all__ = ["ReplayError", "replay_metrics", "read_joints_csv", "support_margin", "joint_velocities",
@@ -137,13 +138,6 @@ def support_margin(point: np.ndarray, polygon: np.ndarray) -> float:
         return float(d_line.min())
     tt = np.clip(np.einsum("ij,ij->i", p - A, E) / L**2, 0.0, 1.0)
     return -float(np.min(np.linalg.norm(A + tt[:, None] * E - p, axis=1)))
-
-
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    """``[(start, stop)]`` (stop exclusive) of the True runs of a 1-D bool array."""
-    m = np.concatenate([[False], np.asarray(mask, bool), [False]])
-    d = np.flatnonzero(np.diff(m.astype(int)))
-    return list(zip(d[::2].tolist(), d[1::2].tolist()))
 
 
 def _on_floor(support: np.ndarray) -> np.ndarray:
@@ -263,12 +257,12 @@ def replay_metrics(robot: Robot, t: np.ndarray, q: np.ndarray, targets=None, sup
     heading = np.arctan2(sole_R[..., 1, 0], sole_R[..., 0, 0])
     contacts, swings = [], []
     for i, s in enumerate(SIDES):
-        for k0, k1 in _runs(on[:, i]):
+        for k0, k1 in run_list(on[:, i]):
             d = np.linalg.norm(sole_p[k0:k1, i] - sole_p[k0, i], axis=1)
             dy = np.abs(np.angle(np.exp(1j * (heading[k0:k1, i] - heading[k0, i]))))
             contacts.append({"side": s, "start": k0, "stop": k1, "t0": float(t[k0]), "t1": float(t[k1 - 1]),
                              "slip_m": float(d.max()), "yaw_slip_deg": float(np.degrees(dy.max()))})
-        for k0, k1 in _runs(~on[:, i]):
+        for k0, k1 in run_list(~on[:, i]):
             swings.append({"side": s, "start": k0, "stop": k1, "t0": float(t[k0]), "t1": float(t[k1 - 1]),
                            "max_sole_z_m": float(sole_p[k0:k1, i, 2].max())})
     contacts.sort(key=lambda c: c["start"])

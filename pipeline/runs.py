@@ -1,0 +1,16 @@
+"""Runs of True in a 1-D boolean array (contacts, gaps, support phases): one helper for the whole package."""
+from __future__ import annotations
+
+import numpy as np
+
+
+def runs(mask) -> tuple[np.ndarray, np.ndarray]:
+    """Starts and exclusive ends of the runs of True in ``mask``."""
+    d = np.diff(np.concatenate(([0], np.asarray(mask, bool).astype(np.int8), [0])))
+    return np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+
+
+def run_list(mask, inclusive: bool = False) -> list[tuple[int, int]]:
+    """``[(start, end)]`` of the runs of True, ``end`` exclusive, or the last index with ``inclusive``."""
+    starts, ends = runs(mask)
+    return [(int(a), int(b) - (1 if inclusive else 0)) for a, b in zip(starts, ends)]

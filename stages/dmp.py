@@ -41,6 +41,13 @@ def main(args) -> int:
         raise InputError(plan_path, f"no usable cycle_time_s / footholds ({e})") from None
     if not cycle > 0:
         raise InputError(plan_path, f"cycle_time_s must be positive, is {cycle}")
+    # feet.npz is on the IK's clock, which stretches the plan's uniformly where a joint would exceed its
+    # velocity limit (ik.json time_scale, t = t0 + s (t_plan - t0)): the cycle and the strikes stretch with it
+    ik_path = folder / "ik.json"
+    scale = float(read_json(ik_path, "ik/1").get("time_scale", 1.0)) if ik_path.exists() else 1.0
+    t0 = float(np.asarray(feet["t"])[0])
+    cycle *= scale
+    strikes = t0 + scale * (strikes - t0)
     try:
         model, stride = fit_from_feet(feet, cycle, left_strikes=strikes if strikes.size else None)
     except ValueError as e:

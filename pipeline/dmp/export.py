@@ -84,7 +84,9 @@ def to_dict(model: GaitDMP, source: dict | None = None, fit_rms: dict | None = N
         "primitives": prims,
         "discrete": {"left_foot": disc, "right_foot": "left_foot mirrored: y0 and goal of y negated"},
         "legs": {"phase_offset_rad": model.phase_offset, "K_phi": model.K_phi, "tau_s": model.period,
-                 "omega": model.osc.omega, "phi_contact_rad": 0.0},
+                 "omega": model.osc.omega, "phi_contact_rad": 0.0,
+                 "foot_off_phase_rad": (float(model.foot_off_phase) if np.isfinite(model.foot_off_phase)
+                                        else None)},
         "mapping": {"coefficients": dict(model.mapping), "nominal": dict(model.nominal)},
         "source": source,
         "fit_rms_m": fit_rms,
@@ -117,6 +119,8 @@ def from_dict(doc: dict) -> GaitDMP:
     m.period = float(doc["legs"]["tau_s"])
     m.K_phi = float(doc["legs"]["K_phi"])
     m.phase_offset = float(doc["legs"]["phase_offset_rad"])
+    off = doc["legs"].get("foot_off_phase_rad")
+    m.foot_off_phase = float("nan") if off is None else float(off)
     for name, (dofs, _, phase0) in PRIMITIVES.items():
         p = doc["primitives"][name]
         k = len(dofs)

@@ -129,6 +129,8 @@ class GaitDMP:
     discrete : dict axis -> list of segments ``{"name", "a", "b", "dmp"}`` (left leg, phases [rad]).
     period : float, cycle time [s]; K_phi : coupling gain; phase_offset : phi_L - phi_R target [rad].
     demo : dict, the periodic training stride (t, left, right, cop), phases 2 pi t / period.
+    foot_off_phase : float, the leg phase at which the demonstrated foot leaves the floor [rad] (stance is
+        [0, foot_off_phase), swing [foot_off_phase, 2 pi)); NaN when unknown (:meth:`stance_phase_end` estimates).
     mapping : dict, the task <-> primitive coefficients (see module docstring).
     """
 
@@ -142,6 +144,7 @@ class GaitDMP:
         self.mapping: dict = {}
         self.nominal: dict = {}
         self.init_state: dict = {}
+        self.foot_off_phase = float("nan")
 
     # -- learning ---------------------------------------------------------------------------------------------
     @classmethod
@@ -237,10 +240,12 @@ class GaitDMP:
         current = self.task_parameters()
         current.update({k: v for k, v in task.items() if v is not None})
         pp = self.primitive_parameters(**current)
-        self._apply(pp)
+        self.apply(pp)
         return pp
 
-    def _apply(self, pp: dict) -> None:
+    def apply(self, pp: dict) -> None:
+        """Set primitive parameters (the dict of :meth:`primitive_parameters`: foot baseline/amplitude of the left
+        foot, period, CoP baseline/amplitude) on both feet (right = mirror) and the CoP; filtered online."""
         lf, rf, cp = (self.rhythmic[k] for k in ("left_foot", "right_foot", "cop"))
         lf.baseline, lf.amplitude = pp["foot_baseline"], pp["foot_amplitude"]
         rf.baseline, rf.amplitude = MIRROR * pp["foot_baseline"], pp["foot_amplitude"]
@@ -264,6 +269,36 @@ class GaitDMP:
                       for leg in LEG_NAMES}
         self.out = {leg: (self.rhythmic[f"{leg}_foot"].y.copy(), self.rhythmic[f"{leg}_foot"].yd.copy())
                     for leg in LEG_NAMES}
+
+    def reset_at_rest(self, pp: dict) -> None:
+        """Start at the left strike phases (phi_L = 0, phi_R = -pi) with the primitive parameters ``pp`` (of
+        :meth:`primitive_parameters`) set at once and every primitive at rest on its baseline. With zero
+        amplitudes the feet and the CoP stand still; raising them (:meth:`apply`) starts the walk from standing.
+        """
+        self.reset()
+        keep = {k: d.smoothing for k, d in self.rhythmic.items()}
+        for d in self.rhythmic.values():
+            d.smoothing = 0.0                            # set at once (then filtered as usual)
+        try:
+            self.apply(pp)
+        finally:
+            for k, d in self.rhythmic.items():
+                d.smoothing = keep[k]
+        for d in self.rhythmic.values():
+            d.y, d.yd = np.array(d.baseline, dtype=float), np.zeros_like(d.y)
+        self.out = {leg: (self.rhythmic[f"{leg}_foot"].y.copy(), self.rhythmic[f"{leg}_foot"].yd.copy())
+                    for leg in LEG_NAMES}
+
+    def stance_phase_end(self) -> float:
+        """Leg phase at foot off [rad]: :attr:`foot_off_phase`, or, when unknown, where the demonstrated left foot
+        starts moving forward relative to the pelvis (the sign change of its x velocity after the strike)."""
+        if np.isfinite(self.foot_off_phase):
+            return float(self.foot_off_phase)
+        x = self.demo["left"][:, 0]
+        v = np.gradient(np.concatenate([x[-1:], x, x[:1]]))[1:-1]
+        p = x.size
+        k = next((j for j in range(p // 4, p) if v[j] > 0), p // 2)
+        return TWO_PI * k / p
 
     def request_discrete(self, leg: str, on: bool = True, goals: dict | None = None) -> None:
         """Ask ``leg`` to use (``on``) or leave its discrete primitives at the next segment boundaries.
@@ -429,4 +464,12 @@ def fit_from_feet(feet: dict, cycle_time: float, left_strikes=None, samples: int
     rs = strike_times(t, sup, "right")
     stride = steady_stride(t, {"left": feet["left"], "right": feet["right"], "cop": feet["cop"]}, ls, cycle_time,
                            samples=samples, other_strikes=rs)
-    return GaitDMP.fit(stride, cycle_time, **kw), stride
+    model = GaitDMP.fit(stride, cycle_time, **kw)
+    # left foot off: the first right-single-support sample after a double support, as a phase after the strike
+    i = np.nonzero((sup[1:] == "right") & (sup[:-1] == "double"))[0] + 1
+    offs = 0.5 * (t[i] + t[i - 1])
+    ph = [TWO_PI * (offs[(offs > s) & (offs < s + cycle_time)][0] - s) / cycle_time for s in stride["strides"]
+          if np.any((offs > s) & (offs < s + cycle_time))]
+    if ph:
+        model.foot_off_phase = float(np.mean(ph))
+    return model, stride

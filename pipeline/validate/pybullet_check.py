@@ -108,6 +108,26 @@ def _sole_local(robot, side: str) -> pin.SE3:
     return pin.SE3(pin.rpy.rpyToMatrix(rpy), off)
 
 
+def _welded_links(root) -> dict[str, set[str]]:
+    """Link name → the set of links rigidly connected to it through fixed joints (itself included)."""
+    adj: dict[str, set[str]] = {}
+    for j in root.findall("joint"):
+        if j.attrib.get("type") == "fixed":
+            a, b = j.find("parent").attrib["link"], j.find("child").attrib["link"]
+            adj.setdefault(a, set()).add(b)
+            adj.setdefault(b, set()).add(a)
+    out = {}
+    for start in adj:
+        seen, todo = {start}, [start]
+        while todo:
+            for nb in adj[todo.pop()]:
+                if nb not in seen:
+                    seen.add(nb)
+                    todo.append(nb)
+        out[start] = seen
+    return out
+
+
 def write_sim_urdf(robot, folder: Path, *, box_soles: bool = True,
                    sole_size: tuple[float, float] | None = None) -> tuple[Path, list[str]]:
     """Write the simulation copy of ``robot.urdf_path`` into ``folder`` (module docstring). Returns its path and
@@ -133,14 +153,18 @@ def write_sim_urdf(robot, folder: Path, *, box_soles: bool = True,
                            iyz="0", izz=f"{TINY_INERTIA:g}")])
             tiny.append(name)
     if box_soles:
+        # the foot is every link welded to the sole link by fixed joints (e.g. an ankle link carrying the foot
+        # mesh, a sole frame link, force-sensor links): all their collision shapes give way to the box
+        welded = _welded_links(root)
         L, W = sole_size if sole_size is not None else (robot.foot_length_m, robot.foot_width_m)
         for side in SIDES:
             frame = robot.config["feet"][side]["frame"]
             if frame not in links:
                 raise ValueError(f"box_soles: feet.{side}.frame {frame!r} is not a link of {urdf.name}")
             ln = links[frame]
-            for c in ln.findall("collision"):
-                ln.remove(c)
+            for name in sorted(welded.get(frame, {frame})):
+                for c in links[name].findall("collision"):
+                    links[name].remove(c)
             M = _sole_local(robot, side) * pin.SE3(np.eye(3), np.array([0.0, 0.0, SOLE_THICKNESS_M / 2]))
             rpy = pin.rpy.matrixToRpy(M.rotation)
             col = ET.SubElement(ln, "collision", name=f"{side}_box_sole")
@@ -166,11 +190,37 @@ def _rms(x) -> float | None:
     return float(np.sqrt(np.mean(x ** 2))) if x.size else None
 
 
+def _windowed_cop(mom, fz, w: int, fz_min: float) -> np.ndarray:
+    """CoP [N, 2] of the contact impulses over a centred window of ``w`` steps (NaN where the mean normal force is
+    below ``fz_min``). PyBullet's rigid contacts shift the load between a sole's corners (and between the feet
+    in double support) from one step to the next, so the instantaneous CoP jumps across the foot while the
+    robot is steady; the impulse-weighted mean over a few milliseconds is the physical CoP."""
+    k = np.ones(w) / w
+    m = np.column_stack([np.convolve(mom[:, i], k, mode="same") for i in range(2)])
+    f = np.convolve(fz, k, mode="same")
+    out = np.full_like(m, np.nan)
+    ok = f > fz_min
+    out[ok] = m[ok] / f[ok, None]
+    return out
+
+
+def _series(ts, every, root, rpy, cop, fz, sole, root_plan, cop_ref, weight) -> dict:
+    """Time series of the run, one sample every ``every`` steps (for plots and ``dynamics.npz``)."""
+    k = np.arange(0, len(ts), max(int(every), 1))
+    out = {"t": ts[k], "root": root[k], "root_rpy_deg": np.degrees(rpy[k]), "cop": cop[k], "fz_n": fz[k],
+           "fz_bw": fz[k] / weight, "sole": sole[k], "root_plan": root_plan[k]}
+    if cop_ref is not None:
+        out["cop_ref"] = cop_ref[k]
+    return out
+
+
 # ----------------------------------------------------------------------------------------------- the check
 def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, substeps: int = 1,
               box_soles: bool = True, sole_size: tuple[float, float] | None = None, stabiliser: bool = False,
               kp: float = 0.1, kd: float = 1.0, friction: float = 1.0, solver_iterations: int = 100,
-              settle_s: float = 0.5, stop_on_fall: bool = True) -> dict:
+              settle_s: float = 0.5, stop_on_fall: bool = True, record_every: int = 10,
+              spinning_friction: float = 0.0, cop_window_s: float = 0.01, contact_stiffness: float | None = None,
+              contact_damping: float | None = None) -> dict:
     """Replay ``q(t)`` in PyBullet and measure it (module docstring for the model and every returned key).
 
     Parameters
@@ -260,7 +310,13 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
         dyn = p.getDynamicsInfo(body, -1, physicsClientId=cid)
         base_inertial = _se3(dyn[3], dyn[4])  # inertial frame in the base link frame
         foot_idx = {s: link_idx[foot_links[s]] for s in SIDES}
-        foot_set = set(foot_idx.values())
+        welded = _welded_links(ET.parse(robot.urdf_path).getroot())
+        foot_side = {}                                # PyBullet link index → side, for the whole welded foot
+        for s_ in SIDES:
+            for name in welded.get(foot_links[s_], {foot_links[s_]}):
+                if name in link_idx:
+                    foot_side[link_idx[name]] = 0 if s_ == "left" else 1
+        foot_set = set(foot_side)
         total_mass = sum(p.getDynamicsInfo(body, j, physicsClientId=cid)[0]
                          for j in range(-1, p.getNumJoints(body, physicsClientId=cid)))
         weight = total_mass * 9.81
@@ -268,6 +324,10 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
             p.changeDynamics(body, j, lateralFriction=friction, rollingFriction=0.0, spinningFriction=0.0,
                              physicsClientId=cid)
         p.changeDynamics(plane, -1, lateralFriction=friction, physicsClientId=cid)
+        for s_ in SIDES:
+            extra = {"contactStiffness": contact_stiffness, "contactDamping": contact_damping} \
+                if contact_stiffness else {}
+            p.changeDynamics(body, foot_idx[s_], spinningFriction=spinning_friction, physicsClientId=cid, **extra)
 
         def place(Mroot: pin.SE3):
             Mc = Mroot * base_inertial
@@ -317,9 +377,11 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
         rec_tilt = np.full(n_steps, np.nan)
         rec_qerr = np.full((n_steps, len(joints)), np.nan)
         rec_tau = np.full((n_steps, len(joints)), np.nan)
-        rec_cop = np.full((n_steps, 2), np.nan)
+        rec_mom = np.zeros((n_steps, 2))              # Σ f_n (x, y) of the foot contacts, per step
+        rec_fzt = np.zeros(n_steps)                   # Σ f_n of the foot contacts, per step
         rec_fz = np.zeros((n_steps, 2))
         rec_sole = np.full((n_steps, 2, 3), np.nan)   # x, y, yaw per foot
+        rec_rpy = np.full((n_steps, 3), np.nan)
         fell, fall_k, reason = False, None, None
         last = n_steps - 1
         for k in range(n_steps):
@@ -344,6 +406,7 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
 
             Mr = root_pose()
             rec_root[k] = Mr.translation
+            rec_rpy[k] = pin.rpy.matrixToRpy(Mr.rotation)
             rec_tilt[k] = math.degrees(math.acos(float(np.clip(Mr.rotation[2, 2], -1.0, 1.0))))
             js = p.getJointStates(body, pb_idx, physicsClientId=cid)
             rec_qerr[k] = Qc[k] - np.array([s_[0] for s_ in js])
@@ -354,11 +417,10 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
                 if link in foot_set:
                     num += fn * np.array(pos[:2])
                     fz_tot += fn
-                    rec_fz[k, 0 if link == foot_idx["left"] else 1] += fn
+                    rec_fz[k, foot_side[link]] += fn
                 elif fn > 0.0 or c[8] < 0.0:
                     non_foot = True
-            if fz_tot > 0.2 * weight:
-                rec_cop[k] = num / fz_tot
+            rec_mom[k], rec_fzt[k] = num, fz_tot
             for i, s in enumerate(SIDES):
                 Ms = sole_pose(s)
                 rec_sole[k, i] = (*Ms.translation[:2], _yaw(Ms.rotation))
@@ -382,6 +444,7 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
         tmp.cleanup()
 
     n_sim = last + 1
+    rec_cop = _windowed_cop(rec_mom, rec_fzt, max(int(round(cop_window_s / dt)), 1), 0.2 * weight)
     sl = slice(0, n_sim)
     end_k = fall_k if fell else n_sim - 1   # travel measured to the fall (or the end)
     disp = rec_root[end_k, :2] - rec_root[0, :2]
@@ -447,6 +510,9 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
         "saturated_joints": {n: float(v) for n, v in zip(joints, sat_share) if v > 0},
         "realtime_factor": float((n_sim * dt + settle_s) / wall) if wall > 0 else None,
         "wall_s": float(wall),
+        "series": _series(ts[:n_sim], record_every, rec_root[sl], rec_rpy[sl], rec_cop[sl], rec_fz[sl], rec_sole[sl],
+                          root_plan[sl], None if cref is None else np.column_stack(
+                              [np.interp(ts[:n_sim], t_rel, cref[:, i]) for i in range(2)]), weight),
         "settings": {"dt": dt, "substeps": int(substeps), "solver_iterations": int(solver_iterations),
                      "kp": kp, "kd": kd, "friction": friction, "box_soles": bool(box_soles),
                      "sole_size_m": list(sole_size) if sole_size is not None else

@@ -58,6 +58,7 @@ import pinocchio as pin
 from pipeline.errors import InputError, PipelineError
 from pipeline.runs import run_list
 from pipeline.transfer.robot import SIDES, Robot, _convex_hull
+from pipeline.validate.multibody import joint_velocities, multibody_zmp
 
 __all__ = ["ReplayError", "replay_metrics", "read_joints_csv", "support_margin", "joint_velocities",
            "draw_snapshots", "summary", "CONTACT_TOL_M"]
@@ -104,23 +105,6 @@ def read_joints_csv(robot: Robot, path: str | Path) -> tuple[np.ndarray, np.ndar
             q[:, model.joints[j].idx_q] = data[:, col[name]]
     q[:, 3:7] /= np.linalg.norm(q[:, 3:7], axis=1, keepdims=True)
     return data[:, col["time_s"]], q
-
-
-def joint_velocities(model: pin.Model, q: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
-    """``(v [N, nv], a [N, nv])``: central differences on the configuration manifold (module docstring)."""
-    n = len(q)
-    v, a = np.zeros((n, model.nv)), np.zeros((n, model.nv))
-    if n < 2:
-        return v, a
-    fwd = np.array([pin.difference(model, q[k], q[k + 1]) for k in range(n - 1)])  # d⁺_k, at q_k
-    bwd = np.array([pin.difference(model, q[k], q[k - 1]) for k in range(1, n)])   # d⁻_k, at q_k (k ≥ 1)
-    v[0], v[-1] = fwd[0] / dt, -bwd[-1] / dt
-    if n >= 3:
-        dp, dm = fwd[1:], bwd[:-1]  # samples 1 … n-2
-        v[1:-1] = (dp - dm) / (2 * dt)
-        a[1:-1] = (dp + dm) / dt**2
-        a[0], a[-1] = a[1], a[-2]
-    return v, a
 
 
 def support_margin(point: np.ndarray, polygon: np.ndarray) -> float:
@@ -197,29 +181,18 @@ def replay_metrics(robot: Robot, t: np.ndarray, q: np.ndarray, targets=None, sup
         raise ReplayError(f"replay: targets have {targets.n} frames, the trajectory {n}")
     if support is None and targets is not None:
         support = targets.support
-    data = model.createData()
-    v, a = joint_velocities(model, q, dt)
-    mass = float(pin.computeTotalMass(model))
-    gz = -float(model.gravity.linear[2])
     fids = [robot.sole_frame_ids[s] for s in SIDES]
     local = np.column_stack([robot.foot_polygon, np.zeros(4)])  # corners in the sole frame
-
     sole_p = np.empty((n, 2, 3))
     sole_R = np.empty((n, 2, 3, 3))
-    com = np.empty((n, 3))
-    zmp = np.empty((n, 2))
-    for k in range(n):
-        pin.forwardKinematics(model, data, q[k], v[k], a[k])
-        pin.updateFramePlacements(model, data)
+
+    def soles(k, data):
         for i, fid in enumerate(fids):
             M = data.oMf[fid]
             sole_p[k, i], sole_R[k, i] = M.translation, M.rotation
-        dh = pin.computeCentroidalMomentumTimeVariation(model, data, q[k], v[k], a[k])
-        c = np.array(data.com[0])
-        f = np.array(dh.linear) + mass * gz * np.array([0.0, 0.0, 1.0])  # contact force m(c̈ + g e_z)
-        n_o = np.array(dh.angular) + np.cross(c, f)                     # contact moment about the origin
-        com[k] = c
-        zmp[k] = (-n_o[1] / f[2], n_o[0] / f[2]) if f[2] > 0 else (np.nan, np.nan)
+
+    mb = multibody_zmp(model, q, dt, on_sample=soles)
+    v, com, zmp = mb["v"], mb["com"], mb["zmp"]
 
     corners = np.einsum("nsij,cj->nsci", sole_R, local) + sole_p[:, :, None, :]  # [N, 2, 4, 3]
     if support is None:

@@ -21,14 +21,17 @@ DEMO := processed/demo.npz
 PLAN := processed/robots/$(ROBOT)/plan.npz
 JOINTS_CSV := processed/robots/$(ROBOT)/joints.csv
 DMP_JSON := processed/robots/$(ROBOT)/dmp.json
+WALK_NPZ := processed/robots/$(ROBOT)/walk_nominal.npz
 REPLAY_JSON := processed/robots/$(ROBOT)/replay.json
 DYNAMICS_JSON := processed/robots/$(ROBOT)/dynamics.json
+SWEEP_CSV := processed/robots/$(ROBOT)/sweep.csv
+VALIDATE_SRC := $(sort $(wildcard pipeline/validate/*.py pipeline/transfer/*.py pipeline/dmp/*.py))
 DEMO_CONDITION ?= robot-like
 SCALE_RULE ?= height
 STRIDES_N ?= 10
 EVENTS_METHOD ?= auto
 
-.PHONY: help setup all test bench raw clean ingest events strides compare report filter demo scale ik dmp replay dynamics FORCE
+.PHONY: help setup all test bench raw clean ingest events strides compare report filter demo scale ik dmp walk replay dynamics sweep FORCE
 
 # A setting's file changes only when its value does, so changing a variable (ROBOT=talos, EVENTS_METHOD=…)
 # rebuilds what depends on it, and nothing else.
@@ -47,7 +50,7 @@ $(VENV)/.installed: pyproject.toml
 
 setup: $(VENV)/.installed ## create .venv and install the project with its dependencies
 
-all: setup ingest events strides compare filter demo scale ik dmp replay dynamics report ## build every artifact from raw/ (rebuilds only what is stale)
+all: setup ingest events strides compare filter demo scale ik dmp walk replay dynamics report ## build every artifact from raw/ (rebuilds only what is stale)
 
 ingest: $(INGEST_STAMP) ## read raw/trials.toml → processed/trials/<trial>.npz + .json
 
@@ -74,7 +77,7 @@ $(COMPARISON): $(STRIDES_STAMP) stages/compare.py
 
 report: $(REPORT) ## gait report → reports/gait_report.html + .pdf
 
-$(REPORT): $(COMPARISON) $(JOINTS_CSV) $(DMP_JSON) $(sort $(wildcard pipeline/report/*.py)) stages/report.py $(SETTINGS)/ROBOT.var
+$(REPORT): $(COMPARISON) $(JOINTS_CSV) $(DMP_JSON) $(REPLAY_JSON) $(DYNAMICS_JSON) $(sort $(wildcard pipeline/report/*.py)) stages/report.py $(SETTINGS)/ROBOT.var
 	$(STAGE).report --robot $(ROBOT) $(Q)
 
 filter: $(JOINTS_STAMP) ## joint centres with constant segment lengths (eqs. 4.11-4.12) → processed/joints/
@@ -103,15 +106,25 @@ dmp: $(DMP_JSON) ## gait DMPs of feet and CoP → processed/robots/<robot>/dmp.j
 $(DMP_JSON): $(JOINTS_CSV) stages/dmp.py $(sort $(wildcard pipeline/dmp/*.py))
 	$(STAGE).dmp --robot $(ROBOT) $(Q)
 
-replay: $(REPLAY_JSON) ## kinematic replay: foot error, slip, limits, multibody ZMP → replay.json + replay.png
+walk: $(WALK_NPZ) ## robot walks generated from the DMPs (nominal, modulated) → walk_<gait>.npz, .json, .csv
 
-$(REPLAY_JSON): $(JOINTS_CSV) stages/replay.py $(sort $(wildcard pipeline/validate/*.py))
+$(WALK_NPZ): $(DMP_JSON) stages/walk.py $(VALIDATE_SRC) $(SETTINGS)/STRIDES_N.var
+	$(STAGE).walk --robot $(ROBOT) --strides $(STRIDES_N) $(Q)
+
+replay: $(REPLAY_JSON) ## kinematic replay of the walks: foot error, slip, limits, multibody ZMP → replay.json, PNG, GIF
+
+$(REPLAY_JSON): $(WALK_NPZ) stages/replay.py $(VALIDATE_SRC)
 	$(STAGE).replay --robot $(ROBOT) $(Q)
 
-dynamics: $(DYNAMICS_JSON) ## PyBullet check of the joint trajectory → processed/robots/<robot>/dynamics.json
+dynamics: $(DYNAMICS_JSON) ## PyBullet check of the nominal walk → dynamics.json, dynamics.npz, dynamics.png
 
-$(DYNAMICS_JSON): $(JOINTS_CSV) stages/dynamics.py $(sort $(wildcard pipeline/validate/*.py))
+$(DYNAMICS_JSON): $(WALK_NPZ) stages/dynamics.py $(VALIDATE_SRC)
 	$(STAGE).dynamics --robot $(ROBOT) $(Q)
+
+sweep: $(SWEEP_CSV) ## Table 6-1 analogue: largest step length / cadence walked in PyBullet → sweep.csv (minutes; not in all)
+
+$(SWEEP_CSV): $(DMP_JSON) stages/sweep.py $(VALIDATE_SRC)
+	$(STAGE).sweep --robot $(ROBOT) $(Q)
 
 raw: $(VENV)/.installed ## regenerate the synthetic default data in raw/ (byte for byte)
 	$(STAGE).raw $(Q)

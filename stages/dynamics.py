@@ -1,44 +1,108 @@
-"""Stage `dynamics`: the robot walks its joint trajectory in PyBullet under joint position control (DESIGN §8)
-→ processed/robots/<robot>/dynamics.json.
+"""Stage `dynamics`: the robot walks its generated nominal walk in PyBullet under joint position control, open
+loop (DESIGN §8; no postural feedback, as in the thesis' experiments) → processed/robots/<robot>/dynamics.json,
+dynamics.npz, dynamics.png.
 
-    python -m stages.dynamics [--robot g1] [--no-box-soles] [--stabiliser]
+    python -m stages.dynamics [--robot g1] [--gait nominal] [--no-box-soles] [--kp 0.1] [--friction 1.0]
 
-A robot that falls is a result: the file says `fell: true` and when, and the stage exits 0.
+A robot that falls is a result: the file says `fell: true` and when, and the stage exits 0. The model and the
+measurements are documented in pipeline/validate/pybullet_check.py and docs/decisions.md.
+dynamics.npz (schema dynamics-series/1) holds the run at 100 Hz: t, root, root_plan, root_rpy_deg, cop, cop_ref,
+fz_n, fz_bw, sole, support.
 """
 from __future__ import annotations
 
 import logging
 import sys
+from pathlib import Path
 
-from pipeline.io.artifacts import write_json
+import numpy as np
+
+from pipeline.io.artifacts import write_json, write_npz
+from pipeline.transfer.robot import load_robot
 from pipeline.validate.pybullet_check import run_check
 from stages._cli import parser, run
-from stages.replay import load_trajectory
+from stages.walk import GAITS, load_walk
 
 log = logging.getLogger("stages.dynamics")
-SCHEMA = "dynamics/1"
+SCHEMA = "dynamics/2"
 
 
-def _jsonable(d):
-    import numpy as np
+def scalars(res: dict) -> dict:
+    """The JSON part of a :func:`run_check` result (everything but the time series)."""
+    return {k: v for k, v in res.items() if k != "series"}
 
-    if isinstance(d, dict):
-        return {k: _jsonable(v) for k, v in d.items() if not isinstance(v, np.ndarray) or v.size <= 16}
-    if isinstance(d, (list, tuple)):
-        return [_jsonable(v) for v in d]
-    return d
+
+def steps_and_strides(support: np.ndarray) -> tuple[int, int]:
+    """Foot landings in a support sequence, and the strides they make (two landings each)."""
+    s = np.asarray(support).astype(str)
+    steps = int(np.sum((s[1:] == "double") & (s[:-1] != "double")))
+    return steps, steps // 2
+
+
+def draw(series: dict, path: Path, title: str) -> None:
+    """CoG (root) forward speed, CoP and contact forces against the plan, double support shaded."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from pipeline.io.artifacts import atomic_path
+
+    t = series["t"]
+    sup = series["support"]
+    fig, ax = plt.subplots(4, 1, figsize=(9, 9), sharex=True)
+    dt = float(t[1] - t[0]) if len(t) > 1 else 0.01
+    k = max(int(round(0.1 / dt)), 1)
+    box = np.ones(k) / k
+    for key, style, lab in (("root", "-", "simulated"), ("root_plan", "--", "plan")):
+        v = np.gradient(series[key][:, 0], t)
+        ax[0].plot(t, np.convolve(v, box, mode="same"), style, label=lab)
+    ax[0].set_ylabel("forward speed [m/s]")
+    for i, name in enumerate("xy"):
+        # x relative to the planned root, or the walk's progression would hide the step-to-step pattern
+        base = series["root_plan"][:, 0] if i == 0 else 0.0
+        ax[1 + i].plot(t, series["cop_ref"][:, i] - base, "--", color="k", lw=1, label="reference")
+        ax[1 + i].plot(t, series["cop"][:, i] - base, lw=0.8, label="contact forces (10 ms)")
+        ax[1 + i].set_ylabel(f"CoP {name} [m]" if i else "CoP x − planned root x [m]")
+    ax[3].plot(t, series["fz_bw"][:, 0], label="left")
+    ax[3].plot(t, series["fz_bw"][:, 1], label="right")
+    ax[3].set_ylabel("normal force [BW]")
+    ax[3].set_xlabel("time [s]")
+    ds = sup == "double"
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], ds.astype(int), [0]])))
+    for a in ax:
+        for i0, i1 in zip(edges[::2], edges[1::2]):
+            a.axvspan(t[i0], t[min(i1, len(t) - 1)], color="0.85", lw=0)
+        a.legend(loc="upper right", fontsize=7)
+    fig.suptitle(title)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=90)
+    plt.close(fig)
 
 
 def main(args) -> int:
-    robot, folder, joints, plan_path, t, q, plan = load_trajectory(args)
-    res = run_check(robot, t, q, support=plan["support"], cop_ref=plan["cop"], box_soles=not args.no_box_soles,
-                    stabiliser=args.stabiliser)
-    write_json(folder / "dynamics.json", {"schema": SCHEMA, "robot": robot.name, **_jsonable(res),
-                                          "inputs": {"joints": str(joints), "plan": str(plan_path)}})
-    log.info("%s: %s; distance %.3f of %.3f m planned, CoP RMS %s, max slip %s, real-time factor %.2f", robot.name,
+    robot = load_robot(args.robot, robots_dir=args.robots)
+    folder = Path(args.out) / robot.name
+    w = load_walk(folder, args.gait)
+    res = run_check(robot, w["t"], w["q"], support=w["support"], cop_ref=w["cop"], box_soles=not args.no_box_soles,
+                    kp=args.kp, friction=args.friction)
+    steps, strides = steps_and_strides(w["support"])
+    ser = res["series"]
+    ser["support"] = w["support"][np.clip(np.round((ser["t"]) / (w["t"][1] - w["t"][0])).astype(int), 0,
+                                          len(w["t"]) - 1)]
+    doc = {"schema": SCHEMA, "robot": robot.name, "gait": args.gait, **scalars(res), "steps_planned": steps,
+           "strides_planned": strides, "inputs": {"walk": str(folder / f"walk_{args.gait}.npz")}}
+    write_npz(folder / "dynamics.npz", "dynamics-series/1", {k: np.asarray(v) for k, v in ser.items()})
+    draw(ser, folder / "dynamics.png", f"{robot.display_name}: PyBullet, {args.gait} gait"
+         + (f" — fell at {res['fall_time_s']:.2f} s" if res["fell"] else ""))
+    write_json(folder / "dynamics.json", doc)
+    log.info("%s: %s; %d steps planned; distance %.3f of %.3f m planned (ratio %.3f), CoP RMS %.1f mm (10 Hz "
+             "low-pass %.1f mm), max slip %.1f mm / %.2f°, real-time factor %.2f", robot.name,
              f"fell at {res['fall_time_s']:.2f} s ({res['fall_reason']})" if res["fell"] else "did not fall",
-             res["distance_m"], res["plan_distance_m"], res.get("cop_rms_m"), res.get("slip_max_m"),
-             res.get("realtime_factor") or 0.0)
+             steps, res["distance_m"], res["plan_distance_m"], res["distance_ratio"] or 0.0,
+             1e3 * (res["cop_rms_m"] or np.nan), 1e3 * (res["cop_rms_filtered_m"] or np.nan),
+             1e3 * res["slip_max_m"], res["slip_yaw_max_deg"], res.get("realtime_factor") or 0.0)
     return 0
 
 
@@ -47,9 +111,10 @@ def cli(argv=None) -> int:
     p.add_argument("--robot", default="g1")
     p.add_argument("--robots", default="robots")
     p.add_argument("--out", default="processed/robots")
+    p.add_argument("--gait", default="nominal", choices=GAITS)
     p.add_argument("--no-box-soles", action="store_true", help="keep the URDF's own foot collision")
-    p.add_argument("--stabiliser", action="store_true", help="experimental trunk-attitude stabiliser (off: the "
-                                                              "thesis' experiments run without postural feedback)")
+    p.add_argument("--kp", type=float, default=0.1, help="PyBullet positionGain of the joint servos (default 0.1)")
+    p.add_argument("--friction", type=float, default=1.0, help="lateral friction coefficient (default 1.0)")
     return run(main, p.parse_args(argv))
 
 

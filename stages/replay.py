@@ -1,11 +1,12 @@
-"""Stage `replay`: MuJoCo-free kinematic replay of the robot's joint trajectory (DESIGN §8) →
-processed/robots/<robot>/replay.json and replay.png (snapshots like thesis Figs. 6.7, 6.9).
+"""Stage `replay`: MuJoCo-free kinematic replay of the generated walks (DESIGN §8) →
+processed/robots/<robot>/replay.json, replay_<gait>.npz, replay_<gait>.png and replay_<gait>.gif.
 
-    python -m stages.replay [--robot g1]
+    python -m stages.replay [--robot g1] [--gaits nominal,modulated]
 
-Reads joints.csv (ik) and plan.npz (scale): foot position error against the plan, stance-foot slip, ground
-penetration of the sole corners, joint position and velocity limit violations, the ZMP of the full multibody
-model and its margin to the support polygon, swing-foot clearance.
+Reads walk_<gait>.npz (stage walk) for each gait: foot position error against the targets, stance-foot slip,
+ground penetration of the sole corners, joint position and velocity limit violations, the ZMP of the full
+multibody model and its margin to the support polygon, swing-foot clearance; snapshots like the thesis'
+Figs. 6.7/6.9 (PNG) and an animation (GIF).
 """
 from __future__ import annotations
 
@@ -16,50 +17,62 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.errors import InputError
-from pipeline.io.artifacts import read_npz, write_json
+from pipeline.io.artifacts import read_json, write_json, write_npz
 from pipeline.transfer.ik import IKTargets
 from pipeline.transfer.robot import load_robot
-from pipeline.validate.replay import draw_snapshots, read_joints_csv, replay_metrics, summary
+from pipeline.validate.replay import draw_snapshots, replay_metrics, summary
 from stages._cli import parser, run
+from stages.walk import GAITS, load_walk
 
 log = logging.getLogger("stages.replay")
-SCHEMA = "replay/1"
+SCHEMA = "replay/2"
+GIF_FPS = 10
 
 
-def plan_targets(plan: dict, t: np.ndarray) -> IKTargets:
-    """The plan's targets on the trajectory's (possibly time-stretched) clock, sample for sample."""
-    return IKTargets(t=t, left_foot=plan["left"], right_foot=plan["right"], left_yaw=plan["left_yaw"],
-                     right_yaw=plan["right_yaw"], cog_xy=plan["cog_xy"], cog_z=plan["cog_z"], support=plan["support"])
-
-
-def load_trajectory(args):
-    """The robot, its folder, the paths of joints.csv and plan.npz, the trajectory ``t, q`` and the plan."""
-    robot = load_robot(args.robot, robots_dir=args.robots)
-    folder = Path(args.out) / robot.name
-    joints, plan_path = folder / "joints.csv", folder / "plan.npz"
-    for p, stage in ((joints, "ik"), (plan_path, "scale")):
-        if not p.exists():
-            raise InputError(p, f"missing (run the {stage} stage first)")
-    t, q = read_joints_csv(robot, joints)
-    plan = read_npz(plan_path, "plan/1")
-    if len(plan["t"]) != len(t):
-        raise InputError(joints, f"{len(t)} rows, but the plan has {len(plan['t'])} samples (rerun the ik stage)")
-    return robot, folder, joints, plan_path, t, q, plan
+def walk_targets(w: dict) -> IKTargets:
+    """The walk's IK targets (world feet, flat soles heading +x, the filtered CoG, the support)."""
+    zero = np.zeros(len(w["t"]))
+    return IKTargets(t=w["t"], left_foot=w["left"], right_foot=w["right"], left_yaw=zero, right_yaw=zero,
+                     cog_xy=w["cog_xy"], cog_z=w["cog_z"], support=w["support"])
 
 
 def main(args) -> int:
-    robot, folder, joints, plan_path, t, q, plan = load_trajectory(args)
-    m = replay_metrics(robot, t, q, targets=plan_targets(plan, t), support=plan["support"])
-    picks = np.linspace(0, len(t) - 1, args.snapshots).round().astype(int)
-    draw_snapshots(robot, q[picks], folder / "replay.png", times=t[picks],
-                   title=f"{robot.display_name}: kinematic replay of the walking plan")
-    doc = {"schema": SCHEMA, "robot": robot.name, **summary(m), "contacts": m.get("contacts", []),
-           "swing_clearance": m.get("swing_clearance", []), "inputs": {"joints": str(joints), "plan": str(plan_path)}}
+    from pipeline.validate.animation import draw_animation
+
+    robot = load_robot(args.robot, robots_dir=args.robots)
+    folder = Path(args.out) / robot.name
+    gaits = [g.strip() for g in args.gaits.split(",") if g.strip()]
+    bad = [g for g in gaits if g not in GAITS]
+    if bad:
+        raise InputError("--gaits", f"unknown gait(s) {bad}; known: {', '.join(GAITS)}")
+    walks = {g: load_walk(folder, g) for g in gaits}
+    doc = {"schema": SCHEMA, "robot": robot.name, "gaits": {}}
+    for g, w in walks.items():
+        t, q = w["t"], w["q"]
+        if q.shape != (len(t), robot.model.nq):
+            raise InputError(folder / f"walk_{g}.npz", f"q has shape {q.shape}, the robot needs [N, {robot.model.nq}]")
+        m = replay_metrics(robot, t, q, targets=walk_targets(w), support=w["support"])
+        picks = np.linspace(0, len(t) - 1, args.snapshots).round().astype(int)
+        png, gif = f"replay_{g}.png", f"replay_{g}.gif"
+        draw_snapshots(robot, q[picks], folder / png, times=t[picks],
+                       title=f"{robot.display_name}: kinematic replay, {g} gait")
+        frames = np.arange(0, len(t), max(int(round(1.0 / (GIF_FPS * (t[1] - t[0])))), 1))
+        draw_animation(robot, q[frames], folder / gif, times=t[frames], fps=GIF_FPS,
+                       title=f"{robot.display_name}: {g} gait")
+        write_npz(folder / f"replay_{g}.npz", "replay-series/1",
+                  {"t": t, "zmp": m["zmp"], "cop": w["cop"], "zmp_margin": m["zmp_margin"],
+                   "support": np.asarray(m["support"]).astype(str), "com": m["com"]})
+        wj = folder / f"walk_{g}.json"
+        task = read_json(wj, "walk/1").get("task", {}) if wj.exists() else {}
+        doc["gaits"][g] = {**summary(m), "task": task, "contacts": m.get("contacts", []),
+                           "swing_clearance": m.get("swing_clearance", []), "png": png, "gif": gif,
+                           "inputs": {"walk": str(folder / f"walk_{g}.npz")}}
+        d = doc["gaits"][g]
+        log.info("%s %s: foot error %.3f mm, slip %.3f mm, penetration %.2f mm, ZMP margin min %.1f mm (%d frames "
+                 "outside), %d position / %d velocity limit violations", robot.name, g, 1e3 * d["foot_pos_err_m"],
+                 1e3 * d["slip_m"], 1e3 * d["penetration_m"], 1e3 * d["zmp_margin_min_m"], d["zmp_outside_frames"],
+                 d["position_limit_violations"], d["velocity_limit_violations"])
     write_json(folder / "replay.json", doc)
-    log.info("%s: foot error %.3f mm, slip %.3f mm, penetration %.2f mm, ZMP margin min %.1f mm (%d frames "
-             "outside), %d position / %d velocity limit violations", robot.name, 1e3 * doc["foot_pos_err_m"],
-             1e3 * doc["slip_m"], 1e3 * doc["penetration_m"], 1e3 * doc["zmp_margin_min_m"],
-             doc["zmp_outside_frames"], doc["position_limit_violations"], doc["velocity_limit_violations"])
     return 0
 
 
@@ -68,7 +81,8 @@ def cli(argv=None) -> int:
     p.add_argument("--robot", default="g1")
     p.add_argument("--robots", default="robots")
     p.add_argument("--out", default="processed/robots")
-    p.add_argument("--snapshots", type=int, default=7, help="instants drawn in replay.png (default 7)")
+    p.add_argument("--gaits", default=",".join(GAITS), help="walks to replay (default nominal,modulated)")
+    p.add_argument("--snapshots", type=int, default=7, help="instants drawn in each PNG (default 7)")
     return run(main, p.parse_args(argv))
 
 

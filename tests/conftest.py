@@ -22,3 +22,55 @@ def shared_file(rel: str) -> Path:
 @pytest.fixture
 def shared():
     return shared_file
+
+
+def build_default_feet(folder: Path) -> tuple[Path, Path]:
+    """The robot demonstration of the default data, as `make all` builds it (two robot-like passes, G1):
+    ``(feet.npz, plan.json)`` under ``folder``."""
+    from pipeline.io.artifacts import load_trial, write_json
+    from stages import demo as demo_stage
+    from stages import ik as ik_stage
+    from stages import ingest as ingest_stage
+    from stages import scale as scale_stage
+
+    trials, events = folder / "trials", folder / "events"
+    events.mkdir(parents=True)
+    for tid in ("S01_robot_01", "S01_robot_02"):
+        assert ingest_stage.cli(["-q", str(ROOT / "raw" / f"{tid}.c3d"), "-o", str(trials / f"{tid}.npz"),
+                                 "--condition", "robot-like", "--height", "1.85", "--mass", "76"]) == 0
+        tr = load_trial(trials / f"{tid}.npz")
+        write_json(events / f"{tid}.json", {"schema": "events/1", "events": [
+            {"side": e.side, "kind": e.kind, "time_s": e.time_s, "frame": 0, "source": "label"} for e in tr.events]})
+    assert demo_stage.cli(["-q", "--trials", str(trials), "--events-dir", str(events), "-o", str(folder / "demo.npz")]) == 0
+    robots = ["--robot", "g1", "--robots", str(ROOT / "robots"), "--out", str(folder / "robots")]
+    assert scale_stage.cli(["-q", *robots, "--demo", str(folder / "demo.npz")]) == 0
+    assert ik_stage.cli(["-q", *robots]) == 0
+    return folder / "robots" / "g1" / "feet.npz", folder / "robots" / "g1" / "plan.json"
+
+
+@pytest.fixture(scope="session")
+def default_feet(tmp_path_factory) -> tuple[Path, Path]:
+    """G1's feet.npz and plan.json of the default data: processed/ when `make all` has built them, else built
+    here (a clean clone)."""
+    feet, plan = ROOT / "processed/robots/g1/feet.npz", ROOT / "processed/robots/g1/plan.json"
+    if feet.exists() and plan.exists():
+        return feet, plan
+    return build_default_feet(tmp_path_factory.mktemp("default_feet"))
+
+
+@pytest.fixture(scope="session")
+def g1_gait(default_feet, tmp_path_factory):
+    """G1's gait DMP of the default data, fitted by the dmp stage (so the file format is in the loop)."""
+    import shutil
+
+    from pipeline.dmp import export
+    from stages import dmp as dmp_stage
+
+    feet, plan = default_feet
+    out = tmp_path_factory.mktemp("g1_dmp")
+    (out / "g1").mkdir()
+    for f in (feet, plan, feet.parent / "ik.json"):
+        if f.exists():
+            shutil.copy(f, out / "g1" / f.name)
+    assert dmp_stage.cli(["-q", "--robot", "g1", "--out", str(out)]) == 0
+    return export.load(out / "g1" / "dmp.json")

@@ -63,7 +63,7 @@ def _quintic(u):
 # ----------------------------------------------------------------------------------------------- 1. rollout
 def rollout_from_standing(gait: GaitDMP, *, strides: int = 10, dt: float = 0.01, substeps: int = 10,
                           ramp_cycles: float = 1.0, task: dict | None = None, schedule: list | None = None,
-                          max_cycles: float | None = None) -> dict:
+                          lateral_sway: float = 1.0, max_cycles: float | None = None) -> dict:
     """The gait DMP from standing to standing (module docstring, step 1).
 
     Two groups of parameters ramp separately (minimum-jerk, in cycles of the left leg's phase; R =
@@ -80,6 +80,7 @@ def rollout_from_standing(gait: GaitDMP, *, strides: int = 10, dt: float = 0.01,
     after ``3R + S``. ``task``: task parameters of the walk (any of
     :data:`~pipeline.dmp.gait_dmp.TASK_PARAMETERS`, the rest nominal). ``schedule``: ``[(cycle, {task
     parameter: value})]``, changes applied when the left leg's phase reaches ``cycle`` cycles after the start.
+    ``lateral_sway`` scales the lateral oscillation of the feet and the CoP (Table 6-1's "70 % lat. oscillation").
     Returns ``t`` [S], ``left``/``right`` [S, 3] and ``cop`` [S, 2] in the root frame, ``phases`` [S, 2] (left,
     right, unwrapped), ``forward`` and ``in_place`` [S] (the two ramp factors), ``stepping`` [S] bool, ``task``
     (the last applied), ``walk_cycles`` = 3R + S and ``foot_off_phase``.
@@ -104,8 +105,8 @@ def rollout_from_standing(gait: GaitDMP, *, strides: int = 10, dt: float = 0.01,
         task_c = {**gait.nominal, **cur}
         pp = gait.primitive_parameters(**{**task_c, "step_length": s_f * task_c["step_length"],
                                           "foot_clearance": s_p * task_c["foot_clearance"]})
-        pp["foot_amplitude"][1] *= s_p
-        pp["cop_amplitude"][1] *= s_p
+        pp["foot_amplitude"][1] *= s_p * lateral_sway
+        pp["cop_amplitude"][1] *= s_p * lateral_sway
         return pp, s_f, s_p
 
     gait.reset_at_rest(params(0.0)[0])
@@ -287,7 +288,8 @@ def _rms(e) -> float:
 
 
 def generate_walk(robot: Robot, gait: GaitDMP, *, strides: int = 10, dt: float = 0.01, task: dict | None = None,
-                  schedule: list | None = None, ramp_cycles: float = 1.0, stand_s: float = 1.0, filter_passes: int = 3, substeps: int = 10) -> Walk:
+                  schedule: list | None = None, ramp_cycles: float = 1.0, lateral_sway: float = 1.0,
+                  stand_s: float = 1.0, filter_passes: int = 3, substeps: int = 10) -> Walk:
     """Joint trajectory of ``strides`` strides of the gait DMP (modulated by ``task`` / ``schedule``) on ``robot``,
     from standing to standing (module docstring). ``dt`` [s] is the output (and IK) step.
 
@@ -298,7 +300,7 @@ def generate_walk(robot: Robot, gait: GaitDMP, *, strides: int = 10, dt: float =
     task = dict(task or {})
     for attempt in range(2):
         roll = rollout_from_standing(gait, strides=strides, dt=dt, substeps=substeps, ramp_cycles=ramp_cycles,
-                                     task=task, schedule=schedule)
+                                     task=task, schedule=schedule, lateral_sway=lateral_sway)
         w = world_targets(roll, stand_s=stand_s)
         q0 = robot.q_nominal
         # the CoG rides the pelvis: its height is the pelvis height plus the nominal posture's CoM-pelvis offset

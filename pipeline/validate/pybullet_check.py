@@ -21,7 +21,7 @@ Modelling choices
   ``kd`` (default 1.0). PyBullet's servo is a velocity constraint ``v* = kp·e_q/Δt + kd·e_v`` solved with a
   torque bound: ``kp = 0.1`` corrects 10 % of a position error per step (a 10 ms time constant at 1 kHz) — a stiff
   servo limited by the motor's effort, like a well-tuned position-controlled humanoid. Open loop: nothing
-  corrects the root's drift unless ``stabiliser`` (a small trunk-attitude feedback, see :func:`run_check`).
+  corrects the root's drift: no postural feedback, as in the thesis' experiments.
 - **Time.** ``dt`` = 1 ms physics and control step (``numSubSteps`` = ``substeps`` inside it),
   ``solver_iterations`` = 100 (PyBullet's default is 50), gravity 9.81. The first pose is held ``settle_s``
   (0.5 s) before the trajectory starts; every time reported is trajectory time (``t - t[0]``), settling excluded.
@@ -76,8 +76,7 @@ AFTER_FALL_S = 0.2           # how long the simulation goes on after a fall is d
 FALL_HEIGHT_RATIO = 0.5
 FALL_TILT_DEG = 45.0
 SIDES = ("left", "right")
-STAB_HIP = 0.5
-STAB_ANKLE = 0.0
+COP_LOWPASS_HZ = 10.0       # zero-lag low-pass applied to measured and reference CoP for cop_rms_filtered_m
 
 
 # ----------------------------------------------------------------------------------------------- URDF copy
@@ -190,6 +189,29 @@ def _rms(x) -> float | None:
     return float(np.sqrt(np.mean(x ** 2))) if x.size else None
 
 
+def patch_radius(length: float, width: float, n: int = 101) -> float:
+    """Mean distance [m] from the centre of a uniformly loaded ``length × width`` rectangle: the lever arm of its
+    torsional friction (M = μ F · this), given to PyBullet as the feet's ``spinningFriction`` / μ. PyBullet's box
+    contact is a few points whose lateral friction alone let the stance foot yaw (about 20° on the default
+    robot); a real sole is a loaded patch."""
+    x = (np.arange(n) + 0.5) / n - 0.5
+    X, Y = np.meshgrid(length * x, width * x)
+    return float(np.mean(np.hypot(X, Y)))
+
+
+def _lowpass(x: np.ndarray, dt: float, hz: float) -> np.ndarray:
+    """Zero-lag 2nd-order Butterworth low-pass of each column of ``x`` over its finite runs (NaN kept)."""
+    from scipy.signal import butter, filtfilt
+
+    b, a = butter(2, min(hz * 2 * dt, 0.99))
+    out = np.full_like(x, np.nan)
+    ok = np.all(np.isfinite(x), axis=1)
+    for i0, i1 in run_list(ok):
+        if i1 - i0 > 3 * max(len(a), len(b)):
+            out[i0:i1] = filtfilt(b, a, x[i0:i1], axis=0)
+    return out
+
+
 def _windowed_cop(mom, fz, w: int, fz_min: float) -> np.ndarray:
     """CoP [N, 2] of the contact impulses over a centred window of ``w`` steps (NaN where the mean normal force is
     below ``fz_min``). PyBullet's rigid contacts shift the load between a sole's corners (and between the feet
@@ -216,10 +238,10 @@ def _series(ts, every, root, rpy, cop, fz, sole, root_plan, cop_ref, weight) -> 
 
 # ----------------------------------------------------------------------------------------------- the check
 def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, substeps: int = 1,
-              box_soles: bool = True, sole_size: tuple[float, float] | None = None, stabiliser: bool = False,
+              box_soles: bool = True, sole_size: tuple[float, float] | None = None,
               kp: float = 0.1, kd: float = 1.0, friction: float = 1.0, solver_iterations: int = 100,
               settle_s: float = 0.5, stop_on_fall: bool = True, record_every: int = 10,
-              spinning_friction: float = 0.0, cop_window_s: float = 0.01, contact_stiffness: float | None = None,
+              spinning_friction: float | None = None, cop_window_s: float = 0.01, contact_stiffness: float | None = None,
               contact_damping: float | None = None) -> dict:
     """Replay ``q(t)`` in PyBullet and measure it (module docstring for the model and every returned key).
 
@@ -238,13 +260,6 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
         Physics/control step [s], PyBullet sub-steps per step, constraint-solver iterations.
     box_soles, sole_size
         Replace the foot collision by a box (default size: the robot file's support rectangle).
-    stabiliser
-        EXPERIMENTAL, not validated: add a trunk-attitude feedback to the leg targets — the measured root
-        roll/pitch error against the plan (rotation vector in the root frame) times :data:`STAB_HIP` is
-        subtracted at the hips (times :data:`STAB_ANKLE` at the ankles) of the legs the plan has on the floor.
-        On the default robot's example walk no sign/gain combination tried (±0.5 hip, ±0.5 ankle) kept the soft-servo case
-        (``kp = 0.02``) from falling, and with the default gains it made tracking worse. Off by default: the
-        check is meant to show what the open-loop trajectory does.
     kp, kd
         PyBullet ``positionGain``/``velocityGain`` of every joint servo; forces are the URDF effort limits.
     friction
@@ -324,6 +339,9 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
             p.changeDynamics(body, j, lateralFriction=friction, rollingFriction=0.0, spinningFriction=0.0,
                              physicsClientId=cid)
         p.changeDynamics(plane, -1, lateralFriction=friction, physicsClientId=cid)
+        if spinning_friction is None:
+            spinning_friction = friction * patch_radius(*(sole_size if sole_size is not None else
+                                                         (robot.foot_length_m, robot.foot_width_m)))
         for s_ in SIDES:
             extra = {"contactStiffness": contact_stiffness, "contactDamping": contact_damping} \
                 if contact_stiffness else {}
@@ -359,11 +377,6 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
             p.stepSimulation(physicsClientId=cid)
         h0 = float(root_pose().translation[2])
 
-        # stabiliser bookkeeping
-        roles = robot.leg_roles
-        stab_idx = {s: {r: joints.index(robot.leg_joints[s][roles.index(r)])
-                        for r in ("hip_roll", "hip_pitch", "ankle_roll", "ankle_pitch")} for s in SIDES}
-
         n_steps = int(math.floor(T / dt + 1e-9)) + 1
         ts = np.arange(n_steps) * dt
         Qc = np.column_stack([np.interp(ts, t_rel, Qj[:, i]) for i in range(len(joints))])
@@ -385,23 +398,7 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
         fell, fall_k, reason = False, None, None
         last = n_steps - 1
         for k in range(n_steps):
-            Mr = root_pose()
-            tilt = math.degrees(math.acos(float(np.clip(Mr.rotation[2, 2], -1.0, 1.0))))
-            qt = Qc[k].copy()
-            if stabiliser:
-                k_plan = min(int(np.searchsorted(t_rel, ts[k], side="right")) - 1, t.size - 1)
-                Rp = pin.XYZQUATToSE3(q[k_plan, :7]).rotation
-                err = pin.log3(Rp.T @ Mr.rotation)   # root attitude error in the root frame
-                on = {"left": True, "right": True}
-                if sup_k is not None:
-                    on = {"left": sup_k[k] != "right", "right": sup_k[k] != "left"}
-                for s in SIDES:
-                    if on[s]:
-                        qt[stab_idx[s]["hip_roll"]] -= STAB_HIP * err[0]
-                        qt[stab_idx[s]["hip_pitch"]] -= STAB_HIP * err[1]
-                        qt[stab_idx[s]["ankle_roll"]] -= STAB_ANKLE * err[0]
-                        qt[stab_idx[s]["ankle_pitch"]] -= STAB_ANKLE * err[1]
-            command(qt, Vc[k])
+            command(Qc[k], Vc[k])
             p.stepSimulation(physicsClientId=cid)
 
             Mr = root_pose()
@@ -454,13 +451,16 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
     root_err = np.linalg.norm(rec_root[:end_k + 1, :2] - root_plan[:end_k + 1, :2], axis=1)
 
     # CoP against the reference
-    cop_rms = cop_max = None
+    cop_rms = cop_max = cop_rms_f = None
     cop_n = int(np.sum(~np.isnan(rec_cop[:end_k + 1, 0])))
     if cref is not None:
         ref = np.column_stack([np.interp(ts[:end_k + 1], t_rel, cref[:, i]) for i in range(2)])
         ok = ~np.isnan(rec_cop[:end_k + 1, 0])
         e = np.linalg.norm(rec_cop[:end_k + 1][ok] - ref[ok], axis=1)
         cop_rms, cop_max = _rms(e), (float(e.max()) if e.size else None)
+        ef = np.linalg.norm(_lowpass(rec_cop[:end_k + 1], dt, COP_LOWPASS_HZ) - _lowpass(ref, dt, COP_LOWPASS_HZ),
+                            axis=1)
+        cop_rms_f = _rms(ef[np.isfinite(ef)])
 
     # slip per stance
     slips = []
@@ -499,6 +499,7 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
         "tilt_max_deg": float(np.nanmax(rec_tilt[sl])),
         "cop_rms_m": cop_rms,
         "cop_max_m": cop_max,
+        "cop_rms_filtered_m": cop_rms_f,
         "cop_samples": cop_n,
         "slip": slips,
         "slip_max_m": max((s_["slip_m"] for s_ in slips), default=0.0),
@@ -514,9 +515,10 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
                           root_plan[sl], None if cref is None else np.column_stack(
                               [np.interp(ts[:n_sim], t_rel, cref[:, i]) for i in range(2)]), weight),
         "settings": {"dt": dt, "substeps": int(substeps), "solver_iterations": int(solver_iterations),
-                     "kp": kp, "kd": kd, "friction": friction, "box_soles": bool(box_soles),
+                     "kp": kp, "kd": kd, "friction": friction, "spinning_friction": float(spinning_friction),
+                     "cop_window_s": cop_window_s, "cop_lowpass_hz": COP_LOWPASS_HZ, "box_soles": bool(box_soles),
                      "sole_size_m": list(sole_size) if sole_size is not None else
                      [robot.foot_length_m, robot.foot_width_m],
-                     "settle_s": settle_s, "stabiliser": bool(stabiliser), "tiny_mass_links": tiny,
+                     "settle_s": settle_s, "tiny_mass_links": tiny,
                      "mass_kg": float(total_mass)},
     }

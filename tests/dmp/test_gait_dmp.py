@@ -15,8 +15,6 @@ from pipeline.dmp.gait_dmp import TASK_PARAMETERS, fit_from_feet, measure
 from pipeline.io.artifacts import read_npz
 
 ROOT = Path(__file__).resolve().parents[2]
-FEET = ROOT / "processed/robots/g1/feet.npz"
-PLAN = ROOT / "processed/robots/g1/plan.json"
 RMS_MAX = 2e-3          # check 1: per axis [m]
 MOD_TOL = 0.05          # check 2: measured change within 5 % of the commanded one
 JUMP_MAX = 1e-3         # check 2: position continuity [m]
@@ -42,34 +40,9 @@ def synthetic_feet(period=1.0, strides=8, rate=100.0):
     return {"t": t, "left": left, "right": right, "cop": cop, "support": sup}, period
 
 
-def _build_default_feet(folder):
-    """The robot demonstration of the default data, as `make all` builds it (two robot-like passes, G1)."""
-    from pipeline.io.artifacts import load_trial, write_json
-    from stages import demo as demo_stage
-    from stages import ik as ik_stage
-    from stages import ingest as ingest_stage
-    from stages import scale as scale_stage
-
-    trials, events = folder / "trials", folder / "events"
-    events.mkdir(parents=True)
-    for tid in ("S01_robot_01", "S01_robot_02"):
-        assert ingest_stage.cli(["-q", str(ROOT / "raw" / f"{tid}.c3d"), "-o", str(trials / f"{tid}.npz"),
-                                 "--condition", "robot-like", "--height", "1.85", "--mass", "76"]) == 0
-        tr = load_trial(trials / f"{tid}.npz")
-        write_json(events / f"{tid}.json", {"schema": "events/1", "events": [
-            {"side": e.side, "kind": e.kind, "time_s": e.time_s, "frame": 0, "source": "label"} for e in tr.events]})
-    assert demo_stage.cli(["-q", "--trials", str(trials), "--events-dir", str(events), "-o", str(folder / "demo.npz")]) == 0
-    robots = ["--robot", "g1", "--robots", str(ROOT / "robots"), "--out", str(folder / "robots")]
-    assert scale_stage.cli(["-q", *robots, "--demo", str(folder / "demo.npz")]) == 0
-    assert ik_stage.cli(["-q", *robots]) == 0
-    return folder / "robots" / "g1" / "feet.npz", folder / "robots" / "g1" / "plan.json"
-
-
-def _load(source, tmp_factory=None):
+def _load(source, request=None):
     if source == "processed":
-        feet_path, plan_path = FEET, PLAN
-        if not (FEET.exists() and PLAN.exists()):  # a clean clone: build the default demonstration here
-            feet_path, plan_path = _build_default_feet(tmp_factory.mktemp("default_feet"))
+        feet_path, plan_path = request.getfixturevalue("default_feet")
         plan = json.loads(plan_path.read_text())
         strikes = [f["strike_s"] for f in plan["footholds"] if f["side"] == "left"]
         return fit_from_feet(read_npz(feet_path, "feet/1"), plan["cycle_time_s"], left_strikes=strikes)
@@ -78,8 +51,8 @@ def _load(source, tmp_factory=None):
 
 
 @pytest.fixture(scope="module", params=["processed", "synthetic"])
-def gait(request, tmp_path_factory):
-    model, stride = _load(request.param, tmp_path_factory)
+def gait(request):
+    model, stride = _load(request.param, request)
     return request.param, model, stride
 
 

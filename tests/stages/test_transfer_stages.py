@@ -141,24 +141,59 @@ def test_every_robot_walks_the_default_demonstration(built, tmp_path, robot):
     assert np.all(speed <= r.model.velocityLimit[6:] * 1.001)
 
 
-def test_replay_and_dynamics_stages(built, capsys):
-    """Both checks run on the built trajectory and write their results (a fall is a result, not an error)."""
+def test_walk_replay_and_dynamics_stages(built, capsys):
+    """dmp → walk → replay → dynamics on the built demonstration; a fall is a result (exit 0), not an error."""
+    from stages import dmp as dmp_stage
     from stages import dynamics as dynamics_stage
     from stages import replay as replay_stage
+    from stages import walk as walk_stage
 
     robots = ["-q", "--robot", "g1", "--robots", str(ROOT / "robots"), "--out", str(built / "robots")]
+    g1 = built / "robots" / "g1"
+    assert dmp_stage.cli(["-q", "--robot", "g1", "--out", str(built / "robots")]) == 0
+    assert walk_stage.cli([*robots, "--strides", "2"]) == 0
+    for gait in ("nominal", "modulated"):
+        meta = json.loads((g1 / f"walk_{gait}.json").read_text())
+        assert meta["schema"] == "walk/1" and meta["steps"] >= 6 and meta["distance_m"] > 0.3
+        rows = list(csv.reader((g1 / f"walk_{gait}.csv").open()))
+        assert rows[0][:2] == ["time_s", "root_x_m"] and len(rows) == meta["frames"] + 1
+    mod = json.loads((g1 / "walk_modulated.json").read_text())
+    nom = json.loads((g1 / "walk_nominal.json").read_text())
+    assert mod["task"]["step_length"] == pytest.approx(1.2 * nom["task"]["step_length"])
     assert replay_stage.cli(robots) == 0
-    rep = json.loads((built / "robots" / "g1" / "replay.json").read_text())
-    assert rep["schema"] == "replay/1" and rep["foot_pos_err_m"] <= 1e-3 and rep["position_limit_violations"] == 0
-    assert (built / "robots" / "g1" / "replay.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    rep = json.loads((g1 / "replay.json").read_text())
+    assert rep["schema"] == "replay/2" and set(rep["gaits"]) == {"nominal", "modulated"}
+    for gait, r in rep["gaits"].items():
+        assert r["foot_pos_err_m"] <= 1e-3 and r["position_limit_violations"] == 0 and r["zmp_outside_frames"] == 0
+        assert (g1 / r["png"]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert (g1 / r["gif"]).read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+        assert read_npz(g1 / f"replay_{gait}.npz", "replay-series/1")["zmp_margin"].min() > 0
     assert dynamics_stage.cli(robots) == 0
-    dyn = json.loads((built / "robots" / "g1" / "dynamics.json").read_text())
-    assert dyn["schema"] == "dynamics/1" and isinstance(dyn["fell"], bool) and dyn["plan_distance_m"] > 0
+    dyn = json.loads((g1 / "dynamics.json").read_text())
+    # (a DMP fitted on this fixture's 3-stride plan is not the default gait; whether it walks is
+    # tests/validate/test_dynamic_walk.py's question, on the default data)
+    assert dyn["schema"] == "dynamics/2" and isinstance(dyn["fell"], bool) and dyn["steps_planned"] >= 6
+    assert (g1 / "dynamics.png").exists() and read_npz(g1 / "dynamics.npz", "dynamics-series/1")["t"].size > 100
+    # servos too weak to hold the robot: it falls, and that is written down with exit 0
+    assert dynamics_stage.cli([*robots, "--kp", "0.001"]) == 0
+    fell = json.loads((g1 / "dynamics.json").read_text())
+    assert fell["fell"] is True and fell["fall_time_s"] is not None and fell["fall_reason"]
 
 
-def test_replay_needs_the_ik(tmp_path, capsys):
+def test_walk_needs_the_dmp(tmp_path, capsys):
+    from stages import walk as walk_stage
+
+    code = walk_stage.cli(["-q", "--robot", "g1", "--robots", str(ROOT / "robots"), "--out", str(tmp_path)])
+    err = _err(capsys)
+    assert code == 2 and len(err) == 1 and "dmp.json" in err[0] and "missing" in err[0]
+    code = walk_stage.cli(["-q", "--robot", "no_such_robot", "--robots", str(ROOT / "robots"), "--out", str(tmp_path)])
+    err = _err(capsys)
+    assert code == 2 and len(err) == 1 and "no_such_robot" in err[0]
+
+
+def test_replay_needs_the_walk(tmp_path, capsys):
     from stages import replay as replay_stage
 
     code = replay_stage.cli(["-q", "--robot", "g1", "--robots", str(ROOT / "robots"), "--out", str(tmp_path)])
     err = _err(capsys)
-    assert code == 2 and len(err) == 1 and "joints.csv" in err[0]
+    assert code == 2 and len(err) == 1 and "walk_nominal.npz" in err[0]

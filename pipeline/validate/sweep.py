@@ -1,0 +1,105 @@
+"""The range of the single demonstration (thesis ch. 6.4, Table 6-1): how far the DMP modulation can stretch the
+gait before the robot no longer completes the strides in PyBullet.
+
+Each row of :data:`TABLE_6_1` fixes some task parameters (the thesis' values on Asti, scaled to the robot: lengths
+by the leg-length ratio, cadence by its inverse square root — equal Froude number) and raises one (step length or
+cadence) by bisection between a value that walks and one that does not. Rows ``1*`` and ``2*`` repeat rows 1-2
+with the robot's own cadence (the demonstration's), since the fixed 58 steps/min may not walk at all. A trial value *walks* when the gait can
+be generated (IK reachable, LIPM defined) and the dynamic check neither falls nor travels less than
+:data:`MIN_DISTANCE_RATIO` of the planned distance. Speed is step length × cadence / 60 at the maximum.
+
+Asti (the thesis' robot) is 1.28 m tall; its leg length is not given, so the per-leg-length columns use
+``ASTI_LEG_M`` = 0.53 × 1.28 m (the leg-to-stature ratio of Winter's anthropometry), an estimate.
+"""
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import dataclass
+
+from pipeline.transfer.ik import IKError
+from pipeline.validate.generate import generate_walk
+from pipeline.validate.pybullet_check import run_check
+
+log = logging.getLogger(__name__)
+ASTI_HEIGHT_M = 1.28
+ASTI_LEG_M = 0.53 * ASTI_HEIGHT_M
+MIN_DISTANCE_RATIO = 0.9
+
+# the thesis' Table 6-1 (cadence in steps/min — the table's "steps/m" is a typo — lengths in m, speeds in m/s)
+TABLE_6_1 = [
+    {"row": "1", "fixed": {"cadence": 58.0, "foot_clearance": 0.035}, "varied": "step_length",
+     "thesis": {"step_length": 0.2068, "speed": 0.200}},
+    {"row": "2", "fixed": {"cadence": 58.0, "foot_clearance": 0.07}, "varied": "step_length",
+     "thesis": {"step_length": 0.2109, "speed": 0.204}},
+    {"row": "3", "fixed": {"step_length": 0.05, "foot_clearance": 0.035}, "varied": "cadence",
+     "thesis": {"speed": 0.065, "cadence": 78.5}},
+    {"row": "4", "fixed": {"step_length": 0.05, "lateral_sway": 0.7}, "varied": "cadence",
+     "thesis": {"speed": 0.081, "cadence": 97.08}},
+    # rows 1-2 again at the robot's own (demonstrated) cadence: measured on G1, 58 steps/min (scaled) falls even at
+    # the smallest step length — the open-loop single support of ~1 s lets the pendulum's error grow e^(ωt) ≈ 30×
+    {"row": "1*", "fixed": {"foot_clearance": 0.035}, "varied": "step_length",
+     "thesis": {"step_length": 0.2068, "speed": 0.200}},
+    {"row": "2*", "fixed": {"foot_clearance": 0.07}, "varied": "step_length",
+     "thesis": {"step_length": 0.2109, "speed": 0.204}},
+]
+UNITS = {"step_length": "m", "foot_clearance": "m", "cadence": "steps/min", "lateral_sway": "fraction"}
+
+
+def scaled_fixed(fixed: dict, robot_leg_m: float) -> dict:
+    """The row's fixed values on the robot: lengths × leg ratio, cadence × √(1 / leg ratio)."""
+    k = robot_leg_m / ASTI_LEG_M
+    out = {}
+    for name, v in fixed.items():
+        out[name] = v * k if UNITS[name] == "m" else (v / math.sqrt(k) if name == "cadence" else v)
+    return out
+
+
+@dataclass
+class Trial:
+    value: float
+    walked: bool
+    reason: str
+    distance_ratio: float | None = None
+
+
+def try_value(robot, gait, fixed: dict, varied: str, value: float, strides: int, **check) -> Trial:
+    """Generate the walk with ``varied = value`` and the fixed parameters, run the dynamic check."""
+    task = {k: v for k, v in fixed.items() if k != "lateral_sway"}
+    task[varied] = value
+    try:
+        w = generate_walk(robot, gait, strides=strides, task=task, lateral_sway=fixed.get("lateral_sway", 1.0))
+    except (IKError, ValueError) as e:
+        return Trial(value, False, f"not generated: {str(e).splitlines()[0][:120]}")
+    r = run_check(robot, w.t, w.q, support=w.support, cop_ref=w.cop, **check)
+    ratio = r["distance_ratio"]
+    if r["fell"]:
+        return Trial(value, False, f"fell at {r['fall_time_s']:.2f} s ({r['fall_reason']})", ratio)
+    if ratio is None or ratio < MIN_DISTANCE_RATIO:
+        return Trial(value, False, f"distance ratio {ratio}", ratio)
+    return Trial(value, True, "walked", ratio)
+
+
+def bisect_max(robot, gait, fixed: dict, varied: str, lo: float, hi: float, *, strides: int = 10,
+               iterations: int = 6, **check) -> dict:
+    """Largest ``varied`` in [lo, hi] that walks, by bisection (assumes one transition). Returns ``max`` (None when
+    even ``lo`` fails; ``hi`` when it walks too, with ``bounded: False``) and every trial."""
+    trials = []
+
+    def ok(v):
+        tr = try_value(robot, gait, fixed, varied, v, strides, **check)
+        trials.append(tr)
+        log.info("  %s = %.4g: %s", varied, v, tr.reason)
+        return tr.walked
+
+    if not ok(lo):
+        return {"max": None, "bounded": True, "trials": trials}
+    if ok(hi):
+        return {"max": hi, "bounded": False, "trials": trials}
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        if ok(mid):
+            lo = mid
+        else:
+            hi = mid
+    return {"max": lo, "bounded": True, "trials": trials}

@@ -1,0 +1,126 @@
+"""Stage `sweep`: the thesis' Table 6-1 on the robot — the largest step length and cadence the DMP modulation
+reaches while the robot still completes the strides in PyBullet, by bisection (pipeline/validate/sweep.py) →
+processed/robots/<robot>/sweep.csv and sweep.json.
+
+    python -m stages.sweep [--robot g1] [--strides 10] [--iterations 6] [--rows 1,2,3,4,1*,2*] [--jobs 2]
+
+Takes minutes (each trial value is a full walk in PyBullet), so it is `make sweep`, not part of `make all`.
+sweep.csv: row, fixed, varied, max_step_length_m, max_speed_mps, max_cadence_steps_min, step_length_per_leg,
+speed_per_leg_1_s, the thesis' values for Asti (same quantities, thesis_*), evaluations. sweep.json: every trial
+value with its outcome.
+"""
+from __future__ import annotations
+
+import csv
+import io
+import logging
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+from pipeline.errors import InputError
+from pipeline.io.artifacts import write_json, write_text
+from pipeline.transfer.robot import load_robot
+from pipeline.validate.sweep import ASTI_LEG_M, TABLE_6_1, bisect_max, scaled_fixed
+from stages._cli import parser, run
+from stages.walk import load_gait
+
+log = logging.getLogger("stages.sweep")
+SCHEMA = "sweep/1"
+COLUMNS = ["row", "fixed", "varied", "max_step_length_m", "max_speed_mps", "max_cadence_steps_min",
+           "step_length_per_leg", "speed_per_leg_1_s", "thesis_step_length_m", "thesis_speed_mps",
+           "thesis_cadence_steps_min", "thesis_step_length_per_leg", "thesis_speed_per_leg_1_s", "evaluations"]
+
+
+def _bounds(varied: str, nominal: dict) -> tuple[float, float]:
+    if varied == "step_length":
+        return 0.3 * nominal["step_length"], 3.0 * nominal["step_length"]
+    return 0.75 * nominal["cadence"], 5.0 * nominal["cadence"]
+
+
+def _row(job) -> dict:
+    robot_name, robots_dir, folder, row, strides, iterations = job
+    logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stderr)
+    robot = load_robot(robot_name, robots_dir=robots_dir)
+    _, gait = load_gait(Path(folder))
+    fixed = scaled_fixed(row["fixed"], robot.leg_length_m)
+    lo, hi = _bounds(row["varied"], gait.nominal)
+    log.info("%s row %s: %s fixed, raising %s from %.4g to %.4g", robot.name, row["row"], fixed, row["varied"], lo, hi)
+    res = bisect_max(robot, gait, fixed, row["varied"], lo, hi, strides=strides, iterations=iterations)
+    task = {**gait.nominal, **{k: v for k, v in fixed.items() if k != "lateral_sway"}}
+    out = {"row": row["row"], "fixed": fixed, "varied": row["varied"], "max": res["max"], "bounded": res["bounded"],
+           "trials": [vars(t) for t in res["trials"]], "thesis": row["thesis"], "fixed_thesis": row["fixed"]}
+    if res["max"] is not None:
+        task[row["varied"]] = res["max"]
+        out["step_length_m"] = task["step_length"]
+        out["cadence_steps_min"] = task["cadence"]
+        out["speed_mps"] = task["step_length"] * task["cadence"] / 60.0
+    return out
+
+
+def _fmt(x, nd=4):
+    return "" if x is None else f"{x:.{nd}g}"
+
+
+def table_csv(results: list[dict], leg_m: float) -> str:
+    buf = io.StringIO()
+    wr = csv.writer(buf, lineterminator="\n")
+    wr.writerow(COLUMNS)
+    for r in results:
+        th = r["thesis"]
+        step = r.get("step_length_m") if r["varied"] == "step_length" else None
+        cad = r.get("cadence_steps_min") if r["varied"] == "cadence" else None
+        speed = r.get("speed_mps")
+        fixed = "; ".join(f"{k}={v:.4g}" for k, v in sorted(r["fixed"].items()))
+        wr.writerow([r["row"], fixed, r["varied"] + ("" if r["bounded"] else " (≥, upper bound walked)"),
+                     _fmt(step), _fmt(speed), _fmt(cad), _fmt(step / leg_m if step else None),
+                     _fmt(speed / leg_m if speed else None), _fmt(th.get("step_length")), _fmt(th.get("speed")),
+                     _fmt(th.get("cadence")),
+                     _fmt(th["step_length"] / ASTI_LEG_M if "step_length" in th else None),
+                     _fmt(th["speed"] / ASTI_LEG_M if "speed" in th else None), len(r["trials"])])
+    return buf.getvalue()
+
+
+def main(args) -> int:
+    robot = load_robot(args.robot, robots_dir=args.robots)
+    folder = Path(args.out) / robot.name
+    load_gait(folder)                                   # a missing DMP file is a one-line error now, not in a worker
+    wanted = {x.strip() for x in args.rows.split(",") if x.strip()}
+    rows = [r for r in TABLE_6_1 if r["row"] in wanted]
+    unknown = wanted - {r["row"] for r in TABLE_6_1}
+    if unknown or not rows:
+        raise InputError("--rows", f"unknown row(s) {sorted(unknown)}; rows are "
+                                   f"{', '.join(r['row'] for r in TABLE_6_1)}")
+    jobs = [(args.robot, args.robots, str(folder), r, args.strides, args.iterations) for r in rows]
+    if args.jobs > 1 and len(jobs) > 1:
+        with ProcessPoolExecutor(max_workers=args.jobs) as ex:
+            results = list(ex.map(_row, jobs))
+    else:
+        results = [_row(j) for j in jobs]
+    order = [r["row"] for r in TABLE_6_1]
+    results.sort(key=lambda r: order.index(r["row"]))
+    write_text(folder / "sweep.csv", table_csv(results, robot.leg_length_m))
+    write_json(folder / "sweep.json", {"schema": SCHEMA, "robot": robot.name, "strides": args.strides,
+                                       "iterations": args.iterations, "leg_length_m": robot.leg_length_m,
+                                       "asti_leg_length_m_estimate": ASTI_LEG_M, "rows": results})
+    for r in results:
+        log.info("row %s: max %s = %s (speed %s m/s) after %d trials", r["row"], r["varied"], _fmt(r["max"]),
+                 _fmt(r.get("speed_mps")), len(r["trials"]))
+    return 0
+
+
+def cli(argv=None) -> int:
+    p = parser("sweep", __doc__)
+    p.add_argument("--robot", default="g1")
+    p.add_argument("--robots", default="robots")
+    p.add_argument("--out", default="processed/robots")
+    p.add_argument("--strides", type=int, default=10, help="strides each trial must complete (default 10)")
+    p.add_argument("--iterations", type=int, default=6, help="bisection steps per row (default 6)")
+    p.add_argument("--rows", default=",".join(r["row"] for r in TABLE_6_1),
+                   help="rows of Table 6-1 to run (default all: 1, 2, 3, 4 and 1*, 2* at the robot's cadence)")
+    p.add_argument("--jobs", type=int, default=2, help="rows run in parallel (default 2, the machine's cores)")
+    return run(main, p.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(cli())

@@ -1,0 +1,128 @@
+"""Stage `walk`: robot joint trajectories generated from the gait DMPs (thesis ch. 6.1.2; generation path of
+pipeline/validate/generate.py) → processed/robots/<robot>/walk_<gait>.npz, walk_<gait>.json, walk_<gait>.csv.
+
+    python -m stages.walk [--robot g1] [--strides 10] [--modulated "step_length=*1.2,foot_clearance=*0.8"]
+
+Two gaits: `nominal` (the demonstration's task parameters) and `modulated` (``--modulated``: comma-separated
+task parameters, ``name=value`` in SI units / steps per minute, or ``name=*factor`` relative to the nominal
+value; names: step_length, foot_clearance, hip_height, lateral_offset, cadence). Each walk starts standing,
+walks ``--strides`` full strides and stops standing.
+
+walk_<gait>.csv has the columns of joints.csv (time, root pose, one column per joint [rad]); walk_<gait>.npz
+(schema walk/1) the targets and checks: t, q, support, cop, left, right, pelvis, cog_xy, cog_z, cog_lipm, zmp,
+phases.
+"""
+from __future__ import annotations
+
+import logging
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.dmp import export
+from pipeline.dmp.gait_dmp import TASK_PARAMETERS
+from pipeline.errors import InputError
+from pipeline.io.artifacts import read_npz, write_json, write_npz, write_text
+from pipeline.transfer.ik import IKError
+from pipeline.transfer.robot import load_robot
+from pipeline.validate.generate import generate_walk
+from stages._cli import parser, run
+from stages.ik import _csv, joint_columns
+
+log = logging.getLogger("stages.walk")
+SCHEMA = "walk/1"
+GAITS = ("nominal", "modulated")
+DEFAULT_MODULATION = "step_length=*1.2,foot_clearance=*0.8"
+
+
+def parse_task(spec: str, nominal: dict, where: str = "--modulated") -> dict:
+    """``"step_length=*1.2,cadence=100"`` → task parameters (``*f`` relative to ``nominal``)."""
+    task = {}
+    for item in filter(None, (s.strip() for s in spec.split(","))):
+        name, sep, val = item.partition("=")
+        name = name.strip()
+        if not sep or name not in TASK_PARAMETERS:
+            raise InputError(where, f"{item!r} is not name=value with a name among {', '.join(TASK_PARAMETERS)}")
+        val = val.strip()
+        try:
+            task[name] = float(nominal[name]) * float(val[1:]) if val.startswith("*") else float(val)
+        except ValueError:
+            raise InputError(where, f"{item!r}: {val!r} is not a number or *factor") from None
+    return task
+
+
+def walk_paths(folder: Path, gait: str) -> dict[str, Path]:
+    return {"npz": folder / f"walk_{gait}.npz", "json": folder / f"walk_{gait}.json",
+            "csv": folder / f"walk_{gait}.csv"}
+
+
+def load_walk(folder: Path, gait: str) -> dict:
+    """The arrays of walk_<gait>.npz (a one-line InputError if it is missing or malformed)."""
+    path = walk_paths(folder, gait)["npz"]
+    if not path.exists():
+        raise InputError(path, "missing (run the walk stage first)")
+    w = read_npz(path, SCHEMA)
+    for k in ("t", "q", "support", "cop", "left", "right"):
+        if k not in w:
+            raise InputError(path, f"array {k!r} missing")
+    w["support"] = np.asarray(w["support"]).astype(str)
+    return w
+
+
+def load_gait(folder: Path):
+    path = folder / "dmp.json"
+    if not path.exists():
+        raise InputError(path, "missing (run the dmp stage first)")
+    return path, export.load(path)
+
+
+def main(args) -> int:
+    robot = load_robot(args.robot, robots_dir=args.robots)
+    folder = Path(args.out) / robot.name
+    dmp_path, gait = load_gait(folder)
+    tasks = {"nominal": {}, "modulated": parse_task(args.modulated, gait.nominal)}
+    cols = joint_columns(robot.model)
+    for name in GAITS:
+        try:
+            w = generate_walk(robot, gait, strides=args.strides, task=tasks[name], dt=1.0 / args.rate)
+        except (IKError, ValueError) as e:
+            raise InputError(dmp_path, f"{name} gait cannot be generated for {robot.name}: {e}") from None
+        paths = walk_paths(folder, name)
+        write_npz(paths["npz"], SCHEMA, {
+            "t": w.t, "q": w.q, "support": w.support.astype(str), "cop": w.cop, "left": w.world.left,
+            "right": w.world.right, "pelvis": w.world.pelvis, "cog_xy": w.targets.cog_xy, "cog_z": w.targets.cog_z,
+            "cog_lipm": w.cog_lipm, "zmp": w.zmp, "phases": w.world.phases})
+        write_text(paths["csv"], _csv(w.t, w.q, cols))
+        summ = w.summary()
+        write_json(paths["json"], {"schema": SCHEMA, "robot": robot.name, "gait": name, **summ,
+                                   "steps": int(_count_steps(w.support)), "notes": w.notes,
+                                   "inputs": {"dmp": str(dmp_path)}})
+        log.info("%s %s: %d strides, %.2f m in %.1f s (%.3f m/s); multibody ZMP − CoP RMS %s mm over the "
+                 "dynamics-filter passes", robot.name, name, args.strides, summ["distance_m"], summ["duration_s"],
+                 summ["mean_speed_mps"], " → ".join(f"{1e3 * x:.1f}" for x in summ["zmp_err_rms_m"]))
+        for n in w.notes:
+            log.info("  %s", n)
+    return 0
+
+
+def _count_steps(support: np.ndarray) -> int:
+    """Foot landings: single support followed by double support."""
+    s = np.asarray(support).astype(str)
+    return int(np.sum((s[1:] == "double") & (s[:-1] != "double")))
+
+
+def cli(argv=None) -> int:
+    p = parser("walk", __doc__)
+    p.add_argument("--robot", default="g1")
+    p.add_argument("--robots", default="robots")
+    p.add_argument("--out", default="processed/robots")
+    p.add_argument("--strides", type=int, default=10, help="full strides of each walk (default 10)")
+    p.add_argument("--rate", type=float, default=100.0, help="output and IK rate [Hz] (default 100)")
+    p.add_argument("--modulated", default=DEFAULT_MODULATION,
+                   help=f"task parameters of the modulated gait (default {DEFAULT_MODULATION!r})")
+    return run(main, p.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(cli())

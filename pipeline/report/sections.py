@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any, Callable, Sequence, Union
 
 # modules whose import registers their builders, in report order
-BUILDER_MODULES: list[str] = ["pipeline.report.gait", "pipeline.report.transfer"]
+BUILDER_MODULES: list[str] = ["pipeline.report.gait", "pipeline.report.transfer", "pipeline.report.validation"]
 
 
 @dataclass

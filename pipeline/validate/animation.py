@@ -18,31 +18,13 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.transfer.robot import SIDES, Robot
-from pipeline.validate.replay import _skeleton
+from pipeline.validate.replay import VIEWS, _skeleton, view_projection
 
 __all__ = ["draw_animation", "VIEWS"]
 
-VIEWS = ("side", "front", "oblique")
 _COLOUR = {"left": "tab:blue", "right": "tab:red", None: "0.35"}
 _FLOOR_GRID_M = 0.5    # spacing [m] of the faint lines drawn across the floor (a cue for the motion)
 _MAX_WIDTH_IN = 12.0   # widest GIF [in]
-
-
-def _projection(view: str):
-    """World points ``[K, 3]`` → image-plane points ``[K, 2]`` [m] for a view (the snapshots' projections:
-    ``side`` (x, z), ``front`` (−y, z), ``oblique`` orthographic from the front-right, azimuth 25°,
-    elevation 15°)."""
-    az, el = math.radians(25.0), math.radians(15.0)
-    u = np.array([math.sin(az) * math.cos(el), -math.cos(az) * math.cos(el), math.sin(el)])  # toward the camera
-    e1 = np.cross([0.0, 0.0, 1.0], u)
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(u, e1)
-    proj = {"side": lambda P: np.column_stack([P[:, 0], P[:, 2]]),
-            "front": lambda P: np.column_stack([-P[:, 1], P[:, 2]]),
-            "oblique": lambda P: np.column_stack([P @ e1, P @ e2])}
-    if view not in proj:
-        raise ValueError(f"view must be one of {', '.join(VIEWS)}")
-    return proj[view]
 
 
 def draw_animation(robot: Robot, q_samples, path_gif: str | Path, *, times=None, fps: float = 10,
@@ -95,7 +77,7 @@ def draw_animation(robot: Robot, q_samples, path_gif: str | Path, *, times=None,
         raise ValueError(f"draw_animation: {len(times)} times for {len(Q)} configurations")
     if not fps > 0:
         raise ValueError("draw_animation: fps must be > 0")
-    pr = _projection(view)
+    pr = view_projection(view)
     data = robot.model.createData()
     frames = [_skeleton(robot, data, qk) for qk in Q]
 

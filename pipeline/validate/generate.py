@@ -23,7 +23,7 @@ Steps
 3. **CoG** (:func:`pipeline.transfer.lipm.cog_from_cop`): the tridiagonal LIPM solve of eq. 6.2 with per-sample
    CoG heights (the pelvis height plus the nominal posture's CoM-to-pelvis offset), at rest at both ends.
 4. **IK** (:func:`pipeline.transfer.ik.solve_ik`): feet and CoG targets, CoG-Jacobian with embedded motion.
-5. **Dynamics filter** (Kajita et al. 2003; the issue's measurement on G1: 31 mm → 1.8 mm RMS): the multibody
+5. **Dynamics filter** (Kajita et al. 2003; measured on the default robot: 98 → 3.3 mm RMS in 3 passes): the multibody
    ZMP of the IK result (:func:`pipeline.validate.multibody.multibody_zmp`) misses the reference CoP because the
    limbs and the angular momentum are not in the LIPM; its error ``e = zmp − cop`` is fed back through the same
    tridiagonal solve (``Δc = LIPM⁻¹(−e)``, linear in the CoP) as a CoG correction and the IK is redone,
@@ -289,13 +289,20 @@ def _rms(e) -> float:
 
 def generate_walk(robot: Robot, gait: GaitDMP, *, strides: int = 10, dt: float = 0.01, task: dict | None = None,
                   schedule: list | None = None, ramp_cycles: float = 1.0, lateral_sway: float = 1.0,
-                  stand_s: float = 1.0, filter_passes: int = 3, substeps: int = 10) -> Walk:
+                  stand_s: float = 1.0, filter_passes: int = 3, substeps: int = 10,
+                  velocity_limits: str = "slow") -> Walk:
     """Joint trajectory of ``strides`` strides of the gait DMP (modulated by ``task`` / ``schedule``) on ``robot``,
     from standing to standing (module docstring). ``dt`` [s] is the output (and IK) step.
+
+    ``velocity_limits``: where a joint would exceed its URDF velocity limit, ``"slow"`` lowers the cadence by the
+    excess and regenerates (noted in :attr:`Walk.notes`), ``"fail"`` raises ``ValueError`` (the range sweep:
+    the commanded cadence must be the walked one).
 
     Raises :class:`pipeline.transfer.ik.IKError` (unreachable targets) or ``ValueError`` (e.g. a CoG height the
     LIPM cannot hold) for gaits the robot cannot do.
     """
+    if velocity_limits not in ("slow", "fail"):
+        raise ValueError(f"velocity_limits must be 'slow' or 'fail', got {velocity_limits!r}")
     notes: list[str] = []
     task = dict(task or {})
     for attempt in range(2):
@@ -314,6 +321,8 @@ def generate_walk(robot: Robot, gait: GaitDMP, *, strides: int = 10, dt: float =
                              cog_xy=cog_xy, cog_z=cog_z, support=w.support)
 
         res = solve_ik(robot, targets(cog.pos), time_scaling=False)
+        if res.velocity_ratio > 1.0 and velocity_limits == "fail":
+            raise ValueError(f"{res.limiting_joint} would exceed its velocity limit ({res.velocity_ratio:.2f} ×)")
         if res.velocity_ratio <= 1.0 or attempt == 1 or schedule:
             break
         # a joint would exceed its velocity limit: walk slower (cadence / ratio) rather than stretch the IK's

@@ -316,6 +316,25 @@ def _skeleton(robot: Robot, data: pin.Data, q: np.ndarray) -> tuple[list, dict]:
     return segs, feet
 
 
+VIEWS = ("side", "front", "oblique")
+
+
+def view_projection(view: str):
+    """World points ``[K, 3]`` → image-plane points ``[K, 2]`` [m]: ``side`` (x, z), ``front`` (−y, z),
+    ``oblique`` orthographic from the front-right (azimuth 25°, elevation 15°)."""
+    az, el = math.radians(25.0), math.radians(15.0)
+    u = np.array([math.sin(az) * math.cos(el), -math.cos(az) * math.cos(el), math.sin(el)])  # toward the camera
+    e1 = np.cross([0.0, 0.0, 1.0], u)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(u, e1)
+    proj = {"side": lambda P: np.column_stack([P[:, 0], P[:, 2]]),
+            "front": lambda P: np.column_stack([-P[:, 1], P[:, 2]]),
+            "oblique": lambda P: np.column_stack([P @ e1, P @ e2])}
+    if view not in proj:
+        raise ValueError(f"view must be one of {', '.join(VIEWS)}")
+    return proj[view]
+
+
 def draw_snapshots(robot: Robot, q_samples, path_png: str | Path, *, times=None, view: str = "oblique",
                    title: str | None = None, dpi: int = 110) -> Path:
     """Stick-figure snapshots of the robot at several configurations, side by side (thesis Figs. 6.7/6.9).
@@ -331,17 +350,7 @@ def draw_snapshots(robot: Robot, q_samples, path_png: str | Path, *, times=None,
     from matplotlib.patches import Polygon
 
     Q = np.atleast_2d(np.asarray(q_samples, dtype=float))
-    az, el = math.radians(25.0), math.radians(15.0)
-    u = np.array([math.sin(az) * math.cos(el), -math.cos(az) * math.cos(el), math.sin(el)])  # toward camera
-    e1 = np.cross([0.0, 0.0, 1.0], u)
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(u, e1)
-    proj = {"side": lambda P: np.column_stack([P[:, 0], P[:, 2]]),
-            "front": lambda P: np.column_stack([-P[:, 1], P[:, 2]]),
-            "oblique": lambda P: np.column_stack([P @ e1, P @ e2])}
-    if view not in proj:
-        raise ValueError(f"view must be one of {', '.join(proj)}")
-    pr = proj[view]
+    pr = view_projection(view)
     data = robot.model.createData()
     frames = [_skeleton(robot, data, qk) for qk in Q]
     allpts = np.vstack([np.vstack([pr(np.array([a, b])) for a, b, _ in segs] + [pr(f) for f in feet.values()])

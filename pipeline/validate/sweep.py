@@ -36,7 +36,7 @@ TABLE_6_1 = [
      "thesis": {"speed": 0.065, "cadence": 78.5}},
     {"row": "4", "fixed": {"step_length": 0.05, "lateral_sway": 0.7}, "varied": "cadence",
      "thesis": {"speed": 0.081, "cadence": 97.08}},
-    # rows 1-2 again at the robot's own (demonstrated) cadence: measured on G1, 58 steps/min (scaled) falls even at
+    # rows 1-2 again at the robot's own (demonstrated) cadence: measured on the default robot, 58 steps/min (scaled) falls even at
     # the smallest step length — the open-loop single support of ~1 s lets the pendulum's error grow e^(ωt) ≈ 30×
     {"row": "1*", "fixed": {"foot_clearance": 0.035}, "varied": "step_length",
      "thesis": {"step_length": 0.2068, "speed": 0.200}},
@@ -68,7 +68,8 @@ def try_value(robot, gait, fixed: dict, varied: str, value: float, strides: int,
     task = {k: v for k, v in fixed.items() if k != "lateral_sway"}
     task[varied] = value
     try:
-        w = generate_walk(robot, gait, strides=strides, task=task, lateral_sway=fixed.get("lateral_sway", 1.0))
+        w = generate_walk(robot, gait, strides=strides, task=task, lateral_sway=fixed.get("lateral_sway", 1.0),
+                          velocity_limits="fail")
     except (IKError, ValueError) as e:
         return Trial(value, False, f"not generated: {str(e).splitlines()[0][:120]}")
     r = run_check(robot, w.t, w.q, support=w.support, cop_ref=w.cop, **check)

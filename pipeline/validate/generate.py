@@ -23,8 +23,8 @@ Steps
 3. **CoG** (:func:`pipeline.transfer.lipm.cog_from_cop`): the tridiagonal LIPM solve of eq. 6.2 with per-sample
    CoG heights (the pelvis height plus the nominal posture's CoM-to-pelvis offset), at rest at both ends.
 4. **IK** (:func:`pipeline.transfer.ik.solve_ik`): feet and CoG targets, CoG-Jacobian with embedded motion.
-5. **Dynamics filter** (Kajita et al. 2003; measured on the default robot: 98 → 3.3 mm RMS in 3 passes): the multibody
-   ZMP of the IK result (:func:`pipeline.validate.multibody.multibody_zmp`) misses the reference CoP because the
+5. **Dynamics filter** (Kajita et al. 2003; measured on the default robot: 98 → 3.3 mm RMS in 3 passes): the
+   multibody ZMP of the IK result (:func:`pipeline.validate.multibody.multibody_zmp`) misses the reference CoP because the
    limbs and the angular momentum are not in the LIPM; its error ``e = zmp − cop`` is fed back through the same
    tridiagonal solve (``Δc = LIPM⁻¹(−e)``, linear in the CoP) as a CoG correction and the IK is redone,
    ``filter_passes`` times.

@@ -2,11 +2,10 @@
 
 The baseline is Zeni's coordinate method on the same trial in the same run (the simplest detector: two peak
 searches per foot), so the ratios (baseline time / our time) compare the detectors' costs on any machine.
-``python -m bench.bench_events`` prints the rows alone.
+``python -m bench events`` runs it alone.
 """
 from __future__ import annotations
 
-import time
 
 from bench.timing import best_of
 from pathlib import Path
@@ -14,7 +13,6 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-_best_of = best_of
 
 
 def bench_events(rows: list) -> None:
@@ -32,7 +30,7 @@ def bench_events(rows: list) -> None:
         trial = preprocess(read_trial(path))
         n = trial.n_frames
         repeat = 5 if n < 2000 else 3
-        t_base = _best_of(lambda: E.detect_zeni(trial), repeat)
+        t_base = best_of(lambda: E.detect_zeni(trial), repeat)
         rows.append(("events", "zeni (baseline)", path.name, n / t_base, "frames/s", 1.0))
         for name, fn in (("velocity", lambda: E.detect_velocity(trial)),
                          ("gait_profile", lambda: E.gait_profile(trial)),
@@ -40,12 +38,6 @@ def bench_events(rows: list) -> None:
                          ("plates", lambda: E.detect_plates(trial)),
                          ("auto", lambda: E.detect_auto(trial)),
                          ("events_document (auto, with accuracy)", lambda: E.events_document(trial, "auto"))):
-            t = _best_of(fn, repeat)
+            t = best_of(fn, repeat)
             rows.append(("events", name, path.name, n / t, "frames/s", t_base / t))
 
-
-if __name__ == "__main__":
-    out: list = []
-    bench_events(out)
-    for bench, what, inp, rate, unit, ratio in out:
-        print(f"{bench}  {what:40s} {inp:28s} {rate:12,.0f} {unit}  {ratio:5.2f}")

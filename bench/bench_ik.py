@@ -6,12 +6,11 @@ warm start from the previous frame) — on the same targets, to the same toleran
 baseline time / our time. Both timings cover the whole call (every frame, the velocity and time-scaling pass).
 Rows: the baseline; :func:`solve_ik` with the gain of eqs. 6.21-6.31 recomputed at every Newton iteration
 (``reuse=False``); :func:`solve_ik` as the pipeline calls it (gain reused while it contracts, chord-Newton).
-Before timing, the solutions are checked to agree. ``python -m bench.bench_ik`` prints the rows alone.
+Before timing, the solutions are checked to agree. ``python -m bench ik`` runs it alone.
 """
 from __future__ import annotations
 
 import sys
-import time
 
 from bench.timing import best_of
 
@@ -22,7 +21,6 @@ STEPS = 12
 RATE_HZ = 100.0
 
 
-_best_of = best_of
 
 
 def bench_ik(rows: list) -> None:
@@ -39,9 +37,9 @@ def bench_ik(rows: list) -> None:
         ours, base = solve_ik(robot, tg), generic_ik(robot, tg)   # also warms up caches
         assert np.abs(ours.q - base.q).max() < 1e-3, f"{name}: solve_ik and generic_ik disagree"
         label = f"{name}: {STEPS}-step walk, {tg.n} frames at {RATE_HZ:.0f} Hz"
-        t_base = _best_of(lambda: generic_ik(robot, tg), 5)
-        t_newton = _best_of(lambda: solve_ik(robot, tg, reuse=False), 5)
-        t_ours = _best_of(lambda: solve_ik(robot, tg), 5)
+        t_base = best_of(lambda: generic_ik(robot, tg), 5)
+        t_newton = best_of(lambda: solve_ik(robot, tg, reuse=False), 5)
+        t_ours = best_of(lambda: solve_ik(robot, tg), 5)
         rows.append(("ik", "generic_ik: floating-base DLS, full model (baseline)", label, tg.n / t_base,
                      "frames/s", 1.0))
         rows.append(("ik", "solve_ik(reuse=False): embedded-motion Newton", label, tg.n / t_newton, "frames/s",
@@ -49,9 +47,3 @@ def bench_ik(rows: list) -> None:
         rows.append(("ik", "solve_ik: embedded-motion chord-Newton", label, tg.n / t_ours, "frames/s",
                      t_base / t_ours))
 
-
-if __name__ == "__main__":
-    out: list = []
-    bench_ik(out)
-    for b, w, i, r, u, x in out:
-        print(f"{b:3s}  {w:52s}  {i:40s}  {r:>10,.0f}  {u}  {x:6.2f}")

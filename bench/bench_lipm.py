@@ -2,11 +2,10 @@
 
 The baseline is scipy.sparse.linalg.spsolve (SuperLU) on the same tridiagonal (resp. cyclic) system, both
 axes at once, with the sparse matrix built before the clock starts; the ratios are baseline time / our time.
-``python -m bench.bench_lipm`` prints the rows alone.
+``python -m bench lipm`` runs it alone.
 """
 from __future__ import annotations
 
-import time
 
 from bench.timing import best_of
 
@@ -16,7 +15,6 @@ N = 1_000_000
 FS = 1000.0  # [Hz]: 10^6 samples are 1000 s of walking
 
 
-_best_of = best_of
 
 
 def _inputs(n: int = N):
@@ -63,23 +61,17 @@ def bench_lipm(rows: list) -> None:
     assert np.abs(x_spc - x_cyc).max() < 1e-9
 
     label = f"{n:,} samples at {FS:.0f} Hz"
-    t_sp = _best_of(lambda: spsolve(a_fin, cop), 3)
-    t_band = _best_of(lambda: solve_banded((1, 1), ab, cop, check_finite=False))
-    t_plan = _best_of(lambda: cog_from_cop(t, cop, height))
+    t_sp = best_of(lambda: spsolve(a_fin, cop), 3)
+    t_band = best_of(lambda: solve_banded((1, 1), ab, cop, check_finite=False))
+    t_plan = best_of(lambda: cog_from_cop(t, cop, height))
     rows.append(("lipm", "spsolve tridiagonal (baseline)", label + ", finite", n / t_sp, "samples/s", 1.0))
     rows.append(("lipm", "solve_banded tridiagonal", label + ", finite", n / t_band, "samples/s", t_sp / t_band))
     rows.append(("lipm", "cog_from_cop finite (all outputs)", label + ", finite", n / t_plan, "samples/s",
                  t_sp / t_plan))
 
-    t_spc = _best_of(lambda: spsolve(a_cyc, rhs_cyc), 3)
-    t_cyc = _best_of(lambda: cog_from_cop(t, cop, height, periodic=True, advance_xy=advance))
+    t_spc = best_of(lambda: spsolve(a_cyc, rhs_cyc), 3)
+    t_cyc = best_of(lambda: cog_from_cop(t, cop, height, periodic=True, advance_xy=advance))
     rows.append(("lipm", "spsolve cyclic (baseline)", label + ", periodic", n / t_spc, "samples/s", 1.0))
     rows.append(("lipm", "cog_from_cop periodic (Sherman-Morrison)", label + ", periodic", n / t_cyc, "samples/s",
                  t_spc / t_cyc))
 
-
-if __name__ == "__main__":
-    out: list = []
-    bench_lipm(out)
-    for b, w, i, r, u, x in out:
-        print(f"{b:5s}  {w:42s}  {i:28s}  {r:>14,.0f}  {u}  {x:6.2f}")

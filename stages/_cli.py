@@ -20,6 +20,16 @@ def parser(prog: str, description: str) -> argparse.ArgumentParser:
     return p
 
 
+def robot_options(p: argparse.ArgumentParser, robots: bool = True) -> None:
+    """``--robot``, ``--robots`` (the configurations' folder; omitted with ``robots=False``) and ``--out`` (the
+    robots' artifacts) of the robot stages."""
+    p.add_argument("--robot", default="g1", help="robot configuration in robots/ (default g1)")
+    if robots:
+        p.add_argument("--robots", default="robots", help="folder of robot configurations (default robots)")
+    p.add_argument("--out", default="processed/robots", help="folder of the robots' artifacts "
+                                                             "(default processed/robots)")
+
+
 def run(main: Callable[[argparse.Namespace], int | None], args: argparse.Namespace) -> int:
     logging.basicConfig(level=logging.WARNING if args.quiet else logging.INFO,
                         format="%(message)s", stream=sys.stderr)

@@ -18,7 +18,7 @@ from pipeline.dmp import export
 from pipeline.dmp.gait_dmp import fit_from_feet
 from pipeline.errors import InputError
 from pipeline.io.artifacts import read_json, read_npz, sha256_file
-from stages._cli import parser, run
+from stages._cli import parser, robot_options, run
 
 log = logging.getLogger("stages.dmp")
 
@@ -74,8 +74,7 @@ def main(args) -> int:
 
 def cli(argv=None) -> int:
     p = parser("dmp", __doc__)
-    p.add_argument("--robot", default="g1")
-    p.add_argument("--out", default="processed/robots")
+    robot_options(p, robots=False)
     return run(main, p.parse_args(argv))
 
 

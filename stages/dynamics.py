@@ -19,8 +19,9 @@ import numpy as np
 
 from pipeline.io.artifacts import write_json, write_npz
 from pipeline.transfer.robot import load_robot
+from pipeline.validate.generate import count_landings
 from pipeline.validate.pybullet_check import run_check
-from stages._cli import parser, run
+from stages._cli import parser, robot_options, run
 from stages.walk import GAITS, load_walk
 
 log = logging.getLogger("stages.dynamics")
@@ -30,13 +31,6 @@ SCHEMA = "dynamics/2"
 def scalars(res: dict) -> dict:
     """The JSON part of a :func:`run_check` result (everything but the time series)."""
     return {k: v for k, v in res.items() if k != "series"}
-
-
-def steps_and_strides(support: np.ndarray) -> tuple[int, int]:
-    """Foot landings in a support sequence, and the strides they make (two landings each)."""
-    s = np.asarray(support).astype(str)
-    steps = int(np.sum((s[1:] == "double") & (s[:-1] != "double")))
-    return steps, steps // 2
 
 
 def draw(series: dict, path: Path, title: str) -> None:
@@ -87,12 +81,10 @@ def main(args) -> int:
     w = load_walk(folder, args.gait)
     res = run_check(robot, w["t"], w["q"], support=w["support"], cop_ref=w["cop"], box_soles=not args.no_box_soles,
                     kp=args.kp, friction=args.friction)
-    steps, strides = steps_and_strides(w["support"])
+    steps = count_landings(w["support"])
     ser = res["series"]
-    ser["support"] = w["support"][np.clip(np.round((ser["t"]) / (w["t"][1] - w["t"][0])).astype(int), 0,
-                                          len(w["t"]) - 1)]
     doc = {"schema": SCHEMA, "robot": robot.name, "gait": args.gait, **scalars(res), "steps_planned": steps,
-           "strides_planned": strides, "inputs": {"walk": str(folder / f"walk_{args.gait}.npz")}}
+           "strides_planned": steps // 2, "inputs": {"walk": str(folder / f"walk_{args.gait}.npz")}}
     write_npz(folder / "dynamics.npz", "dynamics-series/1", {k: np.asarray(v) for k, v in ser.items()})
     draw(ser, folder / "dynamics.png", f"{robot.display_name}: PyBullet, {args.gait} gait"
          + (f" — fell at {res['fall_time_s']:.2f} s" if res["fell"] else ""))
@@ -108,9 +100,7 @@ def main(args) -> int:
 
 def cli(argv=None) -> int:
     p = parser("dynamics", __doc__)
-    p.add_argument("--robot", default="g1")
-    p.add_argument("--robots", default="robots")
-    p.add_argument("--out", default="processed/robots")
+    robot_options(p)
     p.add_argument("--gait", default="nominal", choices=GAITS)
     p.add_argument("--no-box-soles", action="store_true", help="keep the URDF's own foot collision")
     p.add_argument("--kp", type=float, default=0.1, help="PyBullet positionGain of the joint servos (default 0.1)")

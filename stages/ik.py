@@ -22,7 +22,7 @@ from pipeline.errors import InputError
 from pipeline.io.artifacts import read_json, read_npz, write_json, write_npz, write_text
 from pipeline.transfer.ik import IKTargets, solve_ik
 from pipeline.transfer.robot import load_robot
-from stages._cli import parser, run
+from stages._cli import parser, robot_options, run
 
 log = logging.getLogger("stages.ik")
 SCHEMA = "ik/1"
@@ -38,7 +38,8 @@ def joint_columns(model) -> list[str]:
     return names
 
 
-def _csv(t: np.ndarray, q: np.ndarray, columns: list[str]) -> str:
+def joints_csv(t: np.ndarray, q: np.ndarray, columns: list[str]) -> str:
+    """The text of a joints CSV: one row per sample, time then the configuration, in ``columns``' order."""
     buf = io.StringIO()
     buf.write(",".join(columns) + "\n")
     for tt, row in zip(t, q):
@@ -84,9 +85,9 @@ def main(args) -> int:
     res = solve_ik(robot, targets)
     folder = plan_path.parent
     cols = joint_columns(robot.model)
-    write_text(folder / "joints.csv", _csv(res.t, res.q, cols))
+    write_text(folder / "joints.csv", joints_csv(res.t, res.q, cols))
     t30, q30 = resample(robot.model, res.t, res.q, EXPORT_RATE)
-    write_text(folder / "joints_30hz.csv", _csv(t30, q30, cols))
+    write_text(folder / "joints_30hz.csv", joints_csv(t30, q30, cols))
     feet = feet_relative_to_pelvis(robot, res.q, p["cop"])
     write_npz(folder / "feet.npz", "feet/1", {"t": res.t, "left": feet["left"], "right": feet["right"],
                                              "cop": feet["cop"], "support": p["support"].astype(str)})
@@ -106,10 +107,8 @@ def main(args) -> int:
 
 def cli(argv=None) -> int:
     p = parser("ik", __doc__)
-    p.add_argument("--robot", default="g1")
-    p.add_argument("--robots", default="robots")
+    robot_options(p)
     p.add_argument("--plan", help="plan .npz (default processed/robots/<robot>/plan.npz)")
-    p.add_argument("--out", default="processed/robots")
     return run(main, p.parse_args(argv))
 
 

@@ -20,8 +20,9 @@ from pipeline.errors import InputError
 from pipeline.io.artifacts import read_json, write_json, write_npz
 from pipeline.transfer.ik import IKTargets
 from pipeline.transfer.robot import load_robot
+from pipeline.validate.animation import draw_animation
 from pipeline.validate.replay import draw_snapshots, replay_metrics, summary
-from stages._cli import parser, run
+from stages._cli import parser, robot_options, run
 from stages.walk import GAITS, load_walk
 
 log = logging.getLogger("stages.replay")
@@ -37,8 +38,6 @@ def walk_targets(w: dict) -> IKTargets:
 
 
 def main(args) -> int:
-    from pipeline.validate.animation import draw_animation
-
     robot = load_robot(args.robot, robots_dir=args.robots)
     folder = Path(args.out) / robot.name
     gaits = [g.strip() for g in args.gaits.split(",") if g.strip()]
@@ -78,9 +77,7 @@ def main(args) -> int:
 
 def cli(argv=None) -> int:
     p = parser("replay", __doc__)
-    p.add_argument("--robot", default="g1")
-    p.add_argument("--robots", default="robots")
-    p.add_argument("--out", default="processed/robots")
+    robot_options(p)
     p.add_argument("--gaits", default=",".join(GAITS), help="walks to replay (default nominal,modulated)")
     p.add_argument("--snapshots", type=int, default=7, help="instants drawn in each PNG (default 7)")
     return run(main, p.parse_args(argv))

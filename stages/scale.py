@@ -12,11 +12,11 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.errors import InputError
-from pipeline.io.artifacts import read_json, write_json, write_npz
+from pipeline.io.artifacts import write_json, write_npz
 from pipeline.transfer.lipm import SineHeight, cog_from_cop
 from pipeline.transfer.robot import load_robot
 from pipeline.transfer.scaling import make_plan, scale_demonstration, scale_factors
-from stages._cli import parser, run
+from stages._cli import parser, robot_options, run
 from stages.demo import load_demo
 
 log = logging.getLogger("stages.scale")
@@ -71,8 +71,7 @@ def main(args) -> int:
 
 def cli(argv=None) -> int:
     p = parser("scale", __doc__)
-    p.add_argument("--robot", default="g1", help="robot configuration in robots/ (default g1)")
-    p.add_argument("--robots", default="robots", help="folder of robot configurations")
+    robot_options(p)
     p.add_argument("--rule", default="height", choices=["height", "leg", "froude"], help="scaling rule")
     p.add_argument("--strides", type=int, default=10, help="strides in the plan (default 10)")
     p.add_argument("--rate", type=float, default=100.0, help="plan rate [Hz] (default 100)")
@@ -85,7 +84,6 @@ def cli(argv=None) -> int:
                    help="raise (+) or lower (−) the walking pelvis from the nominal posture's height [m] "
                         "(default: the robot config's [walking] pelvis_offset_m, else 0)")
     p.add_argument("--demo", default="processed/demo.npz")
-    p.add_argument("--out", default="processed/robots")
     return run(main, p.parse_args(argv))
 
 

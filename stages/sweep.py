@@ -22,7 +22,7 @@ from pipeline.errors import InputError
 from pipeline.io.artifacts import write_json, write_text
 from pipeline.transfer.robot import load_robot
 from pipeline.validate.sweep import ASTI_LEG_M, TABLE_6_1, bisect_max, scaled_fixed
-from stages._cli import parser, run
+from stages._cli import parser, robot_options, run
 from stages.walk import load_gait
 
 log = logging.getLogger("stages.sweep")
@@ -40,7 +40,6 @@ def _bounds(varied: str, nominal: dict) -> tuple[float, float]:
 
 def _row(job) -> dict:
     robot_name, robots_dir, folder, row, strides, iterations = job
-    logging.basicConfig(level=logging.INFO, format="%(message)s", stream=sys.stderr)
     robot = load_robot(robot_name, robots_dir=robots_dir)
     _, gait = load_gait(Path(folder))
     fixed = scaled_fixed(row["fixed"], robot.leg_length_m)
@@ -111,9 +110,7 @@ def main(args) -> int:
 
 def cli(argv=None) -> int:
     p = parser("sweep", __doc__)
-    p.add_argument("--robot", default="g1")
-    p.add_argument("--robots", default="robots")
-    p.add_argument("--out", default="processed/robots")
+    robot_options(p)
     p.add_argument("--strides", type=int, default=10, help="strides each trial must complete (default 10)")
     p.add_argument("--iterations", type=int, default=6, help="bisection steps per row (default 6)")
     p.add_argument("--rows", default=",".join(r["row"] for r in TABLE_6_1),

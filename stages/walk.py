@@ -27,8 +27,8 @@ from pipeline.io.artifacts import read_npz, write_json, write_npz, write_text
 from pipeline.transfer.ik import IKError
 from pipeline.transfer.robot import load_robot
 from pipeline.validate.generate import generate_walk
-from stages._cli import parser, run
-from stages.ik import _csv, joint_columns
+from stages._cli import parser, robot_options, run
+from stages.ik import joint_columns, joints_csv
 
 log = logging.getLogger("stages.walk")
 SCHEMA = "walk/1"
@@ -93,10 +93,9 @@ def main(args) -> int:
             "t": w.t, "q": w.q, "support": w.support.astype(str), "cop": w.cop, "left": w.world.left,
             "right": w.world.right, "pelvis": w.world.pelvis, "cog_xy": w.targets.cog_xy, "cog_z": w.targets.cog_z,
             "cog_lipm": w.cog_lipm, "zmp": w.zmp, "phases": w.world.phases})
-        write_text(paths["csv"], _csv(w.t, w.q, cols))
+        write_text(paths["csv"], joints_csv(w.t, w.q, cols))
         summ = w.summary()
-        write_json(paths["json"], {"schema": SCHEMA, "robot": robot.name, "gait": name, **summ,
-                                   "steps": int(_count_steps(w.support)), "notes": w.notes,
+        write_json(paths["json"], {"schema": SCHEMA, "robot": robot.name, "gait": name, **summ, "notes": w.notes,
                                    "inputs": {"dmp": str(dmp_path)}})
         log.info("%s %s: %d strides, %.2f m in %.1f s (%.3f m/s); multibody ZMP − CoP RMS %s mm over the "
                  "dynamics-filter passes", robot.name, name, args.strides, summ["distance_m"], summ["duration_s"],
@@ -106,17 +105,9 @@ def main(args) -> int:
     return 0
 
 
-def _count_steps(support: np.ndarray) -> int:
-    """Foot landings: single support followed by double support."""
-    s = np.asarray(support).astype(str)
-    return int(np.sum((s[1:] == "double") & (s[:-1] != "double")))
-
-
 def cli(argv=None) -> int:
     p = parser("walk", __doc__)
-    p.add_argument("--robot", default="g1")
-    p.add_argument("--robots", default="robots")
-    p.add_argument("--out", default="processed/robots")
+    robot_options(p)
     p.add_argument("--strides", type=int, default=10, help="full strides of each walk (default 10)")
     p.add_argument("--rate", type=float, default=100.0, help="output and IK rate [Hz] (default 100)")
     p.add_argument("--modulated", default=DEFAULT_MODULATION,

@@ -118,6 +118,21 @@ class _DMPBase:
             p.step(a)
 
     @property
+    def tau(self) -> float:
+        """tau of eq. 4.1 [s] (the target value is reached through ``smoothing``)."""
+        return self._tau.value
+
+    @tau.setter
+    def tau(self, tau: float) -> None:
+        if tau <= 0:
+            raise ValueError("tau must be positive")
+        self._tau.set(float(tau), self.smoothing <= 0)
+
+    def _set(self, param: _Param, value, shape) -> None:
+        """Set an online parameter: at once without ``smoothing``, else through its filter."""
+        param.set(np.array(np.broadcast_to(value, shape), dtype=float), self.smoothing <= 0)
+
+    @property
     def z(self) -> np.ndarray:
         """Scaled velocity z = tau ydot of eq. 4.1."""
         return self.yd * self.tau
@@ -268,21 +283,12 @@ class DiscreteDMP(_DMPBase):
 
     @goal.setter
     def goal(self, g) -> None:
-        self._g.set(np.array(np.broadcast_to(g, self._y0.shape), dtype=float), self.smoothing <= 0)
+        self._set(self._g, g, self._y0.shape)
 
     @property
     def start(self) -> np.ndarray:
         return self._y0
 
-    @property
-    def tau(self) -> float:
-        return self._tau.value
-
-    @tau.setter
-    def tau(self, tau: float) -> None:
-        if tau <= 0:
-            raise ValueError("tau must be positive")
-        self._tau.set(float(tau), self.smoothing <= 0)
 
     # -- integration ------------------------------------------------------------------------------------------
     def step(self, dt: float) -> np.ndarray:
@@ -445,7 +451,7 @@ class RhythmicDMP(_DMPBase):
 
     @baseline.setter
     def baseline(self, g) -> None:
-        self._g.set(np.array(np.broadcast_to(g, self.g_.shape), dtype=float), self.smoothing <= 0)
+        self._set(self._g, g, self.g_.shape)
 
     @property
     def amplitude(self) -> np.ndarray:
@@ -454,17 +460,8 @@ class RhythmicDMP(_DMPBase):
 
     @amplitude.setter
     def amplitude(self, r) -> None:
-        self._r.set(np.array(np.broadcast_to(r, self.g_.shape), dtype=float), self.smoothing <= 0)
+        self._set(self._r, r, self.g_.shape)
 
-    @property
-    def tau(self) -> float:
-        return self._tau.value
-
-    @tau.setter
-    def tau(self, tau: float) -> None:
-        if tau <= 0:
-            raise ValueError("tau must be positive")
-        self._tau.set(float(tau), self.smoothing <= 0)
 
     @property
     def period(self) -> float:

@@ -38,9 +38,10 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 from scipy.interpolate import CubicSpline
-from scipy.signal import butter, sosfiltfilt
+from scipy.signal import sosfiltfilt
 
 from pipeline.errors import InputError, MissingLandmarkError
+from pipeline.filters import butterworth, filtfilt_runs
 from pipeline.io.landmarks import pelvis_centre, resolve
 from pipeline.runs import runs as _runs
 from pipeline.trial import Trial
@@ -99,49 +100,6 @@ def _unit(v: np.ndarray) -> np.ndarray:
 def _feet_columns(trial: Trial) -> dict[str, int]:
     idx = resolve(trial.marker_names, trial.meta.get("landmarks", {}), np.isfinite(trial.markers).any(axis=(0, 2)))
     return {k: idx[k] for k in FEET if k in idx}
-
-
-def _design(cutoff_hz: float, rate_hz: float, order: int, what: str, correct: bool = True):
-    """SOS of the single-pass Butterworth (order // 2) and the padding ``sosfiltfilt`` needs."""
-    if not cutoff_hz > 0:
-        raise ValueError(f"{what} low-pass cut-off must be > 0 Hz, got {cutoff_hz}")
-    nyquist = rate_hz / 2.0
-    if cutoff_hz >= nyquist:
-        raise ValueError(f"{what} low-pass cut-off {cutoff_hz:g} Hz is at or above the Nyquist frequency "
-                         f"{nyquist:g} Hz of its {rate_hz:g} Hz sampling rate; choose a cut-off below {nyquist:g} Hz")
-    # Winter's correction for the two passes: the design cut-off is raised so that the zero-lag response is
-    # -3 dB at the requested cut-off (Winter, Biomechanics and Motor Control of Human Movement, 4th ed., §3.4.4)
-    n = order // 2
-    design = cutoff_hz / (np.sqrt(2.0) - 1.0) ** (1.0 / (2 * n)) if correct else cutoff_hz
-    if design >= nyquist:
-        design = 0.999 * nyquist
-    sos = butter(n, design, btype="low", fs=rate_hz, output="sos")
-    ntaps = 2 * len(sos) + 1 - min(int((sos[:, 2] == 0).sum()), int((sos[:, 5] == 0).sum()))
-    return sos, 3 * ntaps  # scipy's default padlen; a segment must be longer than this
-
-
-def _filtfilt_masked(x: np.ndarray, sos, padlen: int) -> tuple[np.ndarray, int]:
-    """Zero-lag filter each contiguous finite segment of ``x`` [N, K, 3] along axis 0, per column K.
-
-    Returns the filtered copy and how many (column, segment) pieces were too short (<= ``padlen`` samples)
-    and left unfiltered. Samples with any non-finite coordinate are left as they are.
-    """
-    out = x.copy()
-    if x.shape[0] == 0 or x.shape[1] == 0:
-        return out, 0
-    valid = np.isfinite(x).all(axis=2)  # [N, K]
-    groups: dict[bytes, list[int]] = {}
-    for k in range(x.shape[1]):
-        groups.setdefault(valid[:, k].tobytes(), []).append(k)
-    short = 0
-    for cols in groups.values():
-        starts, ends = _runs(valid[:, cols[0]])
-        for s, e in zip(starts, ends):
-            if e - s > padlen:
-                out[s:e, cols] = sosfiltfilt(sos, x[s:e, cols], axis=0, padlen=padlen)
-            else:
-                short += len(cols)
-    return out, short
 
 
 # -- gap filling --------------------------------------------------------------------------------------------
@@ -237,18 +195,18 @@ def lowpass(trial: Trial, marker_cutoff_hz: float | None = 6.0, plate_cutoff_hz:
     meta = {"marker_cutoff_hz": marker_cutoff_hz, "plate_cutoff_hz": plate_cutoff_hz, "order": order,
             "design_order": order // 2, "passes": "forward-backward (sosfiltfilt)"}
     if marker_cutoff_hz is not None:
-        sos, padlen = _design(marker_cutoff_hz, out.point_rate, order, "marker")
-        out.markers, short = _filtfilt_masked(out.markers, sos, padlen)
+        sos, padlen = butterworth(marker_cutoff_hz, out.point_rate, order, "marker")
+        out.markers, short = filtfilt_runs(out.markers, sos, padlen)
         meta["marker_short_segments"] = short
         parts.append(f"markers at {marker_cutoff_hz:g} Hz ({short} marker segments of <= {padlen} frames "
                      f"left unfiltered)")
     if plate_cutoff_hz is not None and out.plates:
-        sos, padlen = _design(plate_cutoff_hz, out.analog_rate, order, "force-plate")
+        sos, padlen = butterworth(plate_cutoff_hz, out.analog_rate, order, "force-plate")
         short = 0
         for p in out.plates:
-            fm, s1 = _filtfilt_masked(np.stack([p.force, p.moment], axis=1), sos, padlen)
+            fm, s1 = filtfilt_runs(np.stack([p.force, p.moment], axis=1), sos, padlen)
             p.force, p.moment = fm[:, 0], fm[:, 1]
-            cop, s2 = _filtfilt_masked(p.cop[:, None, :], sos, padlen)
+            cop, s2 = filtfilt_runs(p.cop[:, None, :], sos, padlen)
             p.cop = cop[:, 0]
             short += s1 + s2
         meta["plate_short_segments"] = short
@@ -306,7 +264,7 @@ def _smoothed_velocity(xy: np.ndarray, rate: float, cutoff_hz: float | None = HE
     run both ways, per valid segment); NaN where the path is missing."""
     path = np.concatenate([xy[:, None, :], np.zeros((len(xy), 1, 1))], axis=2)
     if cutoff_hz is not None and cutoff_hz < rate / 2:
-        sos, padlen = _design(cutoff_hz, rate, 2, "heading", correct=False)
+        sos, padlen = butterworth(cutoff_hz, rate, 2, "heading", correct=False)
         # a 0.5 Hz filter rings for about a second: pad (odd reflection) by that much, not scipy's default,
         # or a straight walk looks as if it slowed down at both ends
         padlen = max(padlen, int(rate / cutoff_hz))

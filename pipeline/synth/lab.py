@@ -17,7 +17,7 @@ import numpy as np
 
 from pipeline.synth.anthropometry import Body
 from pipeline.synth.body import BodyTrack, body_track
-from pipeline.synth.conditions import CONDITIONS, Condition
+from pipeline.synth.conditions import Condition
 from pipeline.synth.feet import foot_track
 from pipeline.synth.kinetics import FootLoads, cop_fraction, foot_loads, region_times, smooth_com
 from pipeline.synth.schedule import Schedule, make_schedule
@@ -85,7 +85,6 @@ def simulate_pass(cond: Condition, body: Body, seed: int, direction: int = 1, *,
                   gaps: bool = True, pass_z: dict[str, float] | None = None) -> Pass:
     """Simulate one pass of ``cond`` through the lab, walking toward ``direction`` (±1) along Y."""
     rng = np.random.default_rng(seed)
-    speed = cond.speed
     n_strides = int(np.ceil((2 * VOLUME_HALF_LENGTH + 3.0) / cond.stride)) + 2
     x0 = -VOLUME_HALF_LENGTH - 1.8 - rng.uniform(0, cond.stride)  # steady walking well before the volume
     sched = make_schedule(cond, rng, n_strides, x0=x0, t0=0.0, pass_z=pass_z)

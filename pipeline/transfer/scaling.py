@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from pipeline.runs import run_list
-from pipeline.transfer.demo import N, Demonstration, other_leg
+from pipeline.transfer.demo import Demonstration
 
 
 @dataclass(frozen=True)

@@ -18,11 +18,11 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.transfer.robot import SIDES, Robot
-from pipeline.validate.replay import VIEWS, _skeleton, view_projection
+from pipeline.validate.replay import SIDE_COLOUR, VIEWS, _skeleton, bare_axes, view_projection
 
 __all__ = ["draw_animation", "VIEWS"]
 
-_COLOUR = {"left": "tab:blue", "right": "tab:red", None: "0.35"}
+_COLOUR = SIDE_COLOUR
 _FLOOR_GRID_M = 0.5    # spacing [m] of the faint lines drawn across the floor (a cue for the motion)
 _MAX_WIDTH_IN = 12.0   # widest GIF [in]
 
@@ -121,13 +121,7 @@ def draw_animation(robot: Robot, q_samples, path_gif: str | Path, *, times=None,
         lines.append(ax.plot(P[:, 0], P[:, 1], "-", color=_COLOUR[side], lw=1.6, solid_capstyle="round")[0])
         dots.append(ax.plot(P[1:, 0], P[1:, 1], "o", color=_COLOUR[side], ms=2.2)[0])
     label = ax.text(0.01, 0.98, "", transform=ax.transAxes, ha="left", va="top", fontsize=8)
-    ax.set_xlim(ulo, uhi)
-    ax.set_ylim(vlo, vhi)
-    ax.set_aspect("equal")
-    ax.set_xticks([])
-    ax.set_yticks([])
-    for sp in ax.spines.values():
-        sp.set_visible(False)
+    bare_axes(ax, (ulo, uhi), (vlo, vhi))
     if title:
         fig.suptitle(title, fontsize=9)
 

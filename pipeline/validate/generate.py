@@ -35,7 +35,6 @@ pelvis above the origin; metres, seconds, radians.
 from __future__ import annotations
 
 import logging
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -272,13 +271,19 @@ class Walk:
         return self.world.support
 
     def summary(self) -> dict:
-        """Scalars for a report: duration, distance, speed, the dynamics-filter history."""
+        """Scalars for a report: duration, distance, speed, strides, foot landings, the dynamics-filter history."""
         d = float(np.linalg.norm(self.q[-1, :2] - self.q[0, :2]))
         T = float(self.t[-1] - self.t[0])
         return {"duration_s": T, "distance_m": d, "mean_speed_mps": d / T if T > 0 else 0.0,
-                "strides": int(self.strides), "frames": int(len(self.t)),
+                "strides": int(self.strides), "steps": count_landings(self.support), "frames": int(len(self.t)),
                 "zmp_err_rms_m": [float(x) for x in self.zmp_err_rms_m], "task": dict(self.task),
                 "ik": self.ik.summary()}
+
+
+def count_landings(support) -> int:
+    """Foot landings in a support sequence (``"left"``/``"right"``/``"double"``): single → double transitions."""
+    s = np.asarray(support).astype(str)
+    return int(np.sum((s[1:] == "double") & (s[:-1] != "double")))
 
 
 def _rms(e) -> float:
@@ -305,13 +310,13 @@ def generate_walk(robot: Robot, gait: GaitDMP, *, strides: int = 10, dt: float =
         raise ValueError(f"velocity_limits must be 'slow' or 'fail', got {velocity_limits!r}")
     notes: list[str] = []
     task = dict(task or {})
+    q0 = robot.q_nominal
+    # the CoG rides the pelvis: its height is the pelvis height plus the nominal posture's CoM-pelvis offset
+    offset = float(robot.com(q0)[2] - robot.frame_placement(q0, robot.root_frame_id).translation[2])
     for attempt in range(2):
         roll = rollout_from_standing(gait, strides=strides, dt=dt, substeps=substeps, ramp_cycles=ramp_cycles,
                                      task=task, schedule=schedule, lateral_sway=lateral_sway)
         w = world_targets(roll, stand_s=stand_s)
-        q0 = robot.q_nominal
-        # the CoG rides the pelvis: its height is the pelvis height plus the nominal posture's CoM-pelvis offset
-        offset = float(robot.com(q0)[2] - robot.frame_placement(q0, robot.root_frame_id).translation[2])
         cog_z = w.pelvis[:, 2] + offset
         cog = cog_from_cop(w.t, w.cop, cog_z)
         zero = np.zeros(len(w.t))

@@ -9,9 +9,9 @@ Modelling choices
 - **URDF copy.** The robot's URDF is rewritten into a temporary folder before loading: mesh file names
   (``package://<pkg>/...`` or relative) become absolute paths, links without ``<inertial>`` or with zero mass
   get a tiny mass (:data:`TINY_MASS_KG`, inertia :data:`TINY_INERTIA`) — PyBullet would otherwise give them
-  1 kg each (the default robot has 6 such sensor frames: 6 kg of invented mass) — and, with ``box_soles``, the collision
-  geometry of each foot link (``[feet].<side>.frame`` of the robot file, which must name a URDF link) is
-  replaced by one box: the support rectangle ``foot_length_m × foot_width_m`` of the robot file (or
+  1 kg each (the default robot has 6 such sensor frames: 6 kg of invented mass) — and, with ``box_soles``, the
+  collision geometry of each foot (the link ``[feet].<side>.frame`` of the robot file and every link welded to it
+  by fixed joints, e.g. an ankle link carrying the foot mesh) is replaced by one box: the support rectangle ``foot_length_m × foot_width_m`` of the robot file (or
   ``sole_size``), :data:`SOLE_THICKNESS_M` thick, its bottom face on the sole plane, centred on the sole frame.
   Measured on the default robot: its four 5 mm contact spheres let the stance foot yaw; a box of the same extent holds.
   Loaded with ``URDF_USE_INERTIA_FROM_FILE``; self-collision off (PyBullet's default).
@@ -25,7 +25,10 @@ Modelling choices
 - **Time.** ``dt`` = 1 ms physics and control step (``numSubSteps`` = ``substeps`` inside it),
   ``solver_iterations`` = 100 (PyBullet's default is 50), gravity 9.81. The first pose is held ``settle_s``
   (0.5 s) before the trajectory starts; every time reported is trajectory time (``t - t[0]``), settling excluded.
-- **Contact.** Lateral friction ``friction`` (1.0) on the plane and the feet, no rolling/spinning friction.
+- **Contact.** Lateral friction ``friction`` (1.0) on the plane and the robot, no rolling friction; the feet get
+  the torsional friction of their loaded sole patch, ``spinningFriction = friction ×`` :func:`patch_radius`
+  (PyBullet's few contact points alone let the stance foot yaw). Every link of a foot counts as that foot.
+  The world is set up by :func:`sim_world` (also for callers that drive the robot themselves).
 
 Measurements (keys of the returned dict; SI units, angles in degrees where the key says ``_deg``)
 -------------------------------------------------------------------------------------------------
@@ -39,10 +42,11 @@ Measurements (keys of the returned dict; SI units, angles in degrees where the k
     and both divided by the time elapsed. ``root_err_rms_m``, ``root_err_final_m``: horizontal distance between
     the simulated and planned root, RMS and at the end.
 ``pelvis_height_m`` (after settling), ``pelvis_height_min_m``, ``pelvis_height_final_m``, ``tilt_max_deg``
-``cop_rms_m``, ``cop_max_m``, ``cop_samples``
-    CoP of the foot contact forces with the plane (normal-force weighted contact points) against ``cop_ref``
-    (``[N, 2]`` at ``t``, interpolated), over the steps where the feet carry ≥ 20 % of the weight; ``None``
-    without ``cop_ref``.
+``cop_rms_m``, ``cop_max_m``, ``cop_rms_filtered_m``, ``cop_samples``
+    CoP of the foot contact forces with the plane (normal-force weighted contact points, impulses averaged over
+    ``cop_window_s``) against ``cop_ref`` (``[N, 2]`` at ``t``, interpolated), over the steps where the feet carry
+    ≥ 20 % of the weight; ``cop_rms_filtered_m`` after a :data:`COP_LOWPASS_HZ` zero-lag low-pass of both;
+    ``None`` without ``cop_ref``.
 ``slip``, ``slip_max_m``, ``slip_yaw_max_deg``
     One entry per stance (a foot's contiguous on-floor interval of ``support``, ``[N]`` of ``"left"``, ``"right"``,
     ``"double"``; without it, contiguous intervals where the foot carries ≥ 5 % of the weight): side, start and
@@ -55,6 +59,9 @@ Measurements (keys of the returned dict; SI units, angles in degrees where the k
     Simulated seconds per wall-clock second, and the wall time of the run.
 ``settings``
     The modelling parameters used (for the report).
+``series``
+    Time series every ``record_every`` steps: ``t``, ``root``, ``root_plan``, ``root_rpy_deg``, ``cop``,
+    ``cop_ref``, ``fz_n``, ``fz_bw`` (left, right), ``sole`` (x, y, yaw per foot), ``support`` (when given).
 """
 from __future__ import annotations
 
@@ -62,11 +69,15 @@ import math
 import tempfile
 import time
 import xml.etree.ElementTree as ET
+from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
+from pipeline.filters import lowpass_runs
 from pipeline.runs import run_list
 
 TINY_MASS_KG = 1e-3          # mass given to URDF links without inertia (PyBullet would give them 1 kg)
@@ -131,6 +142,12 @@ def write_sim_urdf(robot, folder: Path, *, box_soles: bool = True,
                    sole_size: tuple[float, float] | None = None) -> tuple[Path, list[str]]:
     """Write the simulation copy of ``robot.urdf_path`` into ``folder`` (module docstring). Returns its path and
     the names of the links that were given :data:`TINY_MASS_KG`."""
+    path, tiny, _ = _write_sim_urdf(robot, folder, box_soles=box_soles, sole_size=sole_size)
+    return path, tiny
+
+
+def _write_sim_urdf(robot, folder: Path, *, box_soles: bool, sole_size) -> tuple[Path, list[str], dict]:
+    """:func:`write_sim_urdf`, plus each side's foot links (the sole link and the links welded to it)."""
     urdf = Path(robot.urdf_path)
     tree = ET.parse(urdf)
     root = tree.getroot()
@@ -151,17 +168,19 @@ def write_sim_urdf(robot, folder: Path, *, box_soles: bool = True,
                 ET.Element("inertia", ixx=f"{TINY_INERTIA:g}", ixy="0", ixz="0", iyy=f"{TINY_INERTIA:g}",
                            iyz="0", izz=f"{TINY_INERTIA:g}")])
             tiny.append(name)
+    # the foot is every link welded to the sole link by fixed joints (e.g. an ankle link carrying the foot mesh,
+    # a sole frame link, force-sensor links): with box soles all their collision shapes give way to the box
+    welded = _welded_links(root)
+    frames = {side: robot.config["feet"][side]["frame"] for side in SIDES}
+    feet = {side: welded.get(f, {f}) for side, f in frames.items()}
     if box_soles:
-        # the foot is every link welded to the sole link by fixed joints (e.g. an ankle link carrying the foot
-        # mesh, a sole frame link, force-sensor links): all their collision shapes give way to the box
-        welded = _welded_links(root)
         L, W = sole_size if sole_size is not None else (robot.foot_length_m, robot.foot_width_m)
         for side in SIDES:
             frame = robot.config["feet"][side]["frame"]
             if frame not in links:
                 raise ValueError(f"box_soles: feet.{side}.frame {frame!r} is not a link of {urdf.name}")
             ln = links[frame]
-            for name in sorted(welded.get(frame, {frame})):
+            for name in sorted(feet[side]):
                 for c in links[name].findall("collision"):
                     links[name].remove(c)
             M = _sole_local(robot, side) * pin.SE3(np.eye(3), np.array([0.0, 0.0, SOLE_THICKNESS_M / 2]))
@@ -171,7 +190,91 @@ def write_sim_urdf(robot, folder: Path, *, box_soles: bool = True,
             ET.SubElement(ET.SubElement(col, "geometry"), "box", size=_fmt([L, W, SOLE_THICKNESS_M]))
     out = Path(folder) / (urdf.stem + "_sim.urdf")
     tree.write(out, encoding="utf-8", xml_declaration=True)
-    return out, tiny
+    return out, tiny, feet
+
+
+# ----------------------------------------------------------------------------------------------- the world
+@dataclass
+class SimWorld:
+    """A PyBullet DIRECT world with the plane and the robot's simulation copy (module docstring).
+
+    ``joints``/``effort``: movable joint name → PyBullet joint index / URDF effort limit; ``links``: link name →
+    PyBullet link index; ``foot_side``: the link index of every link of a foot (the sole link and the links welded
+    to it) → 0 left, 1 right; ``base_inertial``: the base's inertial frame in the base link frame (PyBullet places
+    the base by it); ``root_local``: the robot's root frame in the base link frame; ``mass_kg``: PyBullet's total.
+    """
+
+    p: Any
+    cid: int
+    plane: int
+    body: int
+    tiny_links: list
+    joints: dict
+    effort: dict
+    links: dict
+    foot_side: dict
+    base_inertial: pin.SE3
+    root_local: pin.SE3
+    mass_kg: float
+
+    def root_pose(self) -> pin.SE3:
+        pos, orn = self.p.getBasePositionAndOrientation(self.body, physicsClientId=self.cid)
+        return _se3(pos, orn) * self.base_inertial.inverse() * self.root_local
+
+    def place(self, M_root: pin.SE3) -> None:
+        """Put the robot's root frame at ``M_root`` (world)."""
+        Mc = M_root * self.root_local.inverse() * self.base_inertial
+        self.p.resetBasePositionAndOrientation(self.body, Mc.translation.tolist(),
+                                               pin.Quaternion(Mc.rotation).coeffs().tolist(), physicsClientId=self.cid)
+
+
+@contextmanager
+def sim_world(robot, q0, *, dt: float = 1e-3, substeps: int = 1, solver_iterations: int = 100,
+              box_soles: bool = True, sole_size: tuple[float, float] | None = None):
+    """Open a :class:`SimWorld` with the robot standing in configuration ``q0`` (Pinocchio, free flyer first):
+    gravity 9.81, fixed step ``dt`` [s] with ``substeps``, ``solver_iterations``, deterministic pairs; the
+    simulation URDF (:func:`write_sim_urdf`) in a temporary folder, loaded with ``URDF_USE_INERTIA_FROM_FILE``.
+    Disconnects and removes the folder on exit."""
+    import pybullet as p
+    import pybullet_data
+
+    tmp = tempfile.TemporaryDirectory(prefix="pybullet_check_")
+    cid = p.connect(p.DIRECT)
+    try:
+        p.resetSimulation(physicsClientId=cid)
+        p.setGravity(0, 0, -9.81, physicsClientId=cid)
+        p.setPhysicsEngineParameter(fixedTimeStep=dt, numSubSteps=int(substeps),
+                                    numSolverIterations=int(solver_iterations), deterministicOverlappingPairs=1,
+                                    physicsClientId=cid)
+        p.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=cid)
+        plane = p.loadURDF("plane.urdf", physicsClientId=cid)
+        sim_urdf, tiny, feet = _write_sim_urdf(robot, Path(tmp.name), box_soles=box_soles, sole_size=sole_size)
+        M0 = pin.XYZQUATToSE3(np.asarray(q0, dtype=float)[:7])
+        body = p.loadURDF(str(sim_urdf), M0.translation.tolist(), pin.Quaternion(M0.rotation).coeffs().tolist(),
+                          flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=cid)
+        joints, effort, links = {}, {}, {}
+        for j in range(p.getNumJoints(body, physicsClientId=cid)):
+            info = p.getJointInfo(body, j, physicsClientId=cid)
+            links[info[12].decode()] = j
+            if info[2] in (p.JOINT_REVOLUTE, p.JOINT_PRISMATIC):
+                joints[info[1].decode()] = j
+                effort[info[1].decode()] = float(info[10])
+        foot_side = {links[n]: i for i, s in enumerate(SIDES) for n in sorted(feet[s]) if n in links}
+        dyn = p.getDynamicsInfo(body, -1, physicsClientId=cid)
+        mass = sum(p.getDynamicsInfo(body, j, physicsClientId=cid)[0] for j in range(-1, p.getNumJoints(body, physicsClientId=cid)))
+        world = SimWorld(p=p, cid=cid, plane=plane, body=body, tiny_links=tiny, joints=joints, effort=effort,
+                         links=links, foot_side=foot_side, base_inertial=_se3(dyn[3], dyn[4]),
+                         root_local=robot.model.frames[robot.root_frame_id].placement, mass_kg=float(mass))
+        world.place(M0)
+        model = robot.model
+        for j in range(2, model.njoints):
+            if model.joints[j].nq == 1 and model.names[j] in joints:
+                p.resetJointState(body, joints[model.names[j]], float(q0[model.joints[j].idx_q]), 0.0,
+                                  physicsClientId=cid)
+        yield world
+    finally:
+        p.disconnect(physicsClientId=cid)
+        tmp.cleanup()
 
 
 # ----------------------------------------------------------------------------------------------- helpers
@@ -199,19 +302,6 @@ def patch_radius(length: float, width: float, n: int = 101) -> float:
     return float(np.mean(np.hypot(X, Y)))
 
 
-def _lowpass(x: np.ndarray, dt: float, hz: float) -> np.ndarray:
-    """Zero-lag 2nd-order Butterworth low-pass of each column of ``x`` over its finite runs (NaN kept)."""
-    from scipy.signal import butter, filtfilt
-
-    b, a = butter(2, min(hz * 2 * dt, 0.99))
-    out = np.full_like(x, np.nan)
-    ok = np.all(np.isfinite(x), axis=1)
-    for i0, i1 in run_list(ok):
-        if i1 - i0 > 3 * max(len(a), len(b)):
-            out[i0:i1] = filtfilt(b, a, x[i0:i1], axis=0)
-    return out
-
-
 def _windowed_cop(mom, fz, w: int, fz_min: float) -> np.ndarray:
     """CoP [N, 2] of the contact impulses over a centred window of ``w`` steps (NaN where the mean normal force is
     below ``fz_min``). PyBullet's rigid contacts shift the load between a sole's corners (and between the feet
@@ -226,13 +316,15 @@ def _windowed_cop(mom, fz, w: int, fz_min: float) -> np.ndarray:
     return out
 
 
-def _series(ts, every, root, rpy, cop, fz, sole, root_plan, cop_ref, weight) -> dict:
+def _series(ts, every, root, rpy, cop, fz, sole, root_plan, cop_ref, weight, support=None) -> dict:
     """Time series of the run, one sample every ``every`` steps (for plots and ``dynamics.npz``)."""
     k = np.arange(0, len(ts), max(int(every), 1))
     out = {"t": ts[k], "root": root[k], "root_rpy_deg": np.degrees(rpy[k]), "cop": cop[k], "fz_n": fz[k],
            "fz_bw": fz[k] / weight, "sole": sole[k], "root_plan": root_plan[k]}
     if cop_ref is not None:
         out["cop_ref"] = cop_ref[k]
+    if support is not None:
+        out["support"] = support[k]
     return out
 
 
@@ -241,8 +333,7 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
               box_soles: bool = True, sole_size: tuple[float, float] | None = None,
               kp: float = 0.1, kd: float = 1.0, friction: float = 1.0, solver_iterations: int = 100,
               settle_s: float = 0.5, stop_on_fall: bool = True, record_every: int = 10,
-              spinning_friction: float | None = None, cop_window_s: float = 0.01, contact_stiffness: float | None = None,
-              contact_damping: float | None = None) -> dict:
+              spinning_friction: float | None = None, cop_window_s: float = 0.01) -> dict:
     """Replay ``q(t)`` in PyBullet and measure it (module docstring for the model and every returned key).
 
     Parameters
@@ -264,13 +355,16 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
         PyBullet ``positionGain``/``velocityGain`` of every joint servo; forces are the URDF effort limits.
     friction
         Lateral friction coefficient of the plane and the robot's links.
+    spinning_friction
+        Torsional friction of the feet (default ``friction`` × :func:`patch_radius` of the sole rectangle).
+    cop_window_s, record_every
+        Averaging window [s] of the measured CoP; the time series keeps one step in ``record_every``.
     settle_s
         How long the first pose is held before the trajectory starts.
     stop_on_fall
         Stop :data:`AFTER_FALL_S` after a fall (otherwise simulate the whole trajectory).
     """
     import pybullet as p
-    import pybullet_data
 
     t = np.asarray(t, dtype=float)
     q = np.asarray(q, dtype=float)
@@ -284,7 +378,6 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
     Qj = q[:, qidx]
     Vj = np.gradient(Qj, t_rel, axis=0)
     leg_set = set(robot.leg_joints["left"]) | set(robot.leg_joints["right"])
-    root_local = model.frames[robot.root_frame_id].placement  # root frame in the URDF root link frame
     sole_local = {s: _sole_local(robot, s) for s in SIDES}
     foot_links = {s: robot.config["feet"][s]["frame"] for s in SIDES}
     sup = None if support is None else np.asarray(support).astype(str)
@@ -293,47 +386,18 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
     cref = None if cop_ref is None else np.asarray(cop_ref, dtype=float)[:, :2]
 
     wall0 = time.perf_counter()
-    tmp = tempfile.TemporaryDirectory(prefix="pybullet_check_")
-    cid = p.connect(p.DIRECT)
-    try:
-        p.resetSimulation(physicsClientId=cid)
-        p.setGravity(0, 0, -9.81, physicsClientId=cid)
-        p.setPhysicsEngineParameter(fixedTimeStep=dt, numSubSteps=int(substeps),
-                                    numSolverIterations=int(solver_iterations), deterministicOverlappingPairs=1,
-                                    physicsClientId=cid)
-        p.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=cid)
-        plane = p.loadURDF("plane.urdf", physicsClientId=cid)
-        sim_urdf, tiny = write_sim_urdf(robot, Path(tmp.name), box_soles=box_soles, sole_size=sole_size)
-        M0 = pin.XYZQUATToSE3(q[0, :7])
-        body = p.loadURDF(str(sim_urdf), M0.translation.tolist(), pin.Quaternion(M0.rotation).coeffs().tolist(),
-                          flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=cid)
-
-        # joint map, limits, the base's inertial frame (PyBullet places the base by its centre of mass)
-        name_to_idx, link_idx, effort = {}, {}, {}
-        for j in range(p.getNumJoints(body, physicsClientId=cid)):
-            info = p.getJointInfo(body, j, physicsClientId=cid)
-            jn, ln = info[1].decode(), info[12].decode()
-            link_idx[ln] = j
-            if info[2] in (p.JOINT_REVOLUTE, p.JOINT_PRISMATIC):
-                name_to_idx[jn] = j
-                effort[jn] = float(info[10])
-        missing = [n for n in joints if n not in name_to_idx]
+    with sim_world(robot, q[0], dt=dt, substeps=substeps, solver_iterations=solver_iterations,
+                   box_soles=box_soles, sole_size=sole_size) as world:
+        cid, plane, body, tiny = world.cid, world.plane, world.body, world.tiny_links
+        missing = [n for n in joints if n not in world.joints]
         if missing:
             raise ValueError(f"run_check: joints {missing} of the model are not movable joints of the URDF")
-        pb_idx = [name_to_idx[n] for n in joints]
-        forces = np.array([effort[n] if effort[n] > 0 else 1e3 for n in joints])
-        dyn = p.getDynamicsInfo(body, -1, physicsClientId=cid)
-        base_inertial = _se3(dyn[3], dyn[4])  # inertial frame in the base link frame
-        foot_idx = {s: link_idx[foot_links[s]] for s in SIDES}
-        welded = _welded_links(ET.parse(robot.urdf_path).getroot())
-        foot_side = {}                                # PyBullet link index → side, for the whole welded foot
-        for s_ in SIDES:
-            for name in welded.get(foot_links[s_], {foot_links[s_]}):
-                if name in link_idx:
-                    foot_side[link_idx[name]] = 0 if s_ == "left" else 1
+        pb_idx = [world.joints[n] for n in joints]
+        forces = np.array([world.effort[n] if world.effort[n] > 0 else 1e3 for n in joints])
+        foot_idx = {s: world.links[foot_links[s]] for s in SIDES}
+        foot_side = world.foot_side
         foot_set = set(foot_side)
-        total_mass = sum(p.getDynamicsInfo(body, j, physicsClientId=cid)[0]
-                         for j in range(-1, p.getNumJoints(body, physicsClientId=cid)))
+        total_mass = world.mass_kg
         weight = total_mass * 9.81
         for j in range(-1, p.getNumJoints(body, physicsClientId=cid)):
             p.changeDynamics(body, j, lateralFriction=friction, rollingFriction=0.0, spinningFriction=0.0,
@@ -343,22 +407,9 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
             spinning_friction = friction * patch_radius(*(sole_size if sole_size is not None else
                                                          (robot.foot_length_m, robot.foot_width_m)))
         for s_ in SIDES:
-            extra = {"contactStiffness": contact_stiffness, "contactDamping": contact_damping} \
-                if contact_stiffness else {}
-            p.changeDynamics(body, foot_idx[s_], spinningFriction=spinning_friction, physicsClientId=cid, **extra)
+            p.changeDynamics(body, foot_idx[s_], spinningFriction=spinning_friction, physicsClientId=cid)
 
-        def place(Mroot: pin.SE3):
-            Mc = Mroot * base_inertial
-            p.resetBasePositionAndOrientation(body, Mc.translation.tolist(),
-                                              pin.Quaternion(Mc.rotation).coeffs().tolist(), physicsClientId=cid)
-
-        place(M0)
-        for n, j, val in zip(joints, pb_idx, Qj[0]):
-            p.resetJointState(body, j, float(val), 0.0, physicsClientId=cid)
-
-        def root_pose() -> pin.SE3:
-            pos, orn = p.getBasePositionAndOrientation(body, physicsClientId=cid)
-            return _se3(pos, orn) * base_inertial.inverse() * root_local
+        root_pose = world.root_pose
 
         def sole_pose(side) -> pin.SE3:
             st = p.getLinkState(body, foot_idx[side], computeForwardKinematics=True, physicsClientId=cid)
@@ -436,9 +487,6 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
             if k >= last:
                 break
         wall = time.perf_counter() - wall0
-    finally:
-        p.disconnect(physicsClientId=cid)
-        tmp.cleanup()
 
     n_sim = last + 1
     rec_cop = _windowed_cop(rec_mom, rec_fzt, max(int(round(cop_window_s / dt)), 1), 0.2 * weight)
@@ -458,8 +506,8 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
         ok = ~np.isnan(rec_cop[:end_k + 1, 0])
         e = np.linalg.norm(rec_cop[:end_k + 1][ok] - ref[ok], axis=1)
         cop_rms, cop_max = _rms(e), (float(e.max()) if e.size else None)
-        ef = np.linalg.norm(_lowpass(rec_cop[:end_k + 1], dt, COP_LOWPASS_HZ) - _lowpass(ref, dt, COP_LOWPASS_HZ),
-                            axis=1)
+        ef = np.linalg.norm(lowpass_runs(rec_cop[:end_k + 1], 1.0 / dt, COP_LOWPASS_HZ, what="CoP")
+                            - lowpass_runs(ref, 1.0 / dt, COP_LOWPASS_HZ, what="CoP"), axis=1)
         cop_rms_f = _rms(ef[np.isfinite(ef)])
 
     # slip per stance
@@ -513,7 +561,8 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
         "wall_s": float(wall),
         "series": _series(ts[:n_sim], record_every, rec_root[sl], rec_rpy[sl], rec_cop[sl], rec_fz[sl], rec_sole[sl],
                           root_plan[sl], None if cref is None else np.column_stack(
-                              [np.interp(ts[:n_sim], t_rel, cref[:, i]) for i in range(2)]), weight),
+                              [np.interp(ts[:n_sim], t_rel, cref[:, i]) for i in range(2)]), weight,
+                          None if sup_k is None else sup_k[sl]),
         "settings": {"dt": dt, "substeps": int(substeps), "solver_iterations": int(solver_iterations),
                      "kp": kp, "kd": kd, "friction": friction, "spinning_friction": float(spinning_friction),
                      "cop_window_s": cop_window_s, "cop_lowpass_hz": COP_LOWPASS_HZ, "box_soles": bool(box_soles),

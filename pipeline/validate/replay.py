@@ -317,6 +317,18 @@ def _skeleton(robot: Robot, data: pin.Data, q: np.ndarray) -> tuple[list, dict]:
 
 
 VIEWS = ("side", "front", "oblique")
+SIDE_COLOUR = {"left": "tab:blue", "right": "tab:red", None: "0.35"}   # limb colours of the stick figures
+
+
+def bare_axes(ax, xlim, ylim) -> None:
+    """A drawing panel: fixed limits [m], equal scale, no ticks, no frame."""
+    ax.set_xlim(*xlim)
+    ax.set_ylim(*ylim)
+    ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    for sp in ax.spines.values():
+        sp.set_visible(False)
 
 
 def view_projection(view: str):
@@ -369,7 +381,7 @@ def draw_snapshots(robot: Robot, q_samples, path_png: str | Path, *, times=None,
     panel_w = panel_h * (2 * half_w) / (zhi - zlo)
     fig = Figure(figsize=(max(2.0, panel_w * n + 0.4), panel_h + 0.5))
     FigureCanvasAgg(fig)
-    colour = {"left": "tab:blue", "right": "tab:red", None: "0.35"}
+    colour = SIDE_COLOUR
     axes = fig.subplots(1, n, squeeze=False)[0]
     for i, (ax, (segs, feet), c) in enumerate(zip(axes, frames, centres)):
         if view == "oblique":  # a patch of floor under the robot
@@ -385,13 +397,7 @@ def draw_snapshots(robot: Robot, q_samples, path_png: str | Path, *, times=None,
             P = pr(np.array([a, b]))
             ax.plot(P[:, 0], P[:, 1], "-", color=colour[side], lw=1.6, solid_capstyle="round")
             ax.plot(P[1:, 0], P[1:, 1], "o", color=colour[side], ms=2.2)
-        ax.set_xlim(c - half_w, c + half_w)
-        ax.set_ylim(zlo, zhi)
-        ax.set_aspect("equal")
-        ax.set_xticks([])
-        ax.set_yticks([])
-        for sp in ax.spines.values():
-            sp.set_visible(False)
+        bare_axes(ax, (c - half_w, c + half_w), (zlo, zhi))
         if times is not None:
             ax.set_title(f"t = {float(times[i]):.2f} s", fontsize=8)
     if title:

@@ -25,13 +25,15 @@ WALK_NPZ := processed/robots/$(ROBOT)/walk_nominal.npz
 REPLAY_JSON := processed/robots/$(ROBOT)/replay.json
 DYNAMICS_JSON := processed/robots/$(ROBOT)/dynamics.json
 SWEEP_CSV := processed/robots/$(ROBOT)/sweep.csv
+EXPERIMENTS_STAMP := processed/robots/$(ROBOT)/experiments/push.json
+CONTROL_SRC := $(sort $(wildcard pipeline/control/*.py))
 VALIDATE_SRC := $(sort $(wildcard pipeline/validate/*.py pipeline/transfer/*.py pipeline/dmp/*.py))
 DEMO_CONDITION ?= robot-like
 SCALE_RULE ?= height
 STRIDES_N ?= 10
 EVENTS_METHOD ?= auto
 
-.PHONY: help setup all test bench raw clean ingest events strides compare report filter demo scale ik dmp walk replay dynamics sweep FORCE
+.PHONY: help setup all test bench raw clean ingest events strides compare report filter demo scale ik dmp walk replay dynamics sweep experiments FORCE
 
 # A setting's file changes only when its value does, so changing a variable (ROBOT=talos, EVENTS_METHOD=…)
 # rebuilds what depends on it, and nothing else.
@@ -125,6 +127,11 @@ sweep: $(SWEEP_CSV) ## Table 6-1 analogue: largest step length / cadence walked 
 
 $(SWEEP_CSV): $(DMP_JSON) stages/sweep.py $(VALIDATE_SRC)
 	$(STAGE).sweep --robot $(ROBOT) $(Q)
+
+experiments: $(EXPERIMENTS_STAMP) ## thesis ch. 7 experiments with the online controller in PyBullet → experiments/<name>.json, .png (minutes; not in all)
+
+$(EXPERIMENTS_STAMP): $(WALK_NPZ) stages/experiments.py $(CONTROL_SRC) $(VALIDATE_SRC)
+	$(STAGE).experiments --robot $(ROBOT) $(Q)
 
 raw: $(VENV)/.installed ## regenerate the synthetic default data in raw/ (byte for byte)
 	$(STAGE).raw $(Q)

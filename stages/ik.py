@@ -21,7 +21,7 @@ import pinocchio as pin
 from pipeline.errors import InputError
 from pipeline.io.artifacts import read_json, read_npz, write_json, write_npz, write_text
 from pipeline.transfer.ik import IKTargets, solve_ik
-from pipeline.transfer.robot import load_robot
+from pipeline.transfer.robot import feet_relative_to_pelvis, load_robot
 from stages._cli import parser, robot_options, run
 
 log = logging.getLogger("stages.ik")
@@ -56,22 +56,6 @@ def resample(model, t: np.ndarray, q: np.ndarray, rate: float) -> tuple[np.ndarr
         a = (tt - t[i]) / (t[i + 1] - t[i])
         out[k] = pin.interpolate(model, q[i], q[i + 1], float(np.clip(a, 0.0, 1.0)))
     return tn, out
-
-
-def feet_relative_to_pelvis(robot, q: np.ndarray, cop_world: np.ndarray | None = None) -> dict[str, np.ndarray]:
-    """Soles [N, 3] (and the CoP [N, 3] if given) in the root frame, by forward kinematics."""
-    out = {"left": np.empty((len(q), 3)), "right": np.empty((len(q), 3))}
-    cop = np.empty((len(q), 3)) if cop_world is not None else None
-    for k, qk in enumerate(q):
-        root = robot.frame_placement(qk, robot.root_frame_id)
-        soles = robot.sole_placements(qk)
-        for s in out:
-            out[s][k] = root.actInv(soles[s].translation)
-        if cop is not None:
-            cop[k] = root.actInv(np.array([cop_world[k, 0], cop_world[k, 1], 0.0]))
-    if cop is not None:
-        out["cop"] = cop
-    return out
 
 
 def main(args) -> int:

@@ -309,6 +309,22 @@ class Robot:
         return q
 
 
+def feet_relative_to_pelvis(robot, q: np.ndarray, cop_world: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """Soles [N, 3] (and the CoP [N, 3] if given) in the root frame, by forward kinematics."""
+    out = {"left": np.empty((len(q), 3)), "right": np.empty((len(q), 3))}
+    cop = np.empty((len(q), 3)) if cop_world is not None else None
+    for k, qk in enumerate(q):
+        root = robot.frame_placement(qk, robot.root_frame_id)
+        soles = robot.sole_placements(qk)
+        for s in out:
+            out[s][k] = root.actInv(soles[s].translation)
+        if cop is not None:
+            cop[k] = root.actInv(np.array([cop_world[k, 0], cop_world[k, 1], 0.0]))
+    if cop is not None:
+        out["cop"] = cop
+    return out
+
+
 def _convex_hull(points: np.ndarray) -> np.ndarray:
     """Counter-clockwise convex hull of 2-D points (Andrew's monotone chain)."""
     pts = sorted(map(tuple, np.asarray(points, dtype=float)))

@@ -59,6 +59,23 @@ def _quintic(u):
     return u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
 
 
+def min_jerk(u) -> float:
+    """Minimum-jerk ramp 0 → 1 of a scalar u (0 below 0, 1 above 1)."""
+    return float(_quintic(u))
+
+
+def ramped_parameters(gait: GaitDMP, task: dict, s_f: float, s_p: float, lateral_sway: float = 1.0) -> dict:
+    """Primitive parameters of ``task`` (any task parameters, the rest nominal) with the *forward* group (step
+    length, the CoP's forward amplitude) scaled by ``s_f`` and the *in-place* group (foot clearance, the feet's
+    and the CoP's lateral sway × ``lateral_sway``) by ``s_p``: the start/stop ramps of step 1."""
+    task_c = {**gait.nominal, **task}
+    pp = gait.primitive_parameters(**{**task_c, "step_length": s_f * task_c["step_length"],
+                                      "foot_clearance": s_p * task_c["foot_clearance"]})
+    pp["foot_amplitude"][1] *= s_p * lateral_sway
+    pp["cop_amplitude"][1] *= s_p * lateral_sway
+    return pp
+
+
 # ----------------------------------------------------------------------------------------------- 1. rollout
 def rollout_from_standing(gait: GaitDMP, *, strides: int = 10, dt: float = 0.01, substeps: int = 10,
                           ramp_cycles: float = 1.0, task: dict | None = None, schedule: list | None = None,
@@ -101,12 +118,7 @@ def rollout_from_standing(gait: GaitDMP, *, strides: int = 10, dt: float = 0.01,
     def params(c):
         s_f = float(min(_quintic((c - R) / R), 1.0 - _quintic((c - 2 * R - S) / R)))
         s_p = float(_quintic(c / R)) if stop_c is None else float(1.0 - _quintic((c - stop_c) / R))
-        task_c = {**gait.nominal, **cur}
-        pp = gait.primitive_parameters(**{**task_c, "step_length": s_f * task_c["step_length"],
-                                          "foot_clearance": s_p * task_c["foot_clearance"]})
-        pp["foot_amplitude"][1] *= s_p * lateral_sway
-        pp["cop_amplitude"][1] *= s_p * lateral_sway
-        return pp, s_f, s_p
+        return ramped_parameters(gait, cur, s_f, s_p, lateral_sway), s_f, s_p
 
     gait.reset_at_rest(params(0.0)[0])
     rec = {k: [] for k in ("left", "right", "cop", "phases", "forward", "in_place", "stepping")}

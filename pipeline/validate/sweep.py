@@ -81,6 +81,23 @@ def try_value(robot, gait, fixed: dict, varied: str, value: float, strides: int,
     return Trial(value, True, "walked", ratio)
 
 
+def bisect(ok, lo: float, hi: float, iterations: int = 6) -> dict:
+    """Boundary of a predicate on [lo, hi] by bisection, assuming one transition: ``ok(lo)`` true and
+    ``ok(hi)`` false. Returns ``last_ok`` (None when ``ok(lo)`` fails; ``hi``, with ``bounded: False``, when
+    ``ok(hi)`` holds too) and ``first_bad``. Works for either direction (lo > hi searches a minimum)."""
+    if not ok(lo):
+        return {"last_ok": None, "first_bad": lo, "bounded": True}
+    if ok(hi):
+        return {"last_ok": hi, "first_bad": None, "bounded": False}
+    for _ in range(iterations):
+        mid = 0.5 * (lo + hi)
+        if ok(mid):
+            lo = mid
+        else:
+            hi = mid
+    return {"last_ok": lo, "first_bad": hi, "bounded": True}
+
+
 def bisect_max(robot, gait, fixed: dict, varied: str, lo: float, hi: float, *, strides: int = 10,
                iterations: int = 6, **check) -> dict:
     """Largest ``varied`` in [lo, hi] that walks, by bisection (assumes one transition). Returns ``max`` (None when
@@ -93,14 +110,5 @@ def bisect_max(robot, gait, fixed: dict, varied: str, lo: float, hi: float, *, s
         log.info("  %s = %.4g: %s", varied, v, tr.reason)
         return tr.walked
 
-    if not ok(lo):
-        return {"max": None, "bounded": True, "trials": trials}
-    if ok(hi):
-        return {"max": hi, "bounded": False, "trials": trials}
-    for _ in range(iterations):
-        mid = 0.5 * (lo + hi)
-        if ok(mid):
-            lo = mid
-        else:
-            hi = mid
-    return {"max": lo, "bounded": True, "trials": trials}
+    b = bisect(ok, lo, hi, iterations)
+    return {"max": b["last_ok"], "bounded": b["bounded"], "trials": trials}

@@ -1,0 +1,1 @@
+"""Online adaptive-locomotion controller of thesis ch. 7 and its experiments in PyBullet."""

@@ -1,0 +1,570 @@
+"""The adaptive-locomotion experiments of thesis ch. 7 on the robot, in PyBullet (:mod:`pipeline.control.sim`).
+
+Each ``<name>(lab, short=False)`` returns a JSON-ready dict: ``inputs`` (scene, settings), ``outcome``
+(``"ok"``/``"failed"`` with the reason), the measured ``figures`` beside the ``thesis`` ones, and ``series`` for
+the plots. ``short`` runs the reduced version the tests use (fewer bisection steps, fewer instants).
+
+Terrain is placed on the robot's nominal landings (the calibration run of :mod:`pipeline.control.lab`) and
+perceived with Gaussian noise (:class:`~pipeline.control.perception.Perception`); every directive is issued at
+the instants the thesis gives (double support, foot-off, foot contact), read off the legs' phases. Heights and
+forces are bisected (:func:`pipeline.validate.sweep.bisect`): "works" is upright at the end and past the
+obstacle.
+"""
+from __future__ import annotations
+
+import logging
+import math
+
+import numpy as np
+
+from pipeline.control.lab import Lab, Planner, cycle_phase, phase_difference_deg, survived
+from pipeline.control.sim import Box, Push, block
+from pipeline.validate.sweep import bisect
+
+log = logging.getLogger(__name__)
+ASTI_MASS_KG = 73.0
+ASTI_FOOT_M = (0.22, 0.16)        # Asti's foot, length × width (thesis 7.3.2: "16 cm × 22 cm")
+STRATEGIES = ("none", "rhythmic", "discrete")
+
+
+def _strike_z(lab: Lab) -> float:
+    """The left sole's height in the root frame at the strike (phase 0) of the demonstration [m]."""
+    return float(lab.gait.demo["left"][0, 2])
+
+
+class TerrainPlanner(Planner):
+    """Steps on (and off) terrain boxes on the feet's paths, one swing at a time (thesis 7.3.1-7.3.2, 7.5.1).
+
+    For each swing of a leg that lands on or leaves a box (predicted from the nominal landings), at the double
+    support before it the step length is set from perception so the foot lands on the box's centre, and at its
+    foot-off the clearance is raised by the rise; then, by ``strategy``:
+
+    - ``"none"``: nothing at all (no step length, no clearance);
+    - ``"rhythmic"``: at the foot's contact the z baseline of that leg is reset to its current value with zero
+      amplitude (the hip stops rising), released at the next foot-off (7.3.1);
+    - ``"discrete"``: at the foot-off the leg's vertical axis switches to the discrete primitive whose goal is
+      the strike height minus the height of the terrain it lands on (the hip height minus the block), and back
+      after the foot has landed on flat ground again (7.3.2).
+
+    ``lateral``: also centre the foot on the box laterally, through the leg's lateral offset from foot-off to
+    the next contact of the other leg (7.3.2, Fig. 7.11).
+    """
+
+    def __init__(self, lab: Lab, boxes, strategy: str, lateral: bool = False):
+        super().__init__()
+        self.lab, self.strategy, self.lateral = lab, strategy, lateral
+        per = lab.perception()
+        self.est = [per.estimate(b) for b in boxes if b.terrain]
+        self.phi_off = lab.gait.stance_phase_end()
+        self.z0 = _strike_z(lab)
+        self.nominal = lab.gait.nominal
+        self.plan = {}                # (side, cycle) of the landing -> {"height", "box"}
+        for l in lab.calibration["landings"]:
+            cyc = round(lab.start_cycle + (l["t_s"] / lab.period) - (0.5 if l["side"] == "right" else 0.0))
+            self.plan[(l["side"], cyc)] = {"height": self.height_at(l["x_m"], l["y_m"]), "x": l["x_m"],
+                                           "y": l["y_m"], "box": self.box_at(l["x_m"], l["y_m"])}
+        self.active = {"left": None, "right": None}
+
+    def box_at(self, x, y):
+        for b in self.est:
+            (x0, x1), (y0, y1) = b.x_range(), b.y_range()
+            if x0 - 0.05 <= x <= x1 + 0.05 and y0 - 0.05 <= y <= y1 + 0.05:
+                return b
+        return None
+
+    def height_at(self, x, y) -> float:
+        b = self.box_at(x, y)
+        return b.top if b is not None else 0.0
+
+    def _landing(self, side, cyc):
+        return self.plan.get((side, cyc))
+
+    def tick(self, obs, ctrl, prev, ph, contacts):
+        for side in ("left", "right"):
+            i = 0 if side == "left" else 1
+            other = "right" if side == "left" else "left"
+            cyc_now = math.floor(ph[i] / (2 * math.pi))
+            # the swing of this cycle lands at the strike of cycle cyc_now + 1
+            land = self._landing(side, cyc_now + 1)
+            prev_land = self._landing(side, cyc_now)
+            h_new = land["height"] if land else 0.0
+            h_old = prev_land["height"] if prev_land else 0.0
+            # double support before the swing: the other leg's strike
+            if self.strategy != "none" and land and (h_new or h_old) and \
+                    self.crossed(other, cycle_phase(math.floor(ph[1 - i] / (2 * math.pi)), 0.0) + 1e-9, prev, ph):
+                target_x = land["box"].centre[0] if land["box"] is not None else land["x"]
+                step = float(np.clip(target_x - obs.soles[other][0], 0.5 * self.nominal["step_length"],
+                                     1.6 * self.nominal["step_length"]))
+                ctrl.set_task(step_length=step)
+                self.note(obs.t, f"{side} step length {step:.3f} m")
+            if not self.crossed(side, cycle_phase(cyc_now, self.phi_off), prev, ph):
+                # contact of this leg
+                if self.strategy == "rhythmic" and self.active[side] == "landing" and \
+                        any(c.leg == side for c in contacts):
+                    z = float(ctrl.out[side][2])
+                    ctrl.override(side, "z", baseline=z, amplitude=0.0)
+                    self.active[side] = "held"
+                    self.note(obs.t, f"{side} contact: z baseline held at {z:.3f} m, amplitude 0")
+                continue
+            # foot-off of this leg
+            if self.active[side] == "held":
+                ctrl.override(side, "z")
+                self.active[side] = None
+                self.note(obs.t, f"{side} foot-off: z baseline released")
+            if self.active[side] == "discrete" and not (land and h_new):
+                ctrl.discrete(side, False)
+                self.active[side] = None
+                self.note(obs.t, f"{side} foot-off: back to rhythmic")
+            rise = h_new - h_old
+            if self.strategy == "none" or not land or not (h_new or h_old):
+                ctrl.restore(side, "foot_clearance")
+                if not (land and (h_new or h_old)) and self.strategy != "none":
+                    ctrl.restore(None, "step_length")
+                    if self.lateral:
+                        ctrl.restore(side, "lateral_offset")
+                continue
+            ctrl.set_task(side, foot_clearance=self.nominal["foot_clearance"] + max(rise, 0.0) + 0.01)
+            if self.lateral and land["box"] is not None:
+                dy = land["box"].centre[1] - land["y"]
+                sign = 1.0 if side == "left" else -1.0
+                ctrl.set_task(side, lateral_offset=self.nominal["lateral_offset"] + sign * dy)
+                self.note(obs.t, f"{side} foot-off: lateral offset {sign * dy:+.3f} m")
+            if self.strategy == "discrete":
+                goal = self.z0 + h_new
+                ctrl.discrete(side, True, {("z", "lower"): goal})
+                self.active[side] = "discrete"
+                self.note(obs.t, f"{side} foot-off: discrete z, goal {goal:.3f} m (terrain {h_new * 100:.1f} cm)")
+            elif self.strategy == "rhythmic" and rise > 0:
+                self.active[side] = "landing"
+            self.note(obs.t, f"{side} foot-off: clearance +{100 * (max(rise, 0) + 0.01):.1f} cm")
+
+
+def _run_terrain(lab: Lab, boxes, strategy: str, *, reset: bool, lateral: bool = False, after_s: float = 3.0):
+    planner = TerrainPlanner(lab, boxes, strategy, lateral)
+    x_end = max(b.x_range()[1] for b in boxes)
+    t_last = max(l["t_s"] for l in lab.calibration["landings"] if l["x_m"] < x_end + 0.3)
+    res = lab.run(duration_s=t_last + after_s, boxes=boxes, planner=planner, phase_reset=reset)
+    return res, planner, survived(res, x_end + 0.1)
+
+
+def _block_on_landing(lab: Lab, side: str, index: int, height: float, scale: float = 1.0, name: str = "block",
+                      dy: float = 0.0, margin: float = 0.04) -> Box:
+    l = lab.landings(side)[index]
+    r = lab.robot
+    return block(name, l["x_m"] - 0.5 * (scale * r.foot_length_m + margin), scale * r.foot_length_m + margin,
+                 l["y_m"] + dy, scale * r.foot_width_m + margin, height)
+
+
+def step_up(lab: Lab, short: bool = False) -> dict:
+    """7.3.1-7.3.2: a block under one nominal left landing; the largest height walked over per strategy, and
+    the smallest footprint with the discrete strategy."""
+    iters = 2 if short else 6
+    hi = 0.08 if short else 0.10
+    out = {"strategies": {}}
+    for strategy in STRATEGIES:
+        trials = []
+
+        def ok(h, strategy=strategy, trials=trials):
+            res, _, good = _run_terrain(lab, [_block_on_landing(lab, "left", 2, h)], strategy, reset=False)
+            trials.append({"height_m": h, "ok": good, "fell": res.fell, "fall_time_s": res.fall_time_s})
+            log.info("step_up %s: %.1f cm %s", strategy, 100 * h, "ok" if good else "failed")
+            return good
+
+        b = bisect(ok, 0.002, hi, iters)
+        out["strategies"][strategy] = {"max_height_m": b["last_ok"], "bounded": b["bounded"], "trials": trials}
+    # the smallest footprint (discrete, 2 cm block): scale of the foot's support rectangle, no margin
+    trials = []
+
+    def ok_fp(s):
+        res, _, good = _run_terrain(lab, [_block_on_landing(lab, "left", 2, 0.02, scale=s, margin=0.0)],
+                                    "discrete", reset=False)
+        trials.append({"scale": s, "ok": good})
+        return good
+
+    b = bisect(ok_fp, 1.0, 0.3, 1 if short else 5)
+    s = b["last_ok"]
+    r = lab.robot
+    out["footprint"] = {"height_m": 0.02, "scale": s, "trials": trials,
+                        "size_m": None if s is None else [s * r.foot_length_m, s * r.foot_width_m]}
+    # series of the discrete strategy at its largest height (Fig. 7.5)
+    hmax = out["strategies"]["discrete"]["max_height_m"] or 0.0
+    res, planner, good = _run_terrain(lab, [_block_on_landing(lab, "left", 2, hmax)], "discrete", reset=False)
+    m = {k: out["strategies"][k]["max_height_m"] for k in STRATEGIES}
+    order = all(m[a] is not None and m[b_] is not None and m[a] < m[b_]
+                for a, b_ in (("none", "rhythmic"), ("rhythmic", "discrete")))
+    fp = out["footprint"]["size_m"]
+    return {"figures": {"max_height_m": m, "ordered": bool(order), "footprint_m": fp,
+                        "footprint_foot_ratio": s},
+            "thesis": {"max_height_m": {"none": 0.005, "rhythmic": 0.025, "discrete": 0.05},
+                       "footprint_m": [0.11, 0.06], "footprint_foot_ratio": [0.11 / ASTI_FOOT_M[0], 0.06 / ASTI_FOOT_M[1]]},
+            "outcome": "ok" if order and (m["discrete"] or 0) >= 0.05 else "failed",
+            "detail": out, "series": _series(res, planner), "boxes": [_block_on_landing(lab, "left", 2, hmax).as_dict()]}
+
+
+def _series(res, planner=None, every: int = 2) -> dict:
+    s = res.series
+    sl = slice(None, None, every)
+    out = {"t": s["t"][sl], "root": s["root"][sl], "com": s["com"][sl], "com_vel": s["com_vel"][sl],
+           "feet_cmd": s["feet_cmd"][sl], "soles": s["soles"][sl], "fz": s["fz"][sl],
+           "phase_difference_deg": phase_difference_deg(res)[sl], "push": s["push"][sl]}
+    out = {k: np.round(np.asarray(v, float), 5).tolist() for k, v in out.items()}
+    out["contacts"] = res.contacts
+    out["directives"] = planner.log if planner is not None else []
+    out["fell"], out["fall_time_s"] = res.fell, res.fall_time_s
+    return out
+
+
+def two_blocks(lab: Lab, short: bool = False) -> dict:
+    """Figs. 7.8-7.11: a 2 cm block on the left path and a 3 cm block on the right path right after it, the
+    right one 2 cm off the right foot's line (corrected through the lateral baseline); discrete strategy."""
+    boxes = [_block_on_landing(lab, "left", 2, 0.02, name="block_left"),
+             _block_on_landing(lab, "right", 2, 0.03, name="block_right", dy=-0.02)]
+    res, planner, good = _run_terrain(lab, boxes, "discrete", reset=False, lateral=True)
+    return {"figures": {"walked": bool(good), "heights_m": [0.02, 0.03], "lateral_misalignment_m": 0.02},
+            "thesis": {"walked": True, "heights_m": "two irregularities of different heights (not given)"},
+            "outcome": "ok" if good else "failed", "series": _series(res, planner),
+            "boxes": [b.as_dict() for b in boxes]}
+
+
+def stairs(lab: Lab, short: bool = False) -> dict:
+    """7.5.1, Fig. 7.19: two steps up and two down, 2 cm each, one foothold per tread (the treads under
+    consecutive nominal landings); clearance and step length from perception; with and without phase reset."""
+    lands = sorted(lab.calibration["landings"], key=lambda l: l["t_s"])
+    lands = [l for l in lands if l["t_s"] > 1.5][:4]
+    r = lab.robot
+    xs = [l["x_m"] for l in lands]
+    edges = [xs[0] - 0.5 * r.foot_length_m - 0.03] + [0.5 * (a + b) for a, b in zip(xs[:-1], xs[1:])] + \
+            [xs[-1] + 0.5 * r.foot_length_m + 0.03]
+    heights = [0.02, 0.04, 0.02, 0.0]
+    boxes = [block(f"tread_{i}", edges[i], edges[i + 1] - edges[i], 0.0, 0.6, h)
+             for i, h in enumerate(heights) if h > 0]
+    out = {}
+    keep = None
+    for reset in (True, False):
+        res, planner, good = _run_terrain(lab, boxes, "discrete", reset=reset)
+        out["with_reset" if reset else "without_reset"] = {
+            "completed": bool(good), "fell": res.fell, "fall_time_s": res.fall_time_s,
+            "resets": sum(1 for c in res.contacts if c["reset"]),
+            "early_contacts": sum(1 for c in res.contacts if c["phase_rad"] < lab.settings.contact_phase - 0.1)}
+        if reset:
+            keep = (res, planner)
+    return {"figures": out, "thesis": {"with_reset": {"completed": True}, "step_height_m": 0.02},
+            "outcome": "ok" if out["with_reset"]["completed"] else "failed",
+            "series": _series(*keep), "boxes": [b.as_dict() for b in boxes]}
+
+
+class StepOverPlanner(Planner):
+    """7.4.1, Fig. 7.14: lower the hip at a double support, set the step length so the swing foot is at its
+    apex over the obstacle (both legs, one after the other), raise the clearance to the perceived height plus
+    a margin during those two swings, then restore the learned values."""
+
+    def __init__(self, lab: Lab, obstacle: Box, hip_drop: float = 0.04, margin: float = 0.03):
+        super().__init__()
+        self.lab = lab
+        self.est = lab.perception().estimate(obstacle)
+        self.phi_off = lab.gait.stance_phase_end()
+        self.nom = lab.gait.nominal
+        self.hip_drop, self.margin = hip_drop, margin
+        self.state = "approach"
+
+    def tick(self, obs, ctrl, prev, ph, contacts):
+        x0, x1 = self.est.x_range()
+        foot = self.lab.robot.foot_length_m
+        for side in ("left", "right"):
+            i = 0 if side == "left" else 1
+            cyc = math.floor(ph[i] / (2 * math.pi))
+            if not self.crossed(side, cycle_phase(cyc, 0.0) + 1e-9, prev, ph):       # this leg's strike: DS
+                continue
+            x_st = obs.soles[side][0]
+            if self.state == "approach" and x0 - x_st < 1.0:
+                ctrl.set_task(hip_height=self.nom["hip_height"] - self.hip_drop)
+                self.note(obs.t, f"hip height -{100 * self.hip_drop:.0f} cm")
+                self.state = "lowered"
+            elif self.state == "lowered" and x0 - x_st < 2.6 * self.nom["step_length"]:
+                # the next foot lands with its toes `margin` before the obstacle (foot placement, ch. 7.4.1)
+                step = x0 - self.margin - 0.5 * foot - x_st
+                ctrl.set_task(step_length=float(np.clip(step, 0.5 * self.nom["step_length"],
+                                                        1.5 * self.nom["step_length"])))
+                self.note(obs.t, f"step length {step:.3f} m (foot placement before the obstacle)")
+                self.state = "placed"
+            elif self.state == "placed":
+                # both legs step over: the swing foot's apex above the obstacle, clearance raised by its height
+                step = foot + (x1 - x0) + 2 * self.margin
+                clear = self.nom["foot_clearance"] + self.est.size[2] + self.margin
+                ctrl.set_task(step_length=step, foot_clearance=clear)
+                self.note(obs.t, f"step length {step:.3f} m, clearance {clear:.3f} m")
+                self.state, self.crossings = "over", 0
+            elif self.state == "over":
+                self.crossings += 1
+                if self.crossings >= 2:
+                    ctrl.restore(None, "step_length", "foot_clearance", "hip_height")
+                    self.note(obs.t, "learned step length, clearance and hip height restored")
+                    self.state = "done"
+
+
+def step_over(lab: Lab, short: bool = False) -> dict:
+    """7.4.1: an obstacle (2 cm deep, across both feet's paths) 1.2 m ahead; the largest height cleared without
+    touching it or falling."""
+    iters = 3 if short else 5
+    trials = []
+
+    def scene(h):
+        x = lab.lead.root_x_m + 1.4
+        return block("obstacle", x, 0.02, 0.0, 0.5, h, terrain=False)
+
+    def attempt(h):
+        ob = scene(h)
+        pl = StepOverPlanner(lab, ob)
+        res = lab.run(duration_s=6.0, boxes=[ob], planner=pl)
+        good = survived(res, ob.x_range()[1] + 0.2) and not res.touched
+        return res, pl, good
+
+    def ok(h):
+        res, _, good = attempt(h)
+        trials.append({"height_m": h, "ok": good, "fell": res.fell, "touched": len(res.touched)})
+        log.info("step_over: %.1f cm %s", 100 * h, "ok" if good else "failed")
+        return good
+
+    b = bisect(ok, 0.01, 0.12, iters)
+    h = b["last_ok"] or 0.01
+    res, pl, good = attempt(h)
+    return {"figures": {"max_height_m": b["last_ok"], "bounded": b["bounded"], "trials": trials},
+            "thesis": {"max_height_m": 0.05}, "outcome": "ok" if (b["last_ok"] or 0) >= 0.05 else "failed",
+            "series": _series(res, pl), "boxes": [scene(h).as_dict()]}
+
+
+class NarrowPathPlanner(Planner):
+    """7.4.2, Fig. 7.16: stop the forward motion (step-length amplitude 0) before the wall, side-step twice by
+    moving one leg's lateral baseline while it stands and restoring it when the other stands, resume."""
+
+    def __init__(self, lab: Lab, wall_x: float, shift: float, steps: int = 2):
+        super().__init__()
+        self.lab, self.wall_x, self.shift, self.steps = lab, wall_x, shift, steps
+        self.nom = lab.gait.nominal
+        self.state, self.done_steps = "approach", 0
+
+    def tick(self, obs, ctrl, prev, ph, contacts):
+        for side in ("left", "right"):
+            i = 0 if side == "left" else 1
+            cyc = math.floor(ph[i] / (2 * math.pi))
+            if not self.crossed(side, cycle_phase(cyc, 0.0) + 1e-9, prev, ph):
+                continue
+            front = max(obs.soles["left"][0], obs.soles["right"][0])
+            if self.state == "approach" and self.wall_x - front < 0.45:
+                ctrl.set_task(step_length=0.0)
+                self.note(obs.t, "step length 0 (stop)")
+                self.state = "stopping"
+            elif self.state == "stopping":
+                self.state = "shift"
+            elif self.state == "shift" and side == "right":
+                # right foot down: moving its baseline right shifts the pelvis (and the swinging left foot) left
+                ctrl.set_task("right", lateral_offset=self.nom["lateral_offset"] + self.shift)
+                self.note(obs.t, f"right lateral baseline -{100 * self.shift:.0f} cm")
+                self.state = "restore"
+            elif self.state == "restore" and side == "left":
+                ctrl.restore("right", "lateral_offset")
+                self.done_steps += 1
+                self.note(obs.t, "right lateral baseline restored")
+                self.state = "shift" if self.done_steps < self.steps else "resume"
+            elif self.state == "resume":
+                ctrl.restore(None, "step_length")
+                self.note(obs.t, "step length restored (resume)")
+                self.state = "done"
+
+
+def _robot_half_width(lab: Lab) -> float:
+    """Half the robot's lateral extent in the nominal posture [m], from its joint origins (a lower bound of
+    the collision model, padded by 6 cm for the links' thickness)."""
+    import pinocchio as pin
+    r = lab.robot
+    pin.forwardKinematics(r.model, r.data, r.q_nominal)
+    ys = [float(r.data.oMi[j].translation[1]) for j in range(1, r.model.njoints)]
+    return max(abs(min(ys)), abs(max(ys))) + 0.06
+
+
+def narrow_path(lab: Lab, short: bool = False) -> dict:
+    """7.4.2: a wall across the path with an opening two side-steps to the left; goal: through it untouched."""
+    shift = 0.08
+    half = _robot_half_width(lab)
+    wall_x = lab.lead.root_x_m + 1.2
+    centre = 2 * shift
+    opening = 2 * half + 0.08
+    y_left0, y_right1 = centre + 0.5 * opening, centre - 0.5 * opening
+    boxes = [Box("wall_left", (wall_x + 0.05, y_left0 + 0.5, 0.5), (0.1, 1.0, 1.0), False),
+             Box("wall_right", (wall_x + 0.05, y_right1 - 0.5, 0.5), (0.1, 1.0, 1.0), False)]
+    pl = NarrowPathPlanner(lab, wall_x, shift)
+    res = lab.run(duration_s=12.0 if not short else 10.0, boxes=boxes, planner=pl)
+    through = survived(res, wall_x + 0.4)
+    good = through and not res.touched
+    y_final = float(res.series["root"][-1, 1])
+    return {"figures": {"through_opening": bool(through), "touched": len(res.touched), "lateral_shift_m": y_final,
+                        "planned_shift_m": centre, "opening_m": opening},
+            "thesis": {"through_opening": True, "lateral_shift_m": 0.2},
+            "outcome": "ok" if good else "failed", "series": _series(res, pl), "boxes": [b.as_dict() for b in boxes]}
+
+
+class TurnPlanner(Planner):
+    """7.4.3: curve around an obstacle: from a double support, per-leg step lengths of an arc (curvature κ),
+    then the opposite arc back to the original heading, then straight."""
+
+    def __init__(self, lab: Lab, start_x: float, curvature: float, steps: int):
+        super().__init__()
+        self.start_x, self.k, self.steps = start_x, curvature, steps
+        self.count, self.state = 0, "approach"
+
+    def tick(self, obs, ctrl, prev, ph, contacts):
+        for side in ("left", "right"):
+            i = 0 if side == "left" else 1
+            cyc = math.floor(ph[i] / (2 * math.pi))
+            if not self.crossed(side, cycle_phase(cyc, 0.0) + 1e-9, prev, ph):
+                continue
+            if self.state == "approach" and obs.root[0] > self.start_x:
+                ctrl.curvature = self.k
+                self.state, self.count = "out", 0
+                self.note(obs.t, f"turn left, curvature {self.k:.2f} 1/m")
+            elif self.state == "out":
+                self.count += 1
+                if self.count >= self.steps:
+                    ctrl.curvature = -self.k
+                    self.state, self.count = "back", 0
+                    self.note(obs.t, f"turn right, curvature {-self.k:.2f} 1/m")
+            elif self.state == "back":
+                self.count += 1
+                if self.count >= self.steps:
+                    ctrl.curvature = 0.0
+                    self.state = "straight"
+                    self.note(obs.t, "straight")
+
+
+def turn(lab: Lab, short: bool = False) -> dict:
+    """7.4.3, Figs. 7.17-7.18: an obstacle on the straight path; the robot curves left around it and back."""
+    x_ob = lab.lead.root_x_m + 1.5
+    ob = Box("obstacle", (x_ob, 0.0, 0.25), (0.1, 0.1, 0.5), False)
+    pl = TurnPlanner(lab, lab.lead.root_x_m + 0.2, 0.6, 5)
+    res = lab.run(duration_s=10.0, boxes=[ob], planner=pl)
+    s = res.series
+    com = s["com"]
+    near = np.abs(com[:, 0] - x_ob) < 0.15
+    lateral = float(com[near, 1].max()) if near.any() else None
+    yaw = np.unwrap(s["rpy"][:, 2])
+    passed = survived(res, x_ob + 0.4)
+    good = passed and not res.touched
+    return {"figures": {"passed": bool(passed), "touched": len(res.touched),
+                        "cog_lateral_at_obstacle_m": lateral, "max_heading_deg": float(np.degrees(yaw.max())),
+                        "final_heading_deg": float(np.degrees(yaw[-1]))},
+            "thesis": {"passed": True},
+            "outcome": "ok" if good else "failed", "series": _series(res, pl), "boxes": [ob.as_dict()]}
+
+
+# ----------------------------------------------------------------------------------------------- pushes
+_LAB: Lab | None = None            # the lab of the forked workers (set before the pool forks)
+
+
+def _push_trial(args) -> bool:
+    t_push, force, reset, delay, after = args
+    res = _LAB.run(duration_s=t_push + after, pushes=[Push(t_push, (force, 0.0))], phase_reset=reset,
+                   reset_delay_s=delay)
+    return not res.fell
+
+
+def _map(fn, items, jobs: int):
+    if jobs <= 1 or len(items) <= 1:
+        return [fn(a) for a in items]
+    import multiprocessing as mp
+    with mp.get_context("fork").Pool(min(jobs, len(items))) as pool:
+        return pool.map(fn, items)
+
+
+def _bisect_many(cases, hi: float, iters: int, jobs: int, after: float) -> list[dict]:
+    """Largest force survived for each case (t_push, sign, reset, delay), bisected in lockstep so that the
+    trials of all cases run in parallel."""
+    lo = [0.0] * len(cases)
+    hi_ = [hi] * len(cases)
+    top = _map(_push_trial, [(t, s * hi, r, d, after) for t, s, r, d in cases], jobs)
+    best = [hi if ok else None for ok in top]
+    for _ in range(iters):
+        todo = [i for i, b in enumerate(best) if b is None or b < hi]
+        mids = {i: 0.5 * (lo[i] + hi_[i]) for i in todo if best[i] != hi}
+        res = _map(_push_trial, [(cases[i][0], cases[i][1] * m, cases[i][2], cases[i][3], after)
+                                 for i, m in mids.items()], jobs)
+        for (i, m), ok in zip(mids.items(), res):
+            if ok:
+                lo[i] = m
+            else:
+                hi_[i] = m
+    return [{"max_force_n": (hi if best[i] == hi else lo[i]), "bounded": best[i] != hi} for i in range(len(cases))]
+
+
+def push(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
+    """7.5.2, Figs. 7.20-7.21: a horizontal force at the CoM for 0.1 s, forward and backward, every 50 ms from a
+    left foot-off to the next left strike of steady walking; the largest force survived, with and without phase
+    resetting; a delay (Δt) sweep; the CoM speed and the phase difference around one push."""
+    global _LAB
+    _LAB = lab
+    phi_off = lab.gait.stance_phase_end()
+    cyc = lab.start_cycle + 2
+    t_off, t_strike = lab.time_of(cyc + phi_off / (2 * math.pi)), lab.time_of(cyc + 1)
+    instants = list(np.round(np.arange(t_off, t_strike - 1e-9, 0.05), 3))
+    if short:
+        instants = instants[len(instants) // 2:len(instants) // 2 + 1]
+    mass = lab.robot.mass
+    hi = 10.0 * mass                                   # 10 N/kg
+    iters = 2 if short else 4
+    after = 2.5 if short else 3.0
+    cases = [(t, s, r, 0.0) for s in (1.0, -1.0) for t in instants for r in (False, True)]
+    found = _bisect_many(cases, hi, iters, jobs, after)
+    table = []
+    for (t, s, r, _), f in zip(cases, found):
+        table.append({"t_push_s": float(t), "after_foot_off_s": round(float(t - t_off), 3),
+                      "direction": "forward" if s > 0 else "backward", "phase_reset": r,
+                      "max_force_n": f["max_force_n"], "max_force_n_per_kg": f["max_force_n"] / mass,
+                      "bounded": f["bounded"]})
+    gains = []
+    for d in ("forward", "backward"):
+        for t in instants:
+            a = next(x for x in table if x["t_push_s"] == t and x["direction"] == d and not x["phase_reset"])
+            b = next(x for x in table if x["t_push_s"] == t and x["direction"] == d and x["phase_reset"])
+            gains.append({"direction": d, "after_foot_off_s": a["after_foot_off_s"],
+                          "without_n": a["max_force_n"], "with_n": b["max_force_n"],
+                          "gain_n": b["max_force_n"] - a["max_force_n"]})
+    raised = sum(1 for g in gains if g["gain_n"] > 0)
+    # Δt sweep at the middle instant, forward
+    t_mid = instants[len(instants) // 2]
+    delays = [0.0, 0.05] if short else [0.0, 0.02, 0.05, 0.1]
+    dsw = _bisect_many([(t_mid, 1.0, True, d) for d in delays], hi, iters, jobs, after)
+    delay_sweep = [{"delay_s": d, "max_force_n": x["max_force_n"]} for d, x in zip(delays, dsw)]
+    # one push around the largest force survived with reset (Fig. 7.21), with and without reset
+    g_mid = next(g for g in gains if g["direction"] == "forward" and g["after_foot_off_s"] == round(t_mid - t_off, 3))
+    f21 = g_mid["with_n"]
+    runs = {}
+    for r in (False, True):
+        res = lab.run(duration_s=t_mid + after, pushes=[Push(t_mid, (f21, 0.0))], phase_reset=r)
+        runs["with_reset" if r else "without_reset"] = res
+    rw = runs["with_reset"]
+    pd = phase_difference_deg(rw)
+    tt = rw.series["t"]
+    recovered = None
+    if not rw.fell:
+        tail = (tt > t_mid + 0.1)
+        err = np.abs(pd - 180.0)
+        bad = np.nonzero(tail & (err > 5.0))[0]
+        recovered = float(tt[bad[-1]] - t_mid) if bad.size else 0.0
+        final_err = float(err[-50:].max())
+    else:
+        final_err = None
+    return {"figures": {"mass_kg": mass, "instants_s": [float(t - t_off) for t in instants], "table": table,
+                        "gains": gains, "instants_raised": raised, "instants": len(gains),
+                        "delay_sweep": delay_sweep, "fig_7_21": {
+                            "force_n": f21, "t_push_s": float(t_mid),
+                            "fell_without_reset": runs["without_reset"].fell, "fell_with_reset": rw.fell,
+                            "phase_difference_max_deg": float(pd.max()), "phase_difference_min_deg": float(pd.min()),
+                            "phase_difference_final_error_deg": final_err, "back_within_5deg_after_s": recovered}},
+            "thesis": {"asti_mass_kg": ASTI_MASS_KG, "fig_7_21_force_n": 500.0,
+                       "fig_7_21_force_n_per_kg": 500.0 / ASTI_MASS_KG, "phase_difference_peak_deg": 205.0,
+                       "shape": "phase resetting raises the tolerated force at most instants (Fig. 7.20)"},
+            "outcome": "ok" if raised > len(gains) / 2 and final_err is not None and final_err <= 5.0 else "failed",
+            "series": {"with_reset": _series(rw), "without_reset": _series(runs["without_reset"])}}
+
+
+EXPERIMENTS = {"step_up": step_up, "two_blocks": two_blocks, "step_over": step_over, "narrow_path": narrow_path,
+               "turn": turn, "stairs": stairs, "push": push}

@@ -1,0 +1,275 @@
+"""PyBullet world for the online controller (thesis ch. 7): the robot, boxes (terrain it may stand on,
+obstacles it must not touch), pushes, and the control loop.
+
+:func:`simulate` runs a :class:`~pipeline.control.controller.GaitController` closed on the feet's contact forces
+only (the force sensors of ch. 7.1.1): every control step it passes the two feet's normal forces to the
+controller, lets an experiment's *planner* (``planner(obs, controller)``) issue directives, steps the
+controller and tracks its joint targets with PyBullet's position servos for ``dt / 1 ms`` physics steps (the
+targets interpolated linearly across them, with their velocity fed forward). The world is the one of the
+kinematic-replay check (:func:`pipeline.validate.pybullet_check.sim_world`: box soles, 1 ms step, 100 solver
+iterations, spinning friction of the loaded sole patch, servos ``kp`` 0.1 / ``kd`` 1.0 at the URDF effort).
+
+A fall (pelvis below half its standing height, trunk tilt over 45°, a link other than a foot on the floor or on a
+terrain box) ends the run :data:`AFTER_FALL_S` later; touching an obstacle box is recorded, not a fall. Frames:
+world (x forward, y left, z up, floor z = 0); SI units; the time is the controller's (settling excluded).
+"""
+from __future__ import annotations
+
+import logging
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from pipeline.control.controller import GaitController
+from pipeline.validate.pybullet_check import _se3, _sole_local, patch_radius, sim_world
+
+log = logging.getLogger(__name__)
+SIDES = ("left", "right")
+AFTER_FALL_S = 0.3
+FALL_HEIGHT_RATIO = 0.5
+FALL_TILT_DEG = 45.0
+
+
+@dataclass(frozen=True)
+class Box:
+    """A static box: ``centre`` and ``size`` (full extents) [m] in the world; ``terrain`` boxes may be stood
+    on, the others are obstacles."""
+
+    name: str
+    centre: tuple
+    size: tuple
+    terrain: bool = True
+
+    @property
+    def top(self) -> float:
+        return float(self.centre[2] + 0.5 * self.size[2])
+
+    def x_range(self) -> tuple[float, float]:
+        return float(self.centre[0] - 0.5 * self.size[0]), float(self.centre[0] + 0.5 * self.size[0])
+
+    def y_range(self) -> tuple[float, float]:
+        return float(self.centre[1] - 0.5 * self.size[1]), float(self.centre[1] + 0.5 * self.size[1])
+
+    def as_dict(self) -> dict:
+        return {"name": self.name, "centre_m": [float(v) for v in self.centre],
+                "size_m": [float(v) for v in self.size], "terrain": bool(self.terrain)}
+
+
+def block(name: str, x0: float, length: float, y: float, width: float, height: float, terrain: bool = True) -> Box:
+    """A box on the floor from ``x0`` to ``x0 + length`` along x, centred on ``y``."""
+    return Box(name, (x0 + 0.5 * length, y, 0.5 * height), (length, width, height), terrain)
+
+
+@dataclass(frozen=True)
+class Push:
+    """A horizontal force ``force_n`` (x, y) [N] at the whole-body CoM from ``start_s`` for ``duration_s``."""
+
+    start_s: float
+    force_n: tuple
+    duration_s: float = 0.1
+
+
+@dataclass
+class Observation:
+    """What a planner sees each control step (world frame): time [s], root position, sole centres (x, y, z)
+    and yaws, foot normal forces [N], CoM [m]."""
+
+    t: float
+    root: np.ndarray
+    yaw: float
+    soles: dict
+    sole_yaw: dict
+    fz: np.ndarray
+    com: np.ndarray
+
+
+@dataclass
+class SimResult:
+    fell: bool
+    fall_time_s: float | None
+    fall_reason: str | None
+    touched: list
+    series: dict
+    contacts: list
+    wall_s: float
+    notes: list = field(default_factory=list)
+
+    def summary(self) -> dict:
+        s = self.series
+        return {"fell": self.fell, "fall_time_s": self.fall_time_s, "fall_reason": self.fall_reason,
+                "touched": self.touched[:20], "touches": len(self.touched),
+                "final_root_m": [float(v) for v in s["root"][-1]],
+                "duration_s": float(s["t"][-1]), "wall_s": self.wall_s}
+
+
+@dataclass
+class LeadIn:
+    """The start of a validated walk (``q`` [N, nq] every ``dt`` [s], world frame) played before the controller
+    takes over at its last sample, a left strike of steady walking (:func:`lead_in`)."""
+
+    q: np.ndarray
+    dt: float
+    root_x_m: float
+
+
+def lead_in(walk: dict, cycles: float = 2.0) -> LeadIn:
+    """The part of a ``walk/1`` artifact's arrays (``t``, ``q``, ``phases``) up to the first left strike at
+    or after ``cycles`` cycles of its left leg (its start ramps last two cycles)."""
+    t, q, ph = (np.asarray(walk[k], float) for k in ("t", "q", "phases"))
+    c = ph[:, 0] / (2 * math.pi)
+    target = math.ceil(cycles - 1e-9)
+    k = int(np.nonzero(c >= target - 1e-9)[0][0])
+    return LeadIn(q=q[:k + 1].copy(), dt=float(t[1] - t[0]), root_x_m=float(q[k, 0]))
+
+
+def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), planner=None, pushes=(),
+             start: LeadIn | None = None, settle_s: float = 0.5, kp: float = 0.1, kd: float = 1.0,
+             friction: float = 1.0, stop_on_fall: bool = True, stop=None, progress: str | None = None) -> SimResult:
+    """Run ``controller`` (not yet started) for ``duration_s`` [s] in PyBullet (module docstring).
+
+    ``start``: a lead-in walk played first (the controller then starts at its last sample, in steady walking);
+    without it the controller starts from standing with its own ramps.
+
+    ``planner(obs, controller)``: called every control step before the controller steps; ``stop(obs)``: ends
+    the run early when true. Returns the outcome and series (one sample per control step): ``t``, ``root``
+    (x, y, z), ``rpy`` [rad], ``com``, ``com_vel`` (finite differences), ``fz`` (left, right) [N], ``soles``
+    (2, 3), ``phases`` (2,) unwrapped, ``feet_cmd`` (2, 3) root frame, ``push`` (2,) [N].
+    """
+    import pybullet as p
+
+    st = controller.settings
+    n_sub = max(int(round(st.dt / 1e-3)), 1)
+    h = st.dt / n_sub
+    q0 = controller.start() if start is None else start.q[0]
+    model = robot.model
+    data = model.createData()
+    joints = [model.names[j] for j in range(2, model.njoints) if model.joints[j].nq == 1]
+    qidx = np.array([model.joints[model.getJointId(n)].idx_q for n in joints])
+    sole_local = {s: _sole_local(robot, s) for s in SIDES}
+    foot_links = {s: robot.config["feet"][s]["frame"] for s in SIDES}
+    wall0 = time.perf_counter()
+    with sim_world(robot, q0, dt=h) as world:
+        cid, body, plane = world.cid, world.body, world.plane
+        pb_idx = [world.joints[n] for n in joints]
+        forces = [world.effort[n] if world.effort[n] > 0 else 1e3 for n in joints]
+        foot_side, foot_idx = world.foot_side, {s: world.links[foot_links[s]] for s in SIDES}
+        for j in range(-1, p.getNumJoints(body, physicsClientId=cid)):
+            p.changeDynamics(body, j, lateralFriction=friction, rollingFriction=0.0, spinningFriction=0.0,
+                             physicsClientId=cid)
+        spin = friction * patch_radius(robot.foot_length_m, robot.foot_width_m)
+        for s in SIDES:
+            p.changeDynamics(body, foot_idx[s], spinningFriction=spin, physicsClientId=cid)
+        p.changeDynamics(plane, -1, lateralFriction=friction, physicsClientId=cid)
+        ground, obstacles = {plane: "floor"}, {}
+        for b in boxes:
+            col = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.5 * v for v in b.size], physicsClientId=cid)
+            bid = p.createMultiBody(0.0, col, -1, list(b.centre), physicsClientId=cid)
+            p.changeDynamics(bid, -1, lateralFriction=friction, physicsClientId=cid)
+            (ground if b.terrain else obstacles)[bid] = b.name
+
+        def command(qt, vt):
+            p.setJointMotorControlArray(body, pb_idx, p.POSITION_CONTROL, targetPositions=qt.tolist(),
+                                        targetVelocities=vt.tolist(), forces=forces, positionGains=[kp] * len(pb_idx),
+                                        velocityGains=[kd] * len(pb_idx), physicsClientId=cid)
+
+        def observe(t):
+            Mr = world.root_pose()
+            js = p.getJointStates(body, pb_idx, physicsClientId=cid)
+            qs = q0.copy()
+            M_ff = Mr * robot.model.frames[robot.root_frame_id].placement.inverse()
+            qs[:7] = pin.SE3ToXYZQUAT(M_ff)
+            qs[qidx] = [j[0] for j in js]
+            com = np.array(pin.centerOfMass(model, data, qs, False))
+            soles, yaws = {}, {}
+            for s in SIDES:
+                ls = p.getLinkState(body, foot_idx[s], computeForwardKinematics=True, physicsClientId=cid)
+                Ms = _se3(ls[4], ls[5]) * sole_local[s]
+                soles[s] = Ms.translation.copy()
+                yaws[s] = math.atan2(Ms.rotation[1, 0], Ms.rotation[0, 0])
+            fz = np.zeros(2)
+            non_foot = touched = None
+            for c in p.getContactPoints(bodyA=body, physicsClientId=cid):
+                other, link, fn = c[2], c[3], c[9]
+                if other in obstacles:
+                    touched = (obstacles[other], link)
+                elif other in ground:
+                    if link in foot_side:
+                        fz[foot_side[link]] += fn
+                    elif fn > 0.0 or c[8] < 0.0:
+                        non_foot = link
+            R = Mr.rotation
+            return Observation(t, Mr.translation.copy(), math.atan2(R[1, 0], R[0, 0]), soles, yaws, fz, com), \
+                R, non_foot, touched
+
+        zero = np.zeros(len(joints))
+        for _ in range(int(round(settle_s / h))):
+            command(q0[qidx], zero)
+            p.stepSimulation(physicsClientId=cid)
+        h0 = float(world.root_pose().translation[2])
+        q_prev = q0[qidx].copy()
+        if start is not None:
+            # the validated walk's start, tracked exactly as its dynamic check does; then the controller
+            controller.start_walking()
+            n_l = max(int(round(start.dt / h)), 1)
+            for k in range(1, len(start.q)):
+                q_next = start.q[k][qidx]
+                v = (q_next - q_prev) / start.dt
+                for i in range(n_l):
+                    command(q_prev + (i + 1) / n_l * (q_next - q_prev), v)
+                    p.stepSimulation(physicsClientId=cid)
+                q_prev = q_next
+        obs, R, _, _ = observe(0.0)
+        rec = {k: [] for k in ("t", "root", "rpy", "com", "fz", "soles", "phases", "feet_cmd", "push")}
+        touched: list = []
+        fell, fall_t, reason, end_t = False, None, None, duration_s
+        n_ticks = int(round(duration_s / st.dt))
+        pushes = sorted(pushes, key=lambda e: e.start_s)
+        next_log = 0.0
+        for k in range(n_ticks):
+            t = k * st.dt
+            controller.sense(obs.fz)
+            if planner is not None:
+                planner(obs, controller)
+            q_next = controller.step()[qidx]
+            v = (q_next - q_prev) / st.dt
+            push_now = np.zeros(2)
+            for i in range(n_sub):
+                ts = t + (i + 1) * h
+                command(q_prev + (i + 1) / n_sub * (q_next - q_prev), v)
+                f = np.zeros(2)
+                for pu in pushes:
+                    if pu.start_s <= ts < pu.start_s + pu.duration_s:
+                        f += np.asarray(pu.force_n, float)
+                if f.any():
+                    push_now = f
+                    p.applyExternalForce(body, -1, [f[0], f[1], 0.0], obs.com.tolist(), p.WORLD_FRAME,
+                                         physicsClientId=cid)
+                p.stepSimulation(physicsClientId=cid)
+            q_prev = q_next
+            obs, R, non_foot, touch = observe(t + st.dt)
+            if touch is not None:
+                touched.append({"t_s": round(t + st.dt, 3), "obstacle": touch[0], "link": int(touch[1])})
+            rec["t"].append(obs.t); rec["root"].append(obs.root); rec["com"].append(obs.com); rec["fz"].append(obs.fz)
+            rec["rpy"].append(pin.rpy.matrixToRpy(R)); rec["soles"].append(np.array([obs.soles[s] for s in SIDES]))
+            rec["phases"].append(controller.phases); rec["push"].append(push_now)
+            rec["feet_cmd"].append(np.array([controller.out[s] for s in SIDES]))
+            if not fell:
+                tilt = math.degrees(math.acos(float(np.clip(R[2, 2], -1.0, 1.0))))
+                why = ("pelvis height" if obs.root[2] < FALL_HEIGHT_RATIO * h0 else "trunk tilt" if tilt > FALL_TILT_DEG
+                       else "non-foot contact" if non_foot is not None else None)
+                if why:
+                    fell, fall_t, reason = True, obs.t, why
+                    end_t = min(duration_s, obs.t + AFTER_FALL_S) if stop_on_fall else duration_s
+            if obs.t >= end_t - 1e-9 or (stop is not None and not fell and stop(obs)):
+                break
+            if progress and obs.t >= next_log:
+                log.info("%s: t = %.1f / %.1f s", progress, obs.t, duration_s)
+                next_log += 5.0
+    series = {k: np.array(v) for k, v in rec.items()}
+    t_s = series["t"]
+    series["com_vel"] = np.gradient(series["com"], t_s, axis=0) if t_s.size > 1 else np.zeros_like(series["com"])
+    contacts = [{"t_s": c.t, "leg": c.leg, "phase_rad": c.phase, "reset": c.reset} for c in controller.contacts]
+    return SimResult(fell, fall_t, reason, touched, series, contacts, time.perf_counter() - wall0)

@@ -1,0 +1,215 @@
+"""Report section of the adaptive-locomotion experiments of thesis ch. 7 (:mod:`pipeline.control.experiments`).
+
+Inputs (``ctx.paths``): ``robots`` and/or ``robot_dir``, as :mod:`pipeline.report.validation`. In a robot folder,
+``experiments/<name>.json`` (schema ``experiment/1``: ``robot``, ``name``, ``short``, ``inputs``, ``outcome``,
+``figures``, ``thesis``, ``boxes``, ``series``, ``png``, ``wall_s``) and its plot ``experiments/<name>.png``, for
+the names of :data:`NAMES` (in that order). A missing file drops its part; another schema is skipped with a
+warning; no file at all, no section.
+
+Per experiment, the ``thesis`` values are flattened to dotted keys ("max_height_m.discrete") and ours are read
+at the same path of ``figures`` (or with a dot for an underscore: ``fig_7_21_force_n`` ↔ ``fig_7_21.force_n``);
+our values without a thesis one follow. Units from the key's suffix: ``_m`` shown in cm, ``_n`` in N,
+``_n_per_kg`` in N/kg, ``_kg`` in kg, ``_s`` in s, ``_deg`` in degrees; "—" for a value we do not have, "none" for
+a null one.
+"""
+from __future__ import annotations
+
+import logging
+import math
+from pathlib import Path
+
+from pipeline.report.sections import Section, Table, Text, register
+from pipeline.report.validation import _image_figure, _read_json, robot_dirs
+
+log = logging.getLogger(__name__)
+
+SCHEMA = "experiment/1"
+NAMES = ("step_up", "two_blocks", "step_over", "narrow_path", "turn", "stairs", "push")
+TITLES = {"step_up": ("Stepping up on a block", "Figs. 7.3-7.7"),
+          "two_blocks": ("Two blocks, one per foot", "Figs. 7.8-7.11"),
+          "step_over": ("Stepping over an obstacle", "Fig. 7.14"),
+          "narrow_path": ("Side-stepping through a narrow path", "Fig. 7.16"),
+          "turn": ("Turning around an obstacle", "Figs. 7.17-7.18"),
+          "stairs": ("Stairs up and down", "Fig. 7.19"),
+          "push": ("Pushes during walking", "Figs. 7.20-7.21")}
+# the key figure of the summary: label, path in ``figures``, path in ``thesis``
+KEY = {"step_up": ("largest block, discrete", "max_height_m.discrete", "max_height_m.discrete"),
+       "two_blocks": ("walked over both", "walked", "walked"),
+       "step_over": ("largest obstacle", "max_height_m", "max_height_m"),
+       "narrow_path": ("lateral shift", "lateral_shift_m", "lateral_shift_m"),
+       "turn": ("passed the obstacle", "passed", "passed"),
+       "stairs": ("completed with reset", "with_reset.completed", "with_reset.completed"),
+       "push": ("Fig. 7.21 push", "fig_7_21.force_n_per_kg", "fig_7_21_force_n_per_kg")}
+ASTI_PUSH_N, ASTI_MASS_KG = 500.0, 73.0
+# key suffix → scale, format, unit (the first match of the key's last segment with a suffix)
+UNITS = (("_n_per_kg", 1.0, ".2f", "N/kg"), ("_kg", 1.0, ".1f", "kg"), ("_ms", 1.0, ".0f", "ms"),
+         ("_m", 100.0, ".1f", "cm"), ("_n", 1.0, ".0f", "N"), ("_deg", 1.0, ".1f", "°"), ("_s", 1.0, ".2f", "s"))
+_ABSENT = object()
+
+
+def flatten(d: dict, prefix: str = "") -> dict:
+    """Nested dicts → {dotted key: leaf}."""
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict) and v:
+            out.update(flatten(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def lookup(d, path: str):
+    """The value at a dotted path of nested dicts, or ``_ABSENT``."""
+    for k in path.split("."):
+        if not isinstance(d, dict) or k not in d:
+            return _ABSENT
+        d = d[k]
+    return d
+
+
+def _unit(key: str) -> tuple[float, str, str]:
+    for seg in reversed(key.split(".")):
+        for suffix, scale, f, unit in UNITS:
+            if seg.endswith(suffix):
+                return scale, f, unit
+    return 1.0, ".3g", ""
+
+
+def _num(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def bare(key: str, v) -> str:
+    """A number in the unit of ``key``, without the unit ("—" if not a finite number)."""
+    if not _num(v):
+        return "—"
+    scale, f, _ = _unit(key)
+    return format(v * scale, f)
+
+
+def fmt(key: str, v) -> str:
+    """A value for the tables, with the unit of ``key``: "—" absent, "none" null, yes/no, lists joined."""
+    if v is _ABSENT:
+        return "—"
+    if v is None:
+        return "none"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    unit = _unit(key)[2]
+    sep = "" if unit in ("", "°") else " "
+    if isinstance(v, (list, tuple)):
+        if any(isinstance(x, (dict, list, tuple)) for x in v):
+            return f"({len(v)} entries)"
+        return ", ".join(bare(key, x) if _num(x) else fmt(key, x) for x in v) + (sep + unit if v else "")
+    if isinstance(v, (int, float)):
+        return bare(key, v) + (sep + unit if _num(v) else "")
+    return str(v)
+
+
+def _figures(name: str, doc: dict) -> dict:
+    """``figures``, for push with the Fig. 7.21 force also per kg (``fig_7_21.force_n_per_kg``), as the thesis'."""
+    figs = dict(doc.get("figures") or {})
+    f21, mass = (figs.get("fig_7_21") or {}).get("force_n"), figs.get("mass_kg")
+    if name == "push" and _num(f21) and _num(mass) and mass > 0:
+        figs["fig_7_21"] = {**figs["fig_7_21"], "force_n_per_kg": f21 / mass}
+    return figs
+
+
+def _comparison(name: str, doc: dict) -> Table:
+    """Every thesis value beside ours at the same dotted path (a dot may stand for an underscore of the thesis'
+    key: ``fig_7_21_force_n`` ↔ ``fig_7_21.force_n``), then our other scalars."""
+    figs, thesis = flatten(_figures(name, doc)), flatten(doc.get("thesis") or {})
+    alias = {k.replace(".", "_"): k for k in figs}
+    rows, used = [], set()
+    for k, v in thesis.items():
+        ours = k if k in figs else alias.get(k)
+        used.add(ours)
+        rows.append([k, fmt(k, v), fmt(k, figs[ours]) if ours else "—"])
+    for k, v in figs.items():   # ours without a thesis value: scalars and lists of numbers only
+        if k not in used and not isinstance(v, dict) and \
+                not (isinstance(v, (list, tuple)) and (not v or any(isinstance(x, dict) for x in v))):
+            rows.append([k, "—", fmt(k, v)])
+    return Table(["quantity", "thesis", "ours"], rows, caption=f"{TITLES[name][0]}: ours vs thesis", align="lll")
+
+
+def _push_blocks(doc: dict) -> list:
+    """The gains of phase resetting per instant, the Δt sweep, and the Fig. 7.21 push beside the thesis'."""
+    figs, thesis = doc.get("figures") or {}, doc.get("thesis") or {}
+    mass = figs.get("mass_kg") if _num(figs.get("mass_kg")) and figs["mass_kg"] > 0 else None
+    kg = lambda f: bare("_n_per_kg", f / mass) if mass and _num(f) else "—"  # noqa: E731
+    ms = lambda t: bare("_ms", 1e3 * t) if _num(t) else "—"  # noqa: E731
+    gains = [g for g in figs.get("gains") or [] if isinstance(g, dict)]
+    out = []
+    if gains:
+        out.append(Table(["direction", "after left foot-off [ms]", "without reset [N]", "with reset [N]",
+                          "gain [N]", "with reset [N/kg]", "gain [N/kg]"],
+                         [[str(g.get("direction", "")), ms(g.get("after_foot_off_s")),
+                           *(bare("_n", g.get(k)) for k in ("without_n", "with_n", "gain_n")),
+                           kg(g.get("with_n")), kg(g.get("gain_n"))] for g in gains],
+                         caption="Largest push survived (0.1 s at the CoM), without and with phase resetting",
+                         notes=f"Raised by the reset at {figs.get('instants_raised', '—')} of "
+                               f"{figs.get('instants', len(gains))} instants (Fig. 7.20 analogue)."))
+    sweep = [d for d in figs.get("delay_sweep") or [] if isinstance(d, dict)]
+    if sweep:
+        out.append(Table(["reset delay Δt [ms]", "largest push [N]"],
+                         [[ms(d.get("delay_s")), bare("_n", d.get("max_force_n"))] for d in sweep],
+                         caption="Delay of the phase reset (Δt of eq. 7.1), forward push at the middle instant"))
+    f21 = (figs.get("fig_7_21") or {}).get("force_n")
+    tn, tm = thesis.get("fig_7_21_force_n", ASTI_PUSH_N), thesis.get("asti_mass_kg", ASTI_MASS_KG)
+    if _num(f21):
+        robot = f"the {fmt('_kg', mass)} robot" if mass else "the robot"
+        out.append(Text(f"Fig. 7.21 analogue: {fmt('_n', f21)} ({kg(f21)} N/kg) on {robot}, the largest forward "
+                        f"push survived with phase resetting at the middle instant, against the thesis' "
+                        f"{fmt('_n', tn)} on Asti's {fmt('_kg', tm)} ({bare('_n_per_kg', tn / tm)} N/kg)."))
+    return out
+
+
+def _summary_row(name: str, doc: dict) -> list[str]:
+    label, ours, theirs = KEY[name]
+    return [TITLES[name][0], str(doc.get("outcome", "—")), label, fmt(ours, lookup(_figures(name, doc), ours)),
+            fmt(theirs, lookup(doc.get("thesis") or {}, theirs))]
+
+
+def experiments_section(folder: Path) -> list[Section]:
+    d = folder / "experiments"
+    if not d.is_dir():
+        return []
+    docs = {n: doc for n in NAMES if (doc := _read_json(d / f"{n}.json", SCHEMA)) is not None}
+    if not docs:
+        return []
+    robot = next((doc.get("robot") for doc in docs.values() if doc.get("robot")), folder.name)
+    short = [n for n, doc in docs.items() if doc.get("short")]
+    wall = sum(doc["wall_s"] for doc in docs.values() if _num(doc.get("wall_s")))
+    blocks = [
+        Text(f"The online controller of thesis ch. 7 (pipeline.control) run on {robot} in PyBullet: coupled leg "
+             f"oscillators (eq. 7.1) with phase reset on foot contact, the gait DMPs modulated by the directives "
+             f"of each experiment's planner (step length, clearance, hip height, lateral offset, the discrete "
+             f"primitive, curvature), leg IK, joint position targets; no postural feedback. Terrain is perceived "
+             f"with noise; heights and forces are bisected. "
+             + (f"Short version (fewer bisection steps and push instants) for: {', '.join(short)}. " if short
+                else "Full version (not the short one of the tests). ")
+             + (f"Total simulation wall time {wall:.0f} s." if wall else "")),
+        Table(["experiment", "outcome", "key figure", "ours", "thesis"],
+              [_summary_row(n, doc) for n, doc in docs.items()], caption="Experiments of ch. 7", align="lllll"),
+    ]
+    for n, doc in docs.items():
+        blocks.append(_comparison(n, doc))
+        if n == "push":
+            blocks.extend(_push_blocks(doc))
+        png = d / str(doc.get("png") or f"{n}.png")
+        if png.is_file():
+            try:
+                blocks.append(_image_figure(png, f"{TITLES[n][0]} on {robot} (outcome: {doc.get('outcome', '—')}).",
+                                            title=TITLES[n][0], ref=TITLES[n][1]))
+            except (OSError, ValueError, SyntaxError) as exc:
+                log.warning("report: %s skipped (%s)", png, exc)
+    return [Section(f"Adaptive locomotion experiments (thesis ch. 7): {robot}", blocks)]
+
+
+@register
+def experiment_sections(ctx) -> list[Section]:
+    """Per robot folder with experiment results, one section."""
+    out: list[Section] = []
+    for folder in robot_dirs(ctx):
+        out.extend(experiments_section(folder))
+    return out

@@ -1,0 +1,122 @@
+"""Report section of the ch. 7 experiments (pipeline.report.experiments), from small synthetic experiment/1
+files in a temporary robot folder."""
+from __future__ import annotations
+
+import logging
+
+import pytest
+from matplotlib.figure import Figure as MplFigure
+
+from pipeline.io.artifacts import write_json
+from pipeline.report.experiments import NAMES, TITLES, experiment_sections, flatten, fmt
+from pipeline.report.html import render_html
+from pipeline.report.pdf import render_pdf
+from pipeline.report.sections import BUILDER_MODULES, ReportContext, Table, Text, build_sections
+
+GAINS = [{"direction": d, "after_foot_off_s": t, "without_n": 80.0, "with_n": 120.0, "gain_n": 40.0}
+         for d in ("forward", "backward") for t in (0.0, 0.05, 0.1)]
+FIGURES = {
+    "step_up": ({"max_height_m": {"none": 0.004, "rhythmic": 0.021, "discrete": 0.0625}, "ordered": True,
+                 "footprint_m": [0.09, 0.05], "footprint_foot_ratio": 0.6},
+                {"max_height_m": {"none": 0.005, "rhythmic": 0.025, "discrete": 0.05}, "footprint_m": [0.11, 0.06],
+                 "footprint_foot_ratio": [0.5, 0.375]}),
+    "step_over": ({"max_height_m": None, "bounded": True, "trials": [{"height_m": 0.01, "ok": False}]},
+                  {"max_height_m": 0.05}),
+    "turn": ({"passed": True, "touched": 0, "cog_lateral_at_obstacle_m": 0.31}, {"passed": True}),
+    "push": ({"mass_kg": 35.0, "table": [], "gains": GAINS, "instants_raised": 6, "instants": 6,
+              "delay_sweep": [{"delay_s": 0.0, "max_force_n": 120.0}, {"delay_s": 0.05, "max_force_n": 100.0}],
+              "fig_7_21": {"force_n": 140.0, "fell_with_reset": False}},
+             {"asti_mass_kg": 73.0, "fig_7_21_force_n": 500.0, "fig_7_21_force_n_per_kg": 500.0 / 73.0,
+              "phase_difference_peak_deg": 205.0, "shape": "phase resetting raises the tolerated force"}),
+}
+
+
+def write_experiment(folder, name, figures, thesis, png=True, schema="experiment/1"):
+    folder.mkdir(parents=True, exist_ok=True)
+    write_json(folder / f"{name}.json", {"schema": schema, "robot": "g1", "name": name, "short": True,
+                                         "inputs": {}, "outcome": "ok", "figures": figures, "thesis": thesis,
+                                         "boxes": [], "series": {}, "png": f"{name}.png", "wall_s": 12.5})
+    if png:
+        fig = MplFigure(figsize=(4, 1))
+        fig.subplots().plot([0, 1], [0, 1])
+        fig.savefig(folder / f"{name}.png", format="png", dpi=50)
+
+
+@pytest.fixture
+def robot(tmp_path):
+    folder = tmp_path / "robots" / "g1"
+    for name, (figures, thesis) in FIGURES.items():
+        write_experiment(folder / "experiments", name, figures, thesis, png=name != "turn")
+    write_experiment(folder / "experiments", "stairs", {}, {}, schema="experiment/0")   # another schema
+    return folder
+
+
+def _sections(paths):
+    return build_sections(ReportContext(paths), registry=[experiment_sections])
+
+
+def _table(section, caption) -> Table:
+    return next(b for b in section.blocks if isinstance(b, Table) and b.caption.startswith(caption))
+
+
+def test_module_is_registered_last():
+    assert BUILDER_MODULES[-1] == "pipeline.report.experiments"
+
+
+def test_section_summary_and_comparison(robot, caplog):
+    with caplog.at_level(logging.WARNING):
+        (sec,) = _sections({"robot_dir": robot})
+    assert sec.title == "Adaptive locomotion experiments (thesis ch. 7): g1"
+    assert "stairs.json skipped" in caplog.text and "experiment/0" in caplog.text
+    summary = _table(sec, "Experiments of ch. 7")
+    assert len(summary.rows) == len(FIGURES)               # one row per valid JSON, stairs skipped
+    assert [r[0] for r in summary.rows] == [TITLES[n][0] for n in NAMES if n in FIGURES]   # in NAMES order
+    assert summary.rows[0][1:] == ["ok", "largest block, discrete", "6.2 cm", "5.0 cm"]
+    assert summary.rows[-1][3:] == ["4.00 N/kg", "6.85 N/kg"]
+    step_up = dict((r[0], r[1:]) for r in _table(sec, "Stepping up").rows)
+    assert step_up["max_height_m.discrete"] == ["5.0 cm", "6.2 cm"]
+    assert step_up["max_height_m.none"] == ["0.5 cm", "0.4 cm"]
+    assert step_up["footprint_m"] == ["11.0, 6.0 cm", "9.0, 5.0 cm"]
+    assert step_up["ordered"] == ["—", "yes"]
+    step_over = dict((r[0], r[1:]) for r in _table(sec, "Stepping over").rows)
+    assert step_over["max_height_m"] == ["5.0 cm", "none"] and "trials" not in step_over
+    push = dict((r[0], r[1:]) for r in _table(sec, "Pushes during walking: ours").rows)
+    assert push["fig_7_21_force_n"] == ["500 N", "140 N"] and push["fig_7_21_force_n_per_kg"] == ["6.85 N/kg",
+                                                                                              "4.00 N/kg"]
+    assert push["phase_difference_peak_deg"] == ["205.0°", "—"] and push["mass_kg"] == ["—", "35.0 kg"]
+    assert "fig_7_21.force_n" not in push and "table" not in push and "gains" not in push
+    # figures: the PNGs that exist (turn has none)
+    assert [f.title for f in sec.figures] == ["Stepping up on a block", "Stepping over an obstacle",
+                                              "Pushes during walking"]
+    assert all(isinstance(f.draw(), MplFigure) for f in sec.figures)
+    intro = next(b for b in sec.blocks if isinstance(b, Text)).text
+    assert "eq. 7.1" in intro and "no postural feedback" in intro and "Short version" in intro
+    assert "data:image/png;base64," in render_html([sec], title="T")
+    assert render_pdf([sec], title="T").startswith(b"%PDF")
+
+
+def test_push_gains_and_fig_7_21(robot):
+    (sec,) = _sections({"robot_dir": robot})
+    gains = _table(sec, "Largest push survived")
+    assert len(gains.rows) == len(GAINS)
+    assert gains.rows[1] == ["forward", "50", "80", "120", "40", "3.43", "1.14"]
+    assert _table(sec, "Delay of the phase reset").rows == [["0", "120"], ["50", "100"]]
+    text = "\n".join(b.text for b in sec.blocks if isinstance(b, Text))
+    assert "140 N (4.00 N/kg)" in text and "500 N on Asti's 73.0 kg (6.85 N/kg)" in text
+
+
+def test_absent_or_other_schema_gives_no_section(robot, tmp_path):
+    assert _sections({"robot_dir": tmp_path / "robots" / "nowhere"}) == []
+    bare = tmp_path / "robots" / "bare"
+    bare.mkdir()
+    assert _sections({"robot_dir": bare}) == []               # no experiments folder
+    old = tmp_path / "old" / "g1"
+    write_experiment(old / "experiments", "step_up", *FIGURES["step_up"], schema="experiment/0")
+    assert _sections({"robot_dir": old}) == []
+    assert len(_sections({"robots": tmp_path / "robots"})) == 1   # only g1 has experiments
+
+
+def test_flatten_and_format():
+    assert flatten({"a": {"b_m": 0.05, "c": {}}, "d": 1}) == {"a.b_m": 0.05, "a.c": {}, "d": 1}
+    assert fmt("max_height_m.none", 0.005) == "0.5 cm" and fmt("x_n", 499.6) == "500 N"
+    assert fmt("x", None) == "none" and fmt("x", float("nan")) == "—" and fmt("x", 0.12345) == "0.123"

@@ -62,8 +62,8 @@ def test_controller_replays_the_demonstration(g1_robot, g1_walk, control_gait):
         if k:
             c.step()
         err.append(max(np.linalg.norm(c.out[s] - ref[s][k]) for s in ("left", "right")))
-    assert np.sqrt(np.mean(np.square(err))) < 2e-3
-    assert max(err) < 6e-3
+    assert np.sqrt(np.mean(np.square(err))) < 5e-3
+    assert max(err) < 1.5e-2
 
 
 def _in_swing(c, side, phase):

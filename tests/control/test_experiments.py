@@ -51,7 +51,7 @@ def test_other_experiments_run_and_report(lab, name):
     assert out["boxes"] and out["thesis"] and out["series"]["t"]
 
 
-def test_experiments_stage_writes_json_and_png(g1_walk_folder, tmp_path, capsys):
+def test_experiments_stage_writes_json_and_png(lab, g1_walk_folder, tmp_path, capsys):
     from stages import experiments as stage
 
     out = tmp_path / "robots"

@@ -61,11 +61,8 @@ def default_feet(tmp_path_factory) -> tuple[Path, Path]:
 
 
 @pytest.fixture(scope="session")
-def g1_gait(default_feet, tmp_path_factory):
-    """G1's gait DMP of the default data, fitted by the dmp stage (so the file format is in the loop)."""
-    import shutil
-
-    from pipeline.dmp import export
+def g1_dmp_folder(default_feet, tmp_path_factory) -> Path:
+    """A processed/robots-like folder whose g1/ holds the default feet, plan and the dmp stage's dmp.json."""
     from stages import dmp as dmp_stage
 
     feet, plan = default_feet
@@ -75,23 +72,24 @@ def g1_gait(default_feet, tmp_path_factory):
         if f.exists():
             shutil.copy(f, out / "g1" / f.name)
     assert dmp_stage.cli(["-q", "--robot", "g1", "--out", str(out)]) == 0
-    return export.load(out / "g1" / "dmp.json")
+    return out
+
+
+@pytest.fixture(scope="session")
+def g1_gait(g1_dmp_folder):
+    """G1's gait DMP of the default data, fitted by the dmp stage (so the file format is in the loop)."""
+    from pipeline.dmp import export
+
+    return export.load(g1_dmp_folder / "g1" / "dmp.json")
 
 
 # -- the online controller (tests/control) --------------------------------------------------------------
 @pytest.fixture(scope="session")
-def g1_walk_folder(default_feet, tmp_path_factory):
-    """processed/robots/<robot>-like folder with dmp.json and walk_nominal.npz/.json (10 strides)."""
-    from stages import dmp as dmp_stage
+def g1_walk_folder(g1_dmp_folder):
+    """The same folder with the walk stage's walk_nominal.npz/.json (10 strides) added."""
     from stages import walk as walk_stage
 
-    feet, plan = default_feet
-    out = tmp_path_factory.mktemp("g1_walk")
-    (out / "g1").mkdir()
-    for f in (feet, plan, feet.parent / "ik.json"):
-        if f.exists():
-            shutil.copy(f, out / "g1" / f.name)
-    assert dmp_stage.cli(["-q", "--robot", "g1", "--out", str(out)]) == 0
+    out = g1_dmp_folder
     assert walk_stage.cli(["-q", "--robot", "g1", "--robots", str(ROOT / "robots"), "--out", str(out)]) == 0
     return out
 

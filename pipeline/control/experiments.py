@@ -270,11 +270,7 @@ class StepOverPlanner(Planner):
     def tick(self, obs, ctrl, prev, ph, contacts):
         x0, x1 = self.est.x_range()
         foot = self.lab.robot.foot_length_m
-        for side in ("left", "right"):
-            i = 0 if side == "left" else 1
-            cyc = math.floor(ph[i] / (2 * math.pi))
-            if not self.crossed(side, cycle_phase(cyc, 0.0) + 1e-9, prev, ph):       # this leg's strike: DS
-                continue
+        for side in self.struck(prev, ph):              # this leg's strike: a double support begins
             x_st = obs.soles[side][0]
             if self.state == "approach" and x0 - x_st < 1.0:
                 ctrl.set_task(hip_height=self.nom["hip_height"] - self.hip_drop)
@@ -344,11 +340,7 @@ class NarrowPathPlanner(Planner):
         self.state, self.done_steps = "approach", 0
 
     def tick(self, obs, ctrl, prev, ph, contacts):
-        for side in ("left", "right"):
-            i = 0 if side == "left" else 1
-            cyc = math.floor(ph[i] / (2 * math.pi))
-            if not self.crossed(side, cycle_phase(cyc, 0.0) + 1e-9, prev, ph):
-                continue
+        for side in self.struck(prev, ph):              # this leg's strike: a double support begins
             front = max(obs.soles["left"][0], obs.soles["right"][0])
             if self.state == "approach" and self.wall_x - front < 0.45:
                 ctrl.set_task(step_length=0.0)
@@ -413,11 +405,7 @@ class TurnPlanner(Planner):
         self.count, self.state = 0, "approach"
 
     def tick(self, obs, ctrl, prev, ph, contacts):
-        for side in ("left", "right"):
-            i = 0 if side == "left" else 1
-            cyc = math.floor(ph[i] / (2 * math.pi))
-            if not self.crossed(side, cycle_phase(cyc, 0.0) + 1e-9, prev, ph):
-                continue
+        for side in self.struck(prev, ph):              # this leg's strike: a double support begins
             if self.state == "approach" and obs.root[0] > self.start_x:
                 ctrl.curvature = self.k
                 self.state, self.count = "out", 0

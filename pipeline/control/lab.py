@@ -10,6 +10,7 @@ strike of steady walking, left phase 2 R cycles).
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -129,6 +130,12 @@ class Planner:
         """The leg's unwrapped phase passed ``cycle_phase`` [rad] (e.g. 2 pi × cycle + phi) since the last call."""
         i = 0 if side == "left" else 1
         return prev[i] < cycle_phase <= ph[i]
+
+    @classmethod
+    def struck(cls, prev, ph) -> list[str]:
+        """The legs whose phase passed a strike (a whole turn) since the last call, left first."""
+        return [s for i, s in enumerate(("left", "right"))
+                if cls.crossed(s, cycle_phase(math.floor(ph[i] / TWO_PI), 0.0) + 1e-9, prev, ph)]
 
     def note(self, t: float, text: str) -> None:
         self.log.append((round(float(t), 3), text))

@@ -135,7 +135,11 @@ class Robot:
     q_nominal
         The nominal bent-knee standing configuration (module docstring).
     foot_length_m, foot_width_m, foot_polygon
-        Support rectangle of one foot [m] and its 4 corners (x, y) in the sole frame, counter-clockwise.
+        Support rectangle of one foot [m] and its 4 corners (x, y) in the sole frame, counter-clockwise: where the
+        plans keep the CoP.
+    contact_size_m
+        (length, width) [m] of the box sole the PyBullet simulations give each foot, centred on the sole
+        (``[feet] contact_size_m``; default the support rectangle).
     height_m, leg_length_m, hip_width_m
         Scaling quantities from the configuration (ch. 6.1.1 rules 1 and 2); :meth:`measure` recomputes the last
         two from the model.
@@ -147,7 +151,8 @@ class Robot:
                  config: dict, model: pin.Model, root_frame_id: int, sole_frame_ids: dict[str, int],
                  leg_joints: dict[str, list[str]], leg_roles: tuple[str, ...],
                  locked: dict[str, float], posture: dict[str, float], foot_length_m: float,
-                 foot_width_m: float, height_m: float, leg_length_m: float, hip_width_m: float):
+                 foot_width_m: float, height_m: float, leg_length_m: float, hip_width_m: float,
+                 contact_size_m: tuple[float, float] | None = None):
         self.name = name
         self.display_name = display_name
         self.config_path = config_path
@@ -163,6 +168,8 @@ class Robot:
         self.foot_width_m = float(foot_width_m)
         hl, hw = self.foot_length_m / 2, self.foot_width_m / 2
         self.foot_polygon = np.array([[-hl, -hw], [hl, -hw], [hl, hw], [-hl, hw]])
+        self.contact_size_m = tuple(contact_size_m) if contact_size_m is not None else (self.foot_length_m,
+                                                                                     self.foot_width_m)
         self.height_m = float(height_m)
         self.leg_length_m = float(leg_length_m)
         self.hip_width_m = float(hip_width_m)
@@ -494,6 +501,10 @@ def _build(cfg_path: Path, cfg: dict) -> Robot:
     # --- feet
     foot_len = c.number("feet.length_m", positive=True)
     foot_wid = c.number("feet.width_m", positive=True)
+    contact = c.vector("feet.contact_size_m", 2, default=[foot_len, foot_wid])
+    if contact[0] < foot_len or contact[1] < foot_wid:
+        raise c.err(f"feet.contact_size_m {contact.tolist()} must contain the support rectangle "
+                    f"[{foot_len}, {foot_wid}] (the plans keep the CoP inside that)")
     sole_ids: dict[str, int] = {}
     for s in SIDES:
         frame = c.get(f"feet.{s}.frame", str)
@@ -553,7 +564,7 @@ def _build(cfg_path: Path, cfg: dict) -> Robot:
         name=cfg_path.stem, display_name=c.get("robot.name", str), config_path=cfg_path, urdf_path=urdf,
         config=cfg, model=model, root_frame_id=root_id, sole_frame_ids=sole_ids, leg_joints=legs,
         leg_roles=tuple(roles), locked=locked, posture=posture, foot_length_m=foot_len, foot_width_m=foot_wid,
-        height_m=c.number("robot.height_m", positive=True), leg_length_m=c.number("robot.leg_length_m", positive=True),
+        contact_size_m=(float(contact[0]), float(contact[1])), height_m=c.number("robot.height_m", positive=True), leg_length_m=c.number("robot.leg_length_m", positive=True),
         hip_width_m=c.number("robot.hip_width_m", positive=True))
 
 

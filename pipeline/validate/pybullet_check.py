@@ -11,8 +11,9 @@ Modelling choices
   get a tiny mass (:data:`TINY_MASS_KG`, inertia :data:`TINY_INERTIA`) — PyBullet would otherwise give them
   1 kg each (the default robot has 6 such sensor frames: 6 kg of invented mass) — and, with ``box_soles``, the
   collision geometry of each foot (the link ``[feet].<side>.frame`` of the robot file and every link welded to it
-  by fixed joints, e.g. an ankle link carrying the foot mesh) is replaced by one box: the support rectangle ``foot_length_m × foot_width_m`` of the robot file (or
-  ``sole_size``), :data:`SOLE_THICKNESS_M` thick, its bottom face on the sole plane, centred on the sole frame.
+  by fixed joints, e.g. an ankle link carrying the foot mesh) is replaced by one box: the robot file's
+  ``[feet] contact_size_m`` (default its support rectangle ``length_m × width_m``; or ``sole_size``),
+  :data:`SOLE_THICKNESS_M` thick, its bottom face on the sole plane, centred on the sole frame.
   Measured on the default robot: its four 5 mm contact spheres let the stance foot yaw; a box of the same extent holds.
   Loaded with ``URDF_USE_INERTIA_FROM_FILE``; self-collision off (PyBullet's default).
 - **Control.** Every one-DoF joint (legs and locked joints alike) is a PyBullet ``POSITION_CONTROL`` servo
@@ -174,7 +175,7 @@ def _write_sim_urdf(robot, folder: Path, *, box_soles: bool, sole_size) -> tuple
     frames = {side: robot.config["feet"][side]["frame"] for side in SIDES}
     feet = {side: welded.get(f, {f}) for side, f in frames.items()}
     if box_soles:
-        L, W = sole_size if sole_size is not None else (robot.foot_length_m, robot.foot_width_m)
+        L, W = sole_size if sole_size is not None else robot.contact_size_m
         for side in SIDES:
             frame = robot.config["feet"][side]["frame"]
             if frame not in links:
@@ -405,7 +406,7 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
         p.changeDynamics(plane, -1, lateralFriction=friction, physicsClientId=cid)
         if spinning_friction is None:
             spinning_friction = friction * patch_radius(*(sole_size if sole_size is not None else
-                                                         (robot.foot_length_m, robot.foot_width_m)))
+                                                         robot.contact_size_m))
         for s_ in SIDES:
             p.changeDynamics(body, foot_idx[s_], spinningFriction=spinning_friction, physicsClientId=cid)
 
@@ -566,8 +567,7 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
         "settings": {"dt": dt, "substeps": int(substeps), "solver_iterations": int(solver_iterations),
                      "kp": kp, "kd": kd, "friction": friction, "spinning_friction": float(spinning_friction),
                      "cop_window_s": cop_window_s, "cop_lowpass_hz": COP_LOWPASS_HZ, "box_soles": bool(box_soles),
-                     "sole_size_m": list(sole_size) if sole_size is not None else
-                     [robot.foot_length_m, robot.foot_width_m],
+                     "sole_size_m": list(sole_size) if sole_size is not None else list(robot.contact_size_m),
                      "settle_s": settle_s, "tiny_mass_links": tiny,
                      "mass_kg": float(total_mass)},
     }

@@ -331,6 +331,14 @@ def g1_cfg() -> dict:
     return copy.deepcopy(cfg)
 
 
+def test_contact_size_defaults_to_the_support_rectangle_and_must_contain_it(tmp_path, g1_cfg):
+    g1_cfg["feet"].pop("contact_size_m", None)
+    r = load_robot(_write(tmp_path, "plain", g1_cfg))
+    assert r.contact_size_m == (r.foot_length_m, r.foot_width_m)
+    g1_cfg["feet"]["contact_size_m"] = [0.20, 0.04]
+    _error(_write(tmp_path, "bad", g1_cfg), "feet.contact_size_m", "must contain the support rectangle")
+
+
 def test_missing_urdf_path(tmp_path):
     cfg = _config("g1")
     cfg["robot"]["urdf"] = {"path": "no_such_robot.urdf"}

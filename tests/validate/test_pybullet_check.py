@@ -53,7 +53,8 @@ def test_sim_urdf_copy(robot, tmp_path):
         cols = links[robot.config["feet"][side]["frame"]].findall("collision")
         assert len(cols) == 1
         size = [float(x) for x in cols[0].find("geometry/box").attrib["size"].split()]
-        assert size[:2] == pytest.approx([robot.foot_length_m, robot.foot_width_m])
+        assert size[:2] == pytest.approx(list(robot.contact_size_m))     # [feet] contact_size_m of g1.toml
+        assert size[0] >= robot.foot_length_m and size[1] >= robot.foot_width_m
     assert not any(m.attrib["filename"].startswith("package://") for m in root.iter("mesh"))
 
 

@@ -27,25 +27,24 @@ def shared():
 
 
 def build_default_feet(folder: Path) -> tuple[Path, Path]:
-    """The robot demonstration of the default data, as `make all` builds it (two robot-like passes, G1):
-    ``(feet.npz, plan.json)`` under ``folder``."""
-    from pipeline.io.artifacts import load_trial, write_json
+    """The robot demonstration of the default data exactly as `make all` builds it (raw/trials.toml, events by
+    the auto method, the robot-like demonstration, G1 scaled by height, 10 strides): ``(feet.npz, plan.json)``
+    under ``folder``. The same stages and settings as the Makefile, so a clean clone tests what `make all`
+    ships (a demonstration built differently once walked in PyBullet when make all's did not, and vice versa)."""
     from stages import demo as demo_stage
+    from stages import events as events_stage
     from stages import ik as ik_stage
     from stages import ingest as ingest_stage
     from stages import scale as scale_stage
 
     trials, events = folder / "trials", folder / "events"
-    events.mkdir(parents=True)
-    for tid in ("S01_robot_01", "S01_robot_02"):
-        assert ingest_stage.cli(["-q", str(ROOT / "raw" / f"{tid}.c3d"), "-o", str(trials / f"{tid}.npz"),
-                                 "--condition", "robot-like", "--height", "1.85", "--mass", "76"]) == 0
-        tr = load_trial(trials / f"{tid}.npz")
-        write_json(events / f"{tid}.json", {"schema": "events/1", "events": [
-            {"side": e.side, "kind": e.kind, "time_s": e.time_s, "frame": 0, "source": "label"} for e in tr.events]})
-    assert demo_stage.cli(["-q", "--trials", str(trials), "--events-dir", str(events), "-o", str(folder / "demo.npz")]) == 0
+    assert ingest_stage.cli(["-q", "--manifest", str(ROOT / "raw" / "trials.toml"), "--out", str(trials)]) == 0
+    assert events_stage.cli(["-q", "--method", "auto", "--trials", str(trials), "--out", str(events)]) == 0
+    assert demo_stage.cli(["-q", "--condition", "robot-like", "--trials", str(trials), "--events-dir", str(events),
+                           "-o", str(folder / "demo.npz")]) == 0
     robots = ["--robot", "g1", "--robots", str(ROOT / "robots"), "--out", str(folder / "robots")]
-    assert scale_stage.cli(["-q", *robots, "--demo", str(folder / "demo.npz")]) == 0
+    assert scale_stage.cli(["-q", *robots, "--demo", str(folder / "demo.npz"), "--rule", "height",
+                            "--strides", "10"]) == 0
     assert ik_stage.cli(["-q", *robots]) == 0
     return folder / "robots" / "g1" / "feet.npz", folder / "robots" / "g1" / "plan.json"
 
@@ -115,10 +114,4 @@ def lab(g1_robot, g1_walk):
     pytest.importorskip("pybullet")
     from pipeline.control.lab import make_lab
 
-    try:
-        return make_lab(g1_robot, g1_walk)
-    except RuntimeError as e:
-        # known open problem of issue 7: the demonstration built from scratch here (not make all's) can be one the
-        # open-loop controller does not walk; the experiments cannot run then
-        pytest.skip(f"controller bench unavailable on this demonstration: {e}")
-
+    return make_lab(g1_robot, g1_walk)

@@ -49,7 +49,7 @@ class ControllerSettings:
 
     dt: float = 0.01                   # control period [s]
     substeps: int = 10                 # DMP integration steps per control step
-    K_phi: float = 1.0                 # oscillator coupling of eq. 7.1
+    K_phi: float = 2.0                 # oscillator coupling of eq. 7.1 (docs/decisions.md)
     phase_reset: bool = True           # reset the leg's phase on foot contact (eq. 7.1)
     reset_delay_s: float = 0.0         # Δt of eq. 7.1 [s]
     contact_phase: float = 0.0         # phi_contact of eq. 7.1: the phase a contact resets to [rad]
@@ -58,6 +58,7 @@ class ControllerSettings:
     release_threshold: float = 0.02    # the foot is off the floor below this × weight (arms the next contact)
     ramp_cycles: float = 1.0           # start-from-standing ramps [cycles]
     lateral_sway: float = 1.0
+    sway_follows_width: bool = True    # scale the lateral sway with the stance width (see _leg_parameters)
 
 
 @dataclass
@@ -108,9 +109,14 @@ class GaitController:
             for k in (keys or LEG_TASK):
                 self.task[s][k] = float(self.gait.nominal[k])
 
-    def override(self, side: str, axis: str, baseline: float | None = None, amplitude: float | None = None) -> None:
+    def override(self, side: str, axis: str, baseline: float | None = None, amplitude: float | None = None,
+                 stop: bool = False) -> None:
         """Pin one axis' rhythmic baseline and/or amplitude of a leg (in that leg's root-frame coordinates);
-        both ``None`` removes the override."""
+        both ``None`` removes the override. ``stop``: also zero that axis' velocity in the leg's rhythmic state,
+        so the output stays where it is and settles on the new baseline (the primitive "reset to the current
+        value" of ch. 7.3.1) rather than carrying its momentum on."""
+        if stop:
+            self.gait.rhythmic[f"{side}_foot"].yd[AXES.index(axis)] = 0.0
         if baseline is None and amplitude is None:
             self.overrides.pop((side, axis), None)
         else:
@@ -154,7 +160,13 @@ class GaitController:
         task = dict(self.task[side])
         if self.curvature:
             task["step_length"] *= 1.0 + (1 if side == "right" else -1) * self.curvature * task["lateral_offset"]
-        pp = ramped_parameters(self.gait, {**task, "cadence": self.cadence}, s_f, s_p, self.settings.lateral_sway)
+        # the lateral sway keeps its ratio to the stance width, the mean of the legs' lateral offsets (a LIPM's
+        # CoM amplitude is proportional to its CoP's at a given period): wider feet with the demonstration's
+        # sway leave the CoM inside the stance foot
+        sway = self.settings.lateral_sway
+        if self.settings.sway_follows_width:
+            sway *= np.mean([self.task[s]["lateral_offset"] for s in SIDES]) / float(self.gait.nominal["lateral_offset"])
+        pp = ramped_parameters(self.gait, {**task, "cadence": self.cadence}, s_f, s_p, sway)
         g, r = pp["foot_baseline"], pp["foot_amplitude"]
         for i, ax in enumerate(AXES):
             ov = self.overrides.get((side, ax))
@@ -195,14 +207,19 @@ class GaitController:
         self.q = self.ik.root_to_floor(q)
         return self.q.copy()
 
-    def start_walking(self) -> None:
+    def start_walking(self, past_strike_s: float = 0.0) -> None:
         """At the left strike of steady walking: phases (0, -pi), the demonstration's state, nominal task
-        parameters with the ramps complete (used after a lead-in walk that ends at a left strike)."""
+        parameters with the ramps complete (used after a lead-in walk that ends at a left strike); then the
+        primitives advance by ``past_strike_s`` [s] (the lead-in's last sample comes that long after its
+        strike: without it the feet lag the walk by up to one sample, mm in swing)."""
         self.gait.reset(K_phi=self.settings.K_phi)
         self.gait.osc.phases += TWO_PI * 2.0 * self.settings.ramp_cycles      # past the ramps
         for d in self.gait.rhythmic.values():
             d.canonical.phase += TWO_PI * 2.0 * self.settings.ramp_cycles
         self._apply()
+        n = int(math.ceil(past_strike_s / (self.settings.dt / self.settings.substeps) - 1e-9))
+        for _ in range(n):
+            self.gait.step(past_strike_s / n)
         self.t = 0.0
         self.q = self._ik()
 

@@ -5,7 +5,8 @@ obstacles it must not touch), pushes, and the control loop.
 only (the force sensors of ch. 7.1.1): every control step it passes the two feet's normal forces to the
 controller, lets an experiment's *planner* (``planner(obs, controller)``) issue directives, steps the
 controller and tracks its joint targets with PyBullet's position servos for ``dt / 1 ms`` physics steps (the
-targets interpolated linearly across them, with their velocity fed forward). The world is the one of the
+targets interpolated linearly across them; the velocity targets too, between the velocities of consecutive
+steps, so that they are continuous, as in the replay check). The world is the one of the
 kinematic-replay check (:func:`pipeline.validate.pybullet_check.sim_world`: box soles, 1 ms step, 100 solver
 iterations, spinning friction of the loaded sole patch, servos ``kp`` 0.1 / ``kd`` 1.0 at the URDF effort).
 
@@ -108,11 +109,13 @@ class SimResult:
 @dataclass
 class LeadIn:
     """The start of a validated walk (``q`` [N, nq] every ``dt`` [s], world frame) played before the controller
-    takes over at its last sample, a left strike of steady walking (:func:`lead_in`)."""
+    takes over at its last sample, a left strike of steady walking (:func:`lead_in`); ``past_strike_s`` [s]: how
+    long after that strike the last sample is (the strike falls between samples)."""
 
     q: np.ndarray
     dt: float
     root_x_m: float
+    past_strike_s: float = 0.0
 
 
 def lead_in(walk: dict, cycles: float = 2.0) -> LeadIn:
@@ -122,7 +125,9 @@ def lead_in(walk: dict, cycles: float = 2.0) -> LeadIn:
     c = ph[:, 0] / (2 * math.pi)
     target = math.ceil(cycles - 1e-9)
     k = int(np.nonzero(c >= target - 1e-9)[0][0])
-    return LeadIn(q=q[:k + 1].copy(), dt=float(t[1] - t[0]), root_x_m=float(q[k, 0]))
+    rate = (c[k] - c[k - 1]) / (t[k] - t[k - 1])               # left cycles per second there
+    return LeadIn(q=q[:k + 1].copy(), dt=float(t[1] - t[0]), root_x_m=float(q[k, 0]),
+                  past_strike_s=float((c[k] - target) / rate))
 
 
 def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), planner=None, pushes=(),
@@ -159,7 +164,7 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
         for j in range(-1, p.getNumJoints(body, physicsClientId=cid)):
             p.changeDynamics(body, j, lateralFriction=friction, rollingFriction=0.0, spinningFriction=0.0,
                              physicsClientId=cid)
-        spin = friction * patch_radius(robot.foot_length_m, robot.foot_width_m)
+        spin = friction * patch_radius(*robot.contact_size_m)
         for s in SIDES:
             p.changeDynamics(body, foot_idx[s], spinningFriction=spin, physicsClientId=cid)
         p.changeDynamics(plane, -1, lateralFriction=friction, physicsClientId=cid)
@@ -209,18 +214,22 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
             command(q0[qidx], zero)
             p.stepSimulation(physicsClientId=cid)
         h0 = float(world.root_pose().translation[2])
-        q_prev = q0[qidx].copy()
+        q_prev, v_prev = q0[qidx].copy(), zero
+        # velocity targets are continuous (linear between the samples' velocities): a target velocity that jumps
+        # every control step makes the kd-dominated servos jerk, enough to topple a marginal open-loop walk
         if start is not None:
             # the validated walk's start, tracked exactly as its dynamic check does; then the controller
-            controller.start_walking()
+            controller.start_walking(start.past_strike_s)
             n_l = max(int(round(start.dt / h)), 1)
+            V = np.gradient(start.q[:, qidx], start.dt, axis=0)
             for k in range(1, len(start.q)):
                 q_next = start.q[k][qidx]
-                v = (q_next - q_prev) / start.dt
                 for i in range(n_l):
-                    command(q_prev + (i + 1) / n_l * (q_next - q_prev), v)
+                    a = (i + 1) / n_l
+                    command(q_prev + a * (q_next - q_prev), V[k - 1] + a * (V[k] - V[k - 1]))
                     p.stepSimulation(physicsClientId=cid)
                 q_prev = q_next
+            v_prev = V[-1]
         obs, R, _, _ = observe(0.0)
         rec = {k: [] for k in ("t", "root", "rpy", "com", "fz", "soles", "phases", "feet_cmd", "push")}
         touched: list = []
@@ -238,7 +247,8 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
             push_now = np.zeros(2)
             for i in range(n_sub):
                 ts = t + (i + 1) * h
-                command(q_prev + (i + 1) / n_sub * (q_next - q_prev), v)
+                a = (i + 1) / n_sub
+                command(q_prev + a * (q_next - q_prev), v_prev + a * (v - v_prev))
                 f = np.zeros(2)
                 for pu in pushes:
                     if pu.start_s <= ts < pu.start_s + pu.duration_s:
@@ -248,7 +258,7 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
                     p.applyExternalForce(body, -1, [f[0], f[1], 0.0], obs.com.tolist(), p.WORLD_FRAME,
                                          physicsClientId=cid)
                 p.stepSimulation(physicsClientId=cid)
-            q_prev = q_next
+            q_prev, v_prev = q_next, v
             obs, R, non_foot, touch = observe(t + st.dt)
             if touch is not None:
                 touched.append({"t_s": round(t + st.dt, 3), "obstacle": touch[0], "link": int(touch[1])})

@@ -55,15 +55,15 @@ def test_controller_replays_the_demonstration(g1_robot, g1_walk, control_gait):
     c = GaitController(g1_robot, control_gait, ControllerSettings())
     li = lead_in(g1_walk, 4.0)
     k0 = len(li.q) - 1
-    c.start_walking()
+    c.start_walking(li.past_strike_s)
     ref = feet_relative_to_pelvis(g1_robot, g1_walk["q"][k0:k0 + 201])
     err = []
     for k in range(201):
         if k:
             c.step()
         err.append(max(np.linalg.norm(c.out[s] - ref[s][k]) for s in ("left", "right")))
-    assert np.sqrt(np.mean(np.square(err))) < 5e-3
-    assert max(err) < 1.5e-2
+    assert np.sqrt(np.mean(np.square(err))) < 2e-3
+    assert max(err) < 5e-3
 
 
 def _in_swing(c, side, phase):

@@ -22,8 +22,7 @@ def test_calibration_walks_at_the_demonstrated_speed(lab):
 def test_push_phase_reset_raises_the_forward_force(lab):
     out = E.push(lab, short=True, jobs=2)
     g = {x["direction"]: x for x in out["figures"]["gains"]}
-    print(out["figures"]["gains"], out["figures"]["delay_sweep"])
-    assert g["forward"]["with_n"] > g["forward"]["without_n"]        # Fig. 7.20's shape at mid-swing
+    assert g["forward"]["with_n"] > g["forward"]["without_n"]        # Fig. 7.20's shape, early swing
     assert out["figures"]["fig_7_21"]["phase_difference_max_deg"] > 185.0   # the reset moves the phase offset
     assert len(out["series"]["with_reset"]["t"]) > 100
 
@@ -39,16 +38,39 @@ def test_turn_curves_around_the_obstacle_and_back(lab):
 def test_step_up_short_reports_each_strategy(lab):
     out = E.step_up(lab, short=True)
     m = out["figures"]["max_height_m"]
-    assert set(m) == set(E.STRATEGIES)
+    assert set(m) == set(E.STRATEGIES)                   # the literal variant runs in the full version only
     assert m["none"] is None or m["none"] < 0.01          # without modulation a centimetre is too much (7.3.1)
-    assert out["outcome"] in ("ok", "failed") and out["series"]["t"]
+    # the thesis' ranking, and the discrete switch walks over at least 5 cm (done-when of issue 7)
+    assert out["figures"]["ordered"] and m["discrete"] >= 0.05
+    assert out["outcome"] == "ok" and out["series"]["t"]
 
 
-@pytest.mark.parametrize("name", ["two_blocks", "stairs", "narrow_path", "step_over"])
-def test_other_experiments_run_and_report(lab, name):
-    out = E.EXPERIMENTS[name](lab, short=True)
-    assert out["outcome"] in ("ok", "failed")
-    assert out["boxes"] and out["thesis"] and out["series"]["t"]
+def test_two_blocks_walked_over(lab):
+    out = E.two_blocks(lab, short=True)
+    assert out["outcome"] == "ok", out["figures"]
+    assert len(out["boxes"]) == 2 and out["thesis"] and out["series"]["t"]
+
+
+def test_narrow_path_side_steps_until_centred_and_through(lab):
+    out = E.narrow_path(lab, short=True)
+    f = out["figures"]
+    assert out["outcome"] == "ok" and f["through_opening"], f
+    assert f["touched"] == 0 and f["side_steps"] >= 2
+    assert abs(f["lateral_shift_m"] - f["planned_shift_m"]) < 0.06
+
+
+def test_stairs_phase_reset_gets_further(lab):
+    """7.5.1: with the reset on early contacts the robot completes the stairs or falls later than without."""
+    f = E.stairs(lab, short=True)["figures"]
+    w, wo = f["with_reset"], f["without_reset"]
+    assert w["resets"] > 0 and wo["resets"] == 0 and w["early_contacts"] > 0
+    assert w["completed"] or (wo["fell"] and w["fall_time_s"] > wo["fall_time_s"])
+
+
+def test_step_over_clears_at_least_a_centimetre(lab):
+    out = E.step_over(lab, short=True)
+    assert out["figures"]["max_height_m"] is not None and out["figures"]["max_height_m"] >= 0.01
+    assert out["boxes"] and out["series"]["t"]
 
 
 def test_experiments_stage_writes_json_and_png(lab, g1_walk_folder, tmp_path, capsys):

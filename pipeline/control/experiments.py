@@ -6,9 +6,9 @@ the plots. ``short`` runs the reduced version the tests use (fewer bisection ste
 
 Terrain is placed on the robot's nominal landings (the calibration run of :mod:`pipeline.control.lab`) and
 perceived with Gaussian noise (:class:`~pipeline.control.perception.Perception`); every directive is issued at
-the instants the thesis gives (double support, foot-off, foot contact), read off the legs' phases. Heights and
-forces are bisected (:func:`pipeline.validate.sweep.bisect`): "works" is upright at the end and past the
-obstacle.
+the instants the thesis gives (double support, foot-off, foot contact), read off the legs' phases. Block
+heights, footprints and push forces are bisected (:func:`pipeline.validate.sweep.bisect`), obstacle heights run
+on a grid (:func:`step_over`): "works" is upright at the end and past the obstacle.
 """
 from __future__ import annotations
 
@@ -347,9 +347,13 @@ class StepOverPlanner(Planner):
 
 
 def step_over(lab: Lab, short: bool = False) -> dict:
-    """7.4.1: an obstacle (2 cm deep, across both feet's paths) 1.2 m ahead; the largest height cleared without
-    touching it or falling."""
-    iters = 3 if short else 5
+    """7.4.1: an obstacle (2 cm deep, across both feet's paths) 1.4 m ahead; the heights cleared without
+    touching it or falling, on a 1 cm grid (the thesis ran "several computer simulations of varying heights").
+
+    Not a bisection: on the default robot the outcome is not monotonic in the height (a 1 cm obstacle, with
+    its lower clearance, can fall where 3 and 5 cm pass), so every height of the grid is run and reported;
+    ``max_height_m`` is the largest cleared, ``cleared_up_to_m`` the largest below which all were."""
+    heights = [0.03, 0.05] if short else [round(0.01 * k, 2) for k in range(1, 11)]
     trials = []
 
     def scene(h):
@@ -363,18 +367,21 @@ def step_over(lab: Lab, short: bool = False) -> dict:
         good = survived(res, ob.x_range()[1] + 0.2) and not res.touched
         return res, pl, good
 
-    def ok(h):
+    for h in heights:
         res, _, good = attempt(h)
         trials.append({"height_m": h, "ok": good, "fell": res.fell, "touched": len(res.touched)})
         log.info("step_over: %.1f cm %s", 100 * h, "ok" if good else "failed")
-        return good
-
-    b = bisect(ok, 0.01, 0.12, iters)
-    h = b["last_ok"] or 0.01
-    res, pl, good = attempt(h)
-    return {"figures": {"max_height_m": b["last_ok"], "bounded": b["bounded"], "trials": trials},
-            "thesis": {"max_height_m": 0.05}, "outcome": "ok" if (b["last_ok"] or 0) >= 0.05 else "failed",
-            "series": _series(res, pl), "boxes": [scene(h).as_dict()]}
+    ok = [t["height_m"] for t in trials if t["ok"]]
+    best = max(ok) if ok else None
+    upto = None
+    for t in trials:
+        if not t["ok"]:
+            break
+        upto = t["height_m"]
+    res, pl, good = attempt(best or heights[0])
+    return {"figures": {"max_height_m": best, "cleared_up_to_m": upto, "cleared_m": ok, "trials": trials},
+            "thesis": {"max_height_m": 0.05}, "outcome": "ok" if (best or 0) >= 0.05 else "failed",
+            "series": _series(res, pl), "boxes": [scene(best or heights[0]).as_dict()]}
 
 
 class NarrowPathPlanner(Planner):

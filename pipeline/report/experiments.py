@@ -185,7 +185,7 @@ def experiments_section(folder: Path) -> list[Section]:
              f"oscillators (eq. 7.1) with phase reset on foot contact, the gait DMPs modulated by the directives "
              f"of each experiment's planner (step length, clearance, hip height, lateral offset, the discrete "
              f"primitive, curvature), leg IK, joint position targets; no postural feedback. Terrain is perceived "
-             f"with noise; heights and forces are bisected. "
+             f"with noise; block heights and push forces are bisected, obstacle heights run on a 1 cm grid. "
              + (f"Short version (fewer bisection steps and push instants) for: {', '.join(short)}. " if short
                 else "Full version (not the short one of the tests). ")
              + (f"Total simulation wall time {wall:.0f} s." if wall else "")),

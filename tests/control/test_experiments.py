@@ -67,10 +67,11 @@ def test_stairs_phase_reset_gets_further(lab):
     assert w["completed"] or (wo["fell"] and w["fall_time_s"] > wo["fall_time_s"])
 
 
-def test_step_over_clears_at_least_a_centimetre(lab):
+def test_step_over_clears_five_centimetres(lab):
     out = E.step_over(lab, short=True)
-    assert out["figures"]["max_height_m"] is not None and out["figures"]["max_height_m"] >= 0.01
-    assert out["boxes"] and out["series"]["t"]
+    f = out["figures"]
+    assert out["outcome"] == "ok" and f["max_height_m"] >= 0.05, f["trials"]      # the thesis' 5 cm
+    assert out["boxes"] and out["series"]["t"] and not out["series"]["fell"]
 
 
 def test_experiments_stage_writes_json_and_png(lab, g1_walk_folder, tmp_path, capsys):

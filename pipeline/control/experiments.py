@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from pipeline.control.lab import Lab, Planner, cycle_phase, phase_difference_deg, survived
+from pipeline.control.lab import Lab, Planner, cycle_phase, landing_positions, phase_difference_deg, survived
 from pipeline.control.sim import Box, Push, block
 from pipeline.validate.sweep import bisect
 
@@ -57,18 +57,24 @@ class TerrainPlanner(Planner):
     the next contact of the other leg (7.3.2, Fig. 7.11).
     """
 
-    def __init__(self, lab: Lab, boxes, strategy: str, lateral: bool = False, margin: float = 0.015):
+    def __init__(self, lab: Lab, boxes, strategy: str, lateral: bool = False, margin: float = 0.015,
+                 step_length: float | None = None, landings: list | None = None):
         super().__init__()
         self.lab, self.strategy, self.lateral = lab, strategy, lateral
         per = lab.perception()
         self.est = [per.estimate(b) for b in boxes if b.terrain]
         self.phi_off = lab.gait.stance_phase_end()
         self.z0 = _strike_z(lab)
-        self.nominal = lab.gait.nominal
+        self.nominal = dict(lab.gait.nominal)
+        # ``step_length``: the walk's own step for this terrain, set from the start (the landings then are those
+        # of a run with it, ``landings``); restores go back to it instead of the demonstration's
+        self.base_step, self._step_set = step_length, False
+        if step_length is not None:
+            self.nominal["step_length"] = float(step_length)
         self.foot = lab.robot.contact_size_m
         self.margin = margin
         self.plan = {}                # (side, cycle) of the landing -> {"height", "x" (target), "y", "box"}
-        for l in lab.calibration["landings"]:
+        for l in (lab.calibration["landings"] if landings is None else landings):
             cyc = round(lab.start_cycle + (l["t_s"] / lab.period) - (0.5 if l["side"] == "right" else 0.0))
             x, box = self.foothold(l["x_m"], l["y_m"])
             self.plan[(l["side"], cyc)] = {"height": box.top if box is not None else 0.0, "x": x, "y": l["y_m"],
@@ -95,10 +101,20 @@ class TerrainPlanner(Planner):
             return 0.5 * (lo + hi), box                   # narrower than the foot: its middle
         return float(np.clip(x, lo + half, hi - half)), box
 
+    def _restore_step(self, ctrl) -> None:
+        if self.base_step is None:
+            ctrl.restore(None, "step_length")
+        else:
+            ctrl.set_task(step_length=self.base_step)
+
     def _landing(self, side, cyc):
         return self.plan.get((side, cyc))
 
     def tick(self, obs, ctrl, prev, ph, contacts):
+        if self.base_step is not None and not self._step_set:
+            self._step_set = True
+            ctrl.set_task(step_length=self.base_step)
+            self.note(obs.t, f"step length {self.base_step:.3f} m for the terrain ahead")
         for side in ("left", "right"):
             i = 0 if side == "left" else 1
             other = "right" if side == "left" else "left"
@@ -118,7 +134,7 @@ class TerrainPlanner(Planner):
                     ctrl.set_task(step_length=step)
                     self.note(obs.t, f"{side} step length {step:.3f} m")
                 else:       # stepping down onto open floor: no edge to clear, the demonstration's step
-                    ctrl.restore(None, "step_length")
+                    self._restore_step(ctrl)
                     self.note(obs.t, f"{side} step length restored")
             if not self.crossed(side, cycle_phase(cyc_now, self.phi_off), prev, ph):
                 # contact of this leg
@@ -147,7 +163,7 @@ class TerrainPlanner(Planner):
             if self.strategy == "none" or not land or not (h_new or h_old):
                 ctrl.restore(side, "foot_clearance")
                 if not (land and (h_new or h_old or land["moved"])) and self.strategy != "none":
-                    ctrl.restore(None, "step_length")
+                    self._restore_step(ctrl)
                     if self.lateral:
                         ctrl.restore(side, "lateral_offset")
                 continue
@@ -167,10 +183,12 @@ class TerrainPlanner(Planner):
             self.note(obs.t, f"{side} foot-off: clearance +{100 * (max(rise, 0) + 0.01):.1f} cm")
 
 
-def _run_terrain(lab: Lab, boxes, strategy: str, *, reset: bool, lateral: bool = False, after_s: float = 3.0):
-    planner = TerrainPlanner(lab, boxes, strategy, lateral)
+def _run_terrain(lab: Lab, boxes, strategy: str, *, reset: bool, lateral: bool = False, after_s: float = 3.0,
+                 step_length: float | None = None, landings: list | None = None):
+    planner = TerrainPlanner(lab, boxes, strategy, lateral, step_length=step_length, landings=landings)
     x_end = max(b.x_range()[1] for b in boxes)
-    t_last = max(l["t_s"] for l in lab.calibration["landings"] if l["x_m"] < x_end + 0.3)
+    lands = lab.calibration["landings"] if landings is None else landings
+    t_last = max(l["t_s"] for l in lands if l["x_m"] < x_end + 0.3)
     res = lab.run(duration_s=t_last + after_s, boxes=boxes, planner=planner, phase_reset=reset)
     return res, planner, survived(res, x_end + 0.1)
 
@@ -257,12 +275,16 @@ def two_blocks(lab: Lab, short: bool = False) -> dict:
 
 
 def stairs(lab: Lab, short: bool = False) -> dict:
-    """7.5.1, Fig. 7.19: two steps up and two down, 2 cm each, across the whole path; each tread one nominal
-    stride deep (two footholds), its edge midway between two nominal landings (the planner lengthens the step
-    that crosses it so that no foot straddles an edge); clearance and step length from perception; with and
-    without phase reset."""
-    lands = sorted(lab.calibration["landings"], key=lambda l: l["t_s"])
-    lands = [l for l in lands if l["t_s"] > 1.2]
+    """7.5.1, Fig. 7.19: two steps up and two down, 2 cm each, across the whole path, each tread one stride
+    deep (two footholds); clearance and step size from perception; with and without phase reset.
+
+    The step size for the stairs: the sole (0.20 m on the default robot) is longer than the demonstration's
+    step (0.18 m), so consecutive footprints overlap along x and any tread edge would lie under a foot; the
+    walk takes steps of the sole's length + 6 cm from the start (the thesis' "modify the basic gait pattern
+    (foot clearance and step size)"), the tread edges midway in the toe-to-heel gaps of a flat run with them."""
+    step = lab.robot.contact_size_m[0] + 0.06
+    flat = lab.run(duration_s=8.0, planner=TerrainPlanner(lab, [], "discrete", step_length=step))
+    lands = [l for l in sorted(landing_positions(flat), key=lambda l: l["t_s"]) if l["t_s"] > 1.5]
     xs = [l["x_m"] for l in lands]
     edges = [0.5 * (xs[2 * i] + xs[2 * i + 1]) for i in range(4)]
     heights = [0.02, 0.04, 0.02]
@@ -270,7 +292,8 @@ def stairs(lab: Lab, short: bool = False) -> dict:
     out = {}
     keep = None
     for reset in (True, False):
-        res, planner, good = _run_terrain(lab, boxes, "discrete", reset=reset)
+        res, planner, good = _run_terrain(lab, boxes, "discrete", reset=reset, step_length=step,
+                                          landings=landing_positions(flat))
         out["with_reset" if reset else "without_reset"] = {
             "completed": bool(good), "fell": res.fell, "fall_time_s": res.fall_time_s,
             "resets": sum(1 for c in res.contacts if c["reset"]),

@@ -21,10 +21,10 @@ import numpy as np
 from pipeline.control.experiments import EXPERIMENTS
 from pipeline.control.lab import make_lab
 from pipeline.errors import InputError
-from pipeline.io.artifacts import atomic_path, read_json, write_json
+from pipeline.io.artifacts import atomic_path, write_json
 from pipeline.transfer.robot import load_robot
 from stages._cli import parser, robot_options, run
-from stages.walk import load_walk
+from stages.walk import load_demonstration_walk
 
 log = logging.getLogger("stages.experiments")
 SCHEMA = "experiment/1"
@@ -111,17 +111,7 @@ def main(args) -> int:
         raise InputError(Path("experiments"), f"unknown experiment(s) {bad}; known: {', '.join(EXPERIMENTS)}")
     robot = load_robot(args.robot, robots_dir=args.robots)
     folder = Path(args.out) / robot.name
-    w = load_walk(folder, "nominal")
-    meta_path = folder / "walk_nominal.json"
-    if not meta_path.exists():
-        raise InputError(meta_path, "missing (run the walk stage first)")
-    try:
-        w["cadence"] = float(read_json(meta_path)["task"]["cadence"])
-    except (KeyError, TypeError, ValueError) as e:
-        raise InputError(meta_path, f"no task cadence ({e})") from None
-    if "phases" not in w:
-        raise InputError(folder / "walk_nominal.npz", "array 'phases' missing (rerun the walk stage)")
-    lab = make_lab(robot, w, sigma_m=args.sigma, seed=args.seed)
+    lab = make_lab(robot, load_demonstration_walk(folder), sigma_m=args.sigma, seed=args.seed)
     out_dir = folder / "experiments"
     out_dir.mkdir(parents=True, exist_ok=True)
     for name in names:

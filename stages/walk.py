@@ -23,7 +23,7 @@ import numpy as np
 from pipeline.dmp import export
 from pipeline.dmp.gait_dmp import TASK_PARAMETERS
 from pipeline.errors import InputError
-from pipeline.io.artifacts import read_npz, write_json, write_npz, write_text
+from pipeline.io.artifacts import read_json, read_npz, write_json, write_npz, write_text
 from pipeline.transfer.ik import IKError
 from pipeline.transfer.robot import load_robot
 from pipeline.validate.generate import generate_walk
@@ -67,6 +67,22 @@ def load_walk(folder: Path, gait: str) -> dict:
         if k not in w:
             raise InputError(path, f"array {k!r} missing")
     w["support"] = np.asarray(w["support"]).astype(str)
+    return w
+
+
+def load_demonstration_walk(folder: Path) -> dict:
+    """walk_nominal.npz's arrays with ``cadence`` [steps/min] of its task (walk_nominal.json): the ch. 7
+    controller's demonstration, which needs the oscillator ``phases`` too (one-line InputErrors)."""
+    w = load_walk(folder, "nominal")
+    meta_path = walk_paths(folder, "nominal")["json"]
+    if not meta_path.exists():
+        raise InputError(meta_path, "missing (run the walk stage first)")
+    try:
+        w["cadence"] = float(read_json(meta_path)["task"]["cadence"])
+    except (KeyError, TypeError, ValueError) as e:
+        raise InputError(meta_path, f"no task cadence ({e})") from None
+    if "phases" not in w:
+        raise InputError(walk_paths(folder, "nominal")["npz"], "array 'phases' missing (rerun the walk stage)")
     return w
 
 

@@ -1,7 +1,6 @@
 """Shared fixtures: where the real lab files live, and a skip when they are absent."""
 from __future__ import annotations
 
-import json
 import shutil
 from pathlib import Path
 
@@ -95,11 +94,9 @@ def g1_walk_folder(g1_dmp_folder):
 
 @pytest.fixture(scope="session")
 def g1_walk(g1_walk_folder):
-    from stages.walk import load_walk
+    from stages.walk import load_demonstration_walk
 
-    w = load_walk(g1_walk_folder / "g1", "nominal")
-    w["cadence"] = json.loads((g1_walk_folder / "g1" / "walk_nominal.json").read_text())["task"]["cadence"]
-    return w
+    return load_demonstration_walk(g1_walk_folder / "g1")
 
 
 @pytest.fixture(scope="session")

@@ -58,7 +58,6 @@ class ControllerSettings:
     release_threshold: float = 0.02    # the foot is off the floor below this × weight (arms the next contact)
     ramp_cycles: float = 1.0           # start-from-standing ramps [cycles]
     lateral_sway: float = 1.0
-    sway_follows_width: bool = True    # scale the lateral sway with the stance width (see _leg_parameters)
 
 
 @dataclass
@@ -163,9 +162,8 @@ class GaitController:
         # the lateral sway keeps its ratio to the stance width, the mean of the legs' lateral offsets (a LIPM's
         # CoM amplitude is proportional to its CoP's at a given period): wider feet with the demonstration's
         # sway leave the CoM inside the stance foot
-        sway = self.settings.lateral_sway
-        if self.settings.sway_follows_width:
-            sway *= np.mean([self.task[s]["lateral_offset"] for s in SIDES]) / float(self.gait.nominal["lateral_offset"])
+        sway = self.settings.lateral_sway * np.mean([self.task[s]["lateral_offset"] for s in SIDES]) \
+            / float(self.gait.nominal["lateral_offset"])
         pp = ramped_parameters(self.gait, {**task, "cadence": self.cadence}, s_f, s_p, sway)
         g, r = pp["foot_baseline"], pp["foot_amplitude"]
         for i, ax in enumerate(AXES):

@@ -66,9 +66,9 @@ class TerrainPlanner(Planner):
         self.phi_off = lab.gait.stance_phase_end()
         self.z0 = _strike_z(lab)
         self.nominal = dict(lab.gait.nominal)
-        # ``step_length``: the walk's own step for this terrain, set from the start (the landings then are those
-        # of a run with it, ``landings``); restores go back to it instead of the demonstration's
-        self.base_step, self._step_set = step_length, False
+        # ``step_length``: the walk's own step for this terrain, set at the first tick (the landings then are
+        # those of a run with it, ``landings``); restores go back to it instead of the demonstration's
+        self._start_step = step_length
         if step_length is not None:
             self.nominal["step_length"] = float(step_length)
         self.foot = lab.robot.contact_size_m
@@ -102,19 +102,16 @@ class TerrainPlanner(Planner):
         return float(np.clip(x, lo + half, hi - half)), box
 
     def _restore_step(self, ctrl) -> None:
-        if self.base_step is None:
-            ctrl.restore(None, "step_length")
-        else:
-            ctrl.set_task(step_length=self.base_step)
+        ctrl.set_task(step_length=self.nominal["step_length"])
 
     def _landing(self, side, cyc):
         return self.plan.get((side, cyc))
 
     def tick(self, obs, ctrl, prev, ph, contacts):
-        if self.base_step is not None and not self._step_set:
-            self._step_set = True
-            ctrl.set_task(step_length=self.base_step)
-            self.note(obs.t, f"step length {self.base_step:.3f} m for the terrain ahead")
+        if self._start_step is not None:
+            self._restore_step(ctrl)
+            self.note(obs.t, f"step length {self._start_step:.3f} m for the terrain ahead")
+            self._start_step = None
         for side in ("left", "right"):
             i = 0 if side == "left" else 1
             other = "right" if side == "left" else "left"
@@ -185,9 +182,9 @@ class TerrainPlanner(Planner):
 
 def _run_terrain(lab: Lab, boxes, strategy: str, *, reset: bool, lateral: bool = False, after_s: float = 3.0,
                  step_length: float | None = None, landings: list | None = None):
-    planner = TerrainPlanner(lab, boxes, strategy, lateral, step_length=step_length, landings=landings)
-    x_end = max(b.x_range()[1] for b in boxes)
     lands = lab.calibration["landings"] if landings is None else landings
+    planner = TerrainPlanner(lab, boxes, strategy, lateral, step_length=step_length, landings=lands)
+    x_end = max(b.x_range()[1] for b in boxes)
     t_last = max(l["t_s"] for l in lands if l["x_m"] < x_end + 0.3)
     res = lab.run(duration_s=t_last + after_s, boxes=boxes, planner=planner, phase_reset=reset)
     return res, planner, survived(res, x_end + 0.1)
@@ -236,7 +233,8 @@ def step_up(lab: Lab, short: bool = False) -> dict:
                         "size_m": None if s is None else [s * v for v in r.contact_size_m]}
     # series of the discrete strategy at its largest height (Fig. 7.5)
     hmax = out["strategies"]["discrete"]["max_height_m"] or 0.0
-    res, planner, good = _run_terrain(lab, [_block_on_landing(lab, "left", 2, hmax)], "discrete", reset=False)
+    top = _block_on_landing(lab, "left", 2, hmax)
+    res, planner, good = _run_terrain(lab, [top], "discrete", reset=False)
     m = {k: v["max_height_m"] for k, v in out["strategies"].items()}
     order = all(m[a] is not None and m[b_] is not None and m[a] < m[b_]
                 for a, b_ in (("none", "rhythmic"), ("rhythmic", "discrete")))
@@ -244,9 +242,10 @@ def step_up(lab: Lab, short: bool = False) -> dict:
     return {"figures": {"max_height_m": m, "ordered": bool(order), "footprint_m": fp,
                         "footprint_foot_ratio": s},
             "thesis": {"max_height_m": {"none": 0.005, "rhythmic": 0.025, "discrete": 0.05},
-                       "footprint_m": [0.11, 0.06], "footprint_foot_ratio": [0.11 / ASTI_FOOT_M[0], 0.06 / ASTI_FOOT_M[1]]},
+                       "footprint_m": [0.11, 0.06],
+                       "footprint_foot_ratio": [0.11 / ASTI_FOOT_M[0], 0.06 / ASTI_FOOT_M[1]]},
             "outcome": "ok" if order and (m["discrete"] or 0) >= 0.05 else "failed",
-            "detail": out, "series": _series(res, planner), "boxes": [_block_on_landing(lab, "left", 2, hmax).as_dict()]}
+            "detail": out, "series": _series(res, planner), "boxes": [top.as_dict()]}
 
 
 def _series(res, planner=None, every: int = 2) -> dict:
@@ -283,17 +282,15 @@ def stairs(lab: Lab, short: bool = False) -> dict:
     walk takes steps of the sole's length + 6 cm from the start (the thesis' "modify the basic gait pattern
     (foot clearance and step size)"), the tread edges midway in the toe-to-heel gaps of a flat run with them."""
     step = lab.robot.contact_size_m[0] + 0.06
-    flat = lab.run(duration_s=8.0, planner=TerrainPlanner(lab, [], "discrete", step_length=step))
-    lands = [l for l in sorted(landing_positions(flat), key=lambda l: l["t_s"]) if l["t_s"] > 1.5]
-    xs = [l["x_m"] for l in lands]
+    flat = landing_positions(lab.run(duration_s=8.0, planner=TerrainPlanner(lab, [], "discrete", step_length=step)))
+    xs = [l["x_m"] for l in sorted(flat, key=lambda l: l["t_s"]) if l["t_s"] > 1.5]
     edges = [0.5 * (xs[2 * i] + xs[2 * i + 1]) for i in range(4)]
     heights = [0.02, 0.04, 0.02]
     boxes = [block(f"tread_{i}", edges[i], edges[i + 1] - edges[i], 0.0, 0.6, h) for i, h in enumerate(heights)]
     out = {}
     keep = None
     for reset in (True, False):
-        res, planner, good = _run_terrain(lab, boxes, "discrete", reset=reset, step_length=step,
-                                          landings=landing_positions(flat))
+        res, planner, good = _run_terrain(lab, boxes, "discrete", reset=reset, step_length=step, landings=flat)
         out["with_reset" if reset else "without_reset"] = {
             "completed": bool(good), "fell": res.fell, "fall_time_s": res.fall_time_s,
             "resets": sum(1 for c in res.contacts if c["reset"]),
@@ -471,8 +468,8 @@ def narrow_path(lab: Lab, short: bool = False) -> dict:
     y_left0, y_right1 = centre + 0.5 * opening, centre - 0.5 * opening
     boxes = [Box("wall_left", (wall_x + 0.05, y_left0 + 0.5, 0.5), (0.1, 1.0, 1.0), False),
              Box("wall_right", (wall_x + 0.05, y_right1 - 0.5, 0.5), (0.1, 1.0, 1.0), False)]
-    seen = lab.perception().estimate(boxes[0]), lab.perception().estimate(boxes[1])
-    target = 0.5 * (seen[0].y_range()[0] + seen[1].y_range()[1])
+    per = lab.perception()
+    target = 0.5 * (per.estimate(boxes[0]).y_range()[0] + per.estimate(boxes[1]).y_range()[1])
     pl = NarrowPathPlanner(lab, wall_x, shift, steps, target_y=target)
     res = lab.run(duration_s=14.0, boxes=boxes, planner=pl)
     through = survived(res, wall_x + 0.4)

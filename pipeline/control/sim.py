@@ -118,6 +118,14 @@ class LeadIn:
     past_strike_s: float = 0.0
 
 
+def _ramp(q0, q1, v0, v1, n: int):
+    """The ``n`` servo targets (position, velocity) of one sample interval, both linear from the interval's start
+    (excluded) to its end (included)."""
+    for i in range(1, n + 1):
+        a = i / n
+        yield q0 + a * (q1 - q0), v0 + a * (v1 - v0)
+
+
 def lead_in(walk: dict, cycles: float = 2.0) -> LeadIn:
     """The part of a ``walk/1`` artifact's arrays (``t``, ``q``, ``phases``) up to the first left strike at
     or after ``cycles`` cycles of its left leg (its start ramps last two cycles)."""
@@ -224,9 +232,8 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
             V = np.gradient(start.q[:, qidx], start.dt, axis=0)
             for k in range(1, len(start.q)):
                 q_next = start.q[k][qidx]
-                for i in range(n_l):
-                    a = (i + 1) / n_l
-                    command(q_prev + a * (q_next - q_prev), V[k - 1] + a * (V[k] - V[k - 1]))
+                for qt, vt in _ramp(q_prev, q_next, V[k - 1], V[k], n_l):
+                    command(qt, vt)
                     p.stepSimulation(physicsClientId=cid)
                 q_prev = q_next
             v_prev = V[-1]
@@ -245,10 +252,9 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
             q_next = controller.step()[qidx]
             v = (q_next - q_prev) / st.dt
             push_now = np.zeros(2)
-            for i in range(n_sub):
+            for i, (qt, vt) in enumerate(_ramp(q_prev, q_next, v_prev, v, n_sub)):
                 ts = t + (i + 1) * h
-                a = (i + 1) / n_sub
-                command(q_prev + a * (q_next - q_prev), v_prev + a * (v - v_prev))
+                command(qt, vt)
                 f = np.zeros(2)
                 for pu in pushes:
                     if pu.start_s <= ts < pu.start_s + pu.duration_s:

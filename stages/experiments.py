@@ -117,7 +117,7 @@ def main(args) -> int:
     for name in names:
         t0 = time.perf_counter()
         log.info("%s: experiment %s%s", robot.name, name, " (short)" if args.short else "")
-        kw = {"jobs": args.jobs} if name == "push" else {}
+        kw = {"jobs": args.jobs} if name in ("push", "stairs") else {}
         res = EXPERIMENTS[name](lab, short=args.short, **kw)
         doc = {"schema": SCHEMA, "robot": robot.name, "name": name, "short": bool(args.short),
                "inputs": {"walk": str(folder / "walk_nominal.npz"), "perception_sigma_m": args.sigma,
@@ -135,7 +135,8 @@ def cli(argv=None) -> int:
     p.add_argument("names", nargs="*", help="experiments to run (default all)")
     robot_options(p)
     p.add_argument("--short", action="store_true", help="the reduced versions the tests run")
-    p.add_argument("--jobs", type=int, default=2, help="parallel simulations for the push bisections (default 2)")
+    p.add_argument("--jobs", type=int, default=2,
+                   help="parallel simulations (push bisections, stairs seeds; default 2)")
     p.add_argument("--sigma", type=float, default=0.002, help="perception noise, standard deviation [m]")
     p.add_argument("--seed", type=int, default=0, help="perception noise seed")
     return run(main, p.parse_args(argv))

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import logging
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -26,6 +27,7 @@ ASTI_MASS_KG = 73.0
 ASTI_FOOT_M = (0.22, 0.16)        # Asti's foot, length × width (thesis 7.3.2: "16 cm × 22 cm")
 STRATEGIES = ("none", "rhythmic", "discrete")      # ranked as in the thesis (7.3.1-7.3.2)
 VARIANTS = ("rhythmic_flat",)                       # measured beside them (TerrainPlanner)
+HEEL_ZONE_M = 0.06      # a landing heel this close past a higher edge: the swing's last forward travel (G1 5.8 cm)
 
 
 def _strike_z(lab: Lab) -> float:
@@ -40,7 +42,8 @@ class TerrainPlanner(Planner):
     perceived edges (:meth:`foothold`; a block narrower than the sole: its middle). For each swing that lands on
     or leaves a box or was moved, at the double support before it the step length is set from perception to
     reach that foothold (back to the demonstration's for a step down onto open floor), and at its foot-off the
-    clearance is raised by the rise; then, by ``strategy``:
+    clearance is raised to clear the higher of the two levels (more on a step down, see :meth:`tick`); then,
+    by ``strategy``:
 
     - ``"none"``: nothing at all (no step length, no clearance);
     - ``"rhythmic"``: at the foot's contact the z baseline of that leg is reset to the height where the foot
@@ -58,9 +61,9 @@ class TerrainPlanner(Planner):
     """
 
     def __init__(self, lab: Lab, boxes, strategy: str, lateral: bool = False, margin: float = 0.015,
-                 step_length: float | None = None, landings: list | None = None):
+                 step_length: float | None = None, landings: list | None = None, down_gain: float = 2.0):
         super().__init__()
-        self.lab, self.strategy, self.lateral = lab, strategy, lateral
+        self.lab, self.strategy, self.lateral, self.down_gain = lab, strategy, lateral, float(down_gain)
         per = lab.perception()
         self.est = [per.estimate(b) for b in boxes if b.terrain]
         self.phi_off = lab.gait.stance_phase_end()
@@ -77,14 +80,23 @@ class TerrainPlanner(Planner):
         for l in (lab.calibration["landings"] if landings is None else landings):
             cyc = round(lab.start_cycle + (l["t_s"] / lab.period) - (0.5 if l["side"] == "right" else 0.0))
             x, box = self.foothold(l["x_m"], l["y_m"])
-            self.plan[(l["side"], cyc)] = {"height": box.top if box is not None else 0.0, "x": x, "y": l["y_m"],
-                                           "box": box, "moved": abs(x - l["x_m"]) > 1e-9}
+            h = box.top if box is not None else 0.0
+            self.plan[(l["side"], cyc)] = {"height": h, "x": x, "y": l["y_m"], "box": box,
+                                           "moved": abs(x - l["x_m"]) > 1e-9,
+                                           "heel_gap": self._heel_gap(x, l["y_m"], h)}
         self.active = {"left": None, "right": None}
 
     def _under(self, y) -> list:
         """The perceived boxes under a foot's lateral extent at ``y``."""
         hw = 0.5 * self.foot[1]
         return [b for b in self.est if b.y_range()[0] < y + hw and y - hw < b.y_range()[1]]
+
+    def _heel_gap(self, x, y, level) -> float:
+        """How far behind the heel of a foot landing at ``x`` on ``level`` the nearest higher edge is [m]
+        (inf when none): a step down whose heel lands within :data:`HEEL_ZONE_M` of it gets more clearance."""
+        heel = x - 0.5 * self.foot[0]
+        ends = [b.x_range()[1] for b in self._under(y) if b.top > level + 1e-9 and b.x_range()[1] <= heel + 1e-9]
+        return heel - max(ends) if ends else np.inf
 
     def foothold(self, x, y):
         """Where a foot aimed at ``(x, y)`` lands whole on one level (the physical sole, ``margin`` from the
@@ -164,7 +176,16 @@ class TerrainPlanner(Planner):
                     if self.lateral:
                         ctrl.restore(side, "lateral_offset")
                 continue
-            ctrl.set_task(side, foot_clearance=self.nominal["foot_clearance"] + max(rise, 0.0) + 0.01)
+            # the learned swing clears the level its profile is relative to: the floor in the discrete strategy
+            # (the hip keeps its height, the legs take up the terrain), the level it leaves in the rhythmic one
+            # (the hip follows the terrain); raised so that it clears the higher of the two levels by 1 cm more.
+            # A step down whose heel lands close past the upper edge: by ``down_gain`` × the drop again, as the
+            # learned swing descends its last centimetres while still moving forward (2.3 cm above the landing
+            # with 5.8 cm to go on G1): without it the heel lands on the edge, early, and the step falls short
+            ref = 0.0 if self.strategy == "discrete" else h_old
+            near_edge = land["heel_gap"] < HEEL_ZONE_M
+            raise_m = max(h_old, h_new) - ref + 0.01 + near_edge * self.down_gain * max(-rise, 0.0)
+            ctrl.set_task(side, foot_clearance=self.nominal["foot_clearance"] + raise_m)
             if self.lateral and land["box"] is not None:
                 dy = land["box"].centre[1] - land["y"]
                 sign = 1.0 if side == "left" else -1.0
@@ -177,7 +198,7 @@ class TerrainPlanner(Planner):
                 self.note(obs.t, f"{side} foot-off: discrete z, goal {goal:.3f} m (terrain {h_new * 100:.1f} cm)")
             elif self.strategy.startswith("rhythmic") and rise > 0:
                 self.active[side] = "landing"
-            self.note(obs.t, f"{side} foot-off: clearance +{100 * (max(rise, 0) + 0.01):.1f} cm")
+            self.note(obs.t, f"{side} foot-off: clearance +{100 * raise_m:.1f} cm")
 
 
 def _run_terrain(lab: Lab, boxes, strategy: str, *, reset: bool, lateral: bool = False, after_s: float = 3.0,
@@ -273,20 +294,39 @@ def two_blocks(lab: Lab, short: bool = False) -> dict:
             "boxes": [b.as_dict() for b in boxes]}
 
 
-def stairs(lab: Lab, short: bool = False) -> dict:
-    """7.5.1, Fig. 7.19: two steps up and two down, 2 cm each, across the whole path, each tread one stride
-    deep (two footholds); clearance and step size from perception; with and without phase reset.
-
-    The step size for the stairs: the sole (0.20 m on the default robot) is longer than the demonstration's
-    step (0.18 m), so consecutive footprints overlap along x and any tread edge would lie under a foot; the
-    walk takes steps of the sole's length + 6 cm from the start (the thesis' "modify the basic gait pattern
-    (foot clearance and step size)"), the tread edges midway in the toe-to-heel gaps of a flat run with them."""
+def _stairs_scene(lab: Lab):
+    """The stairs' walk step, the landings of a flat run with it and the three treads (:func:`stairs`)."""
     step = lab.robot.contact_size_m[0] + 0.06
     flat = landing_positions(lab.run(duration_s=8.0, planner=TerrainPlanner(lab, [], "discrete", step_length=step)))
     xs = [l["x_m"] for l in sorted(flat, key=lambda l: l["t_s"]) if l["t_s"] > 1.5]
     edges = [0.5 * (xs[2 * i] + xs[2 * i + 1]) for i in range(4)]
     heights = [0.02, 0.04, 0.02]
     boxes = [block(f"tread_{i}", edges[i], edges[i + 1] - edges[i], 0.0, 0.6, h) for i, h in enumerate(heights)]
+    return step, flat, boxes
+
+
+def _stairs_trial(args) -> dict:
+    """One stairs walk of the forked workers' lab with perception seed ``seed`` (with or without reset)."""
+    seed, reset, step, flat, boxes = args
+    lab = replace(_LAB, seed=seed)
+    res, _, good = _run_terrain(lab, boxes, "discrete", reset=reset, step_length=step, landings=flat)
+    return {"seed": seed, "phase_reset": reset, "completed": bool(good), "fell": res.fell,
+            "fall_time_s": res.fall_time_s}
+
+
+def stairs(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
+    """7.5.1, Fig. 7.19: two steps up and two down, 2 cm each, across the whole path, each tread one stride
+    deep (two footholds); clearance and step size from perception; with and without phase reset.
+
+    The step size for the stairs: the sole (0.20 m on the default robot) is longer than the demonstration's
+    step (0.18 m), so consecutive footprints overlap along x and any tread edge would lie under a foot; the
+    walk takes steps of the sole's length + 6 cm from the start (the thesis' "modify the basic gait pattern
+    (foot clearance and step size)"), the tread edges midway in the toe-to-heel gaps of a flat run with them.
+
+    The full run also walks the stairs with the perception noise of seeds 1-7 (``perception_seeds``): whether
+    it completes depends on the draw, so one seed alone says little."""
+    global _LAB
+    step, flat, boxes = _stairs_scene(lab)
     out = {}
     keep = None
     for reset in (True, False):
@@ -297,6 +337,14 @@ def stairs(lab: Lab, short: bool = False) -> dict:
             "early_contacts": sum(1 for c in res.contacts if c["phase_rad"] < lab.settings.contact_phase - 0.1)}
         if reset:
             keep = (res, planner)
+    if not short:
+        _LAB = lab
+        seeds = [lab.seed + k for k in range(1, 8)]
+        trials = _map(_stairs_trial, [(sd, r, step, flat, boxes) for sd in seeds for r in (True, False)], jobs)
+        for r, key in ((True, "with_reset"), (False, "without_reset")):
+            done = [out[key]["completed"]] + [t["completed"] for t in trials if t["phase_reset"] == r]
+            out[key]["seeds_completed"] = sum(done)
+        out["seeds"], out["perception_seeds"] = len(seeds) + 1, trials
     return {"figures": out, "thesis": {"with_reset": {"completed": True}, "step_height_m": 0.02},
             "outcome": "ok" if out["with_reset"]["completed"] else "failed",
             "series": _series(*keep), "boxes": [b.as_dict() for b in boxes]}

@@ -305,7 +305,7 @@ class GaitDMP:
 
         ``goals``: {(axis, segment name): end position [m] in the root frame} for the next run of that segment
         (e.g. ``{("x", "to_strike"): 0.12}`` places the next strike 12 cm ahead of the pelvis); default the
-        modulated rhythmic value at the segment's end.
+        leg's modulated rhythmic value at the segment's end, followed while the segment runs.
         """
         st = self._legs[leg]
         st["want"] = bool(on)
@@ -317,9 +317,11 @@ class GaitDMP:
         self.osc.reset(leg, 0.0, delay)
 
     def _segment_goal(self, leg: str, ax: int, seg: dict) -> float:
-        lf = self.rhythmic["left_foot"]
-        val = lf.baseline[ax] + lf.amplitude[ax] * seg["s_end"]
-        return float(val * (MIRROR[ax] if leg == "right" else 1.0))
+        """The leg's modulated rhythmic value at the segment's end [m, root frame]: its own baseline and
+        amplitude (the right leg's are stored mirrored, its normalised end point is the left's mirrored)."""
+        d = self.rhythmic[f"{leg}_foot"]
+        m = MIRROR[ax] if leg == "right" else 1.0
+        return float(d.baseline[ax] + d.amplitude[ax] * m * seg["s_end"])
 
     def step(self, dt: float) -> dict:
         """Advance by ``dt`` [s]; returns ``{"left": y (3,), "right": y (3,), "cop": (2,), ...}``."""
@@ -349,6 +351,10 @@ class GaitDMP:
                     k, a_unw = act["k"], act["a"]
                     span = segs[k]["b"] - segs[k]["a"]
                     dm = st["dmps"][ax][k]
+                    if not act["fixed"]:
+                        # no goal was given: it follows the leg's parameters as they are modulated (a clearance
+                        # set at foot-off moves the apex of the lift segment that began at the strike)
+                        dm.goal = self._segment_goal(leg, ax_i, segs[k])
                     rate = max((p1 - p0) / dt, 1e-9)
                     dm.canonical.x = math.exp(-dm.canonical.alpha_x * max(p0 - a_unw, 0.0) / span)
                     dm.tau = span / rate
@@ -376,10 +382,11 @@ class GaitDMP:
         ax = AXES[ax_i]
         seg = self.discrete[ax][k]
         g = st["goals"].pop((ax, seg["name"]), None)
-        g = self._segment_goal(leg, ax_i, seg) if g is None else float(g)
+        fixed = g is not None
+        g = float(g) if fixed else self._segment_goal(leg, ax_i, seg)
         dm = st["dmps"][ax][k]
         dm.reset(y0=y0, g=g, yd0=yd0)
-        st["active"][ax] = {"k": k, "a": a_unw}
+        st["active"][ax] = {"k": k, "a": a_unw, "fixed": fixed}
         return st["active"][ax]
 
     def run(self, duration: float, dt: float, events=None) -> dict:

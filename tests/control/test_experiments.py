@@ -59,12 +59,13 @@ def test_narrow_path_side_steps_until_centred_and_through(lab):
     assert abs(f["lateral_shift_m"] - f["planned_shift_m"]) < 0.06
 
 
-def test_stairs_phase_reset_gets_further(lab):
-    """7.5.1: with the reset on early contacts the robot completes the stairs or falls later than without."""
-    f = E.stairs(lab, short=True)["figures"]
-    w, wo = f["with_reset"], f["without_reset"]
+def test_stairs_completed_with_phase_reset(lab):
+    """7.5.1: with the reset on early contacts the robot walks up and down the stairs and on past them."""
+    out = E.stairs(lab, short=True)
+    w, wo = out["figures"]["with_reset"], out["figures"]["without_reset"]
     assert w["resets"] > 0 and wo["resets"] == 0 and w["early_contacts"] > 0
-    assert w["completed"] or (wo["fell"] and w["fall_time_s"] > wo["fall_time_s"])
+    assert out["outcome"] == "ok" and w["completed"] and not w["fell"], w
+    assert "perception_seeds" not in out["figures"]                  # the seed sweep is the full run's
 
 
 def test_step_over_clears_five_centimetres(lab):

@@ -170,3 +170,26 @@ def test_discrete_foot_placement(gait):
     assert res["left"][k, 0] == pytest.approx(goal, abs=1.5e-3)
     for ax, mode, dp, dv in _jumps(res2)[0]:
         assert dp <= JUMP_MAX
+
+
+def test_discrete_goals_follow_each_legs_modulation(gait):
+    """A segment without a given goal ends at its own leg's modulated rhythmic value, followed while it runs:
+    raising only the right foot's vertical amplitude raises the apex of its discrete swing as much as the
+    rhythmic one's, and leaves the left leg's alone."""
+    _, m, _ = gait
+    T, dt = m.period, m.period / 500
+    m.reset()
+    m.run(1.2 * T, dt)
+    for leg in ("left", "right"):
+        m.request_discrete(leg)
+    m.run(1.0 * T, dt)
+    before = m.run(1.0 * T, dt)
+    d = m.rhythmic["right_foot"]
+    d.amplitude = d.amplitude * np.array([1.0, 1.0, 1.5])
+    m.run(1.0 * T, dt)
+    after = m.run(1.0 * T, dt)
+    rise = {k: after[k][:, 2].max() - before[k][:, 2].max() for k in ("left", "right", "rhythmic_right")}
+    print({k: f"{1e3 * v:.2f} mm" for k, v in rise.items()})
+    assert rise["rhythmic_right"] > 5e-3
+    assert rise["right"] == pytest.approx(rise["rhythmic_right"], rel=0.1)
+    assert abs(rise["left"]) < 5e-4

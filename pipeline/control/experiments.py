@@ -95,8 +95,10 @@ class TerrainPlanner(Planner):
         """How far behind the heel of a foot landing at ``x`` on ``level`` the nearest higher edge is [m]
         (inf when none): a step down whose heel lands within :data:`HEEL_ZONE_M` of it gets more clearance."""
         heel = x - 0.5 * self.foot[0]
-        ends = [b.x_range()[1] for b in self._under(y) if b.top > level + 1e-9 and b.x_range()[1] <= heel + 1e-9]
-        return heel - max(ends) if ends else np.inf
+        # boxes higher than the landing that begin behind the heel (0 when the heel overhangs one: a foot
+        # centred in a gap narrower than the sole)
+        ends = [b.x_range()[1] for b in self._under(y) if b.top > level + 1e-9 and b.x_range()[0] < heel]
+        return max(heel - max(ends), 0.0) if ends else np.inf
 
     def foothold(self, x, y):
         """Where a foot aimed at ``(x, y)`` lands whole on one level (the physical sole, ``margin`` from the
@@ -323,8 +325,8 @@ def stairs(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
     walk takes steps of the sole's length + 6 cm from the start (the thesis' "modify the basic gait pattern
     (foot clearance and step size)"), the tread edges midway in the toe-to-heel gaps of a flat run with them.
 
-    The full run also walks the stairs with the perception noise of seeds 1-7 (``perception_seeds``): whether
-    it completes depends on the draw, so one seed alone says little."""
+    The full run also walks the stairs with the perception noise of the next seven seeds (``perception_seeds``):
+    whether it completes depends on the draw, so one seed alone says little."""
     global _LAB
     step, flat, boxes = _stairs_scene(lab)
     out = {}

@@ -174,8 +174,8 @@ def test_discrete_foot_placement(gait):
 
 def test_discrete_goals_follow_each_legs_modulation(gait):
     """A segment without a given goal ends at its own leg's modulated rhythmic value, followed while it runs:
-    raising only the right foot's vertical amplitude raises the apex of its discrete swing as much as the
-    rhythmic one's, and leaves the left leg's alone."""
+    raising only the right foot's vertical amplitude just after its strike (its lift segment, strike to apex,
+    under way) raises the apex of that very swing as much as the rhythmic one's, and leaves the left leg's alone."""
     _, m, _ = gait
     T, dt = m.period, m.period / 500
     m.reset()
@@ -183,10 +183,13 @@ def test_discrete_goals_follow_each_legs_modulation(gait):
     for leg in ("left", "right"):
         m.request_discrete(leg)
     m.run(1.0 * T, dt)
+    while not 0.05 < m.osc.phases[1] % (2 * math.pi) < 0.1:      # just past a right strike
+        m.step(dt)
+    lift = m.discrete["z"][m._legs["right"]["active"]["z"]["k"]]
+    assert lift["name"] == "lift"
     before = m.run(1.0 * T, dt)
     d = m.rhythmic["right_foot"]
     d.amplitude = d.amplitude * np.array([1.0, 1.0, 1.5])
-    m.run(1.0 * T, dt)
     after = m.run(1.0 * T, dt)
     rise = {k: after[k][:, 2].max() - before[k][:, 2].max() for k in ("left", "right", "rhythmic_right")}
     print({k: f"{1e3 * v:.2f} mm" for k, v in rise.items()})

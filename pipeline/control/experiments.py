@@ -27,6 +27,7 @@ ASTI_MASS_KG = 73.0
 ASTI_FOOT_M = (0.22, 0.16)        # Asti's foot, length × width (thesis 7.3.2: "16 cm × 22 cm")
 STRATEGIES = ("none", "rhythmic", "discrete")      # ranked as in the thesis (7.3.1-7.3.2)
 VARIANTS = ("rhythmic_flat",)                       # measured beside them (TerrainPlanner)
+STAIR_RISE_M = 0.02     # each step of the stairs (7.5.1: "each one with 2 cm high")
 HEEL_ZONE_M = 0.06      # a landing heel this close past a higher edge: the swing's last forward travel (G1 5.8 cm)
 
 
@@ -302,7 +303,7 @@ def _stairs_scene(lab: Lab):
     flat = landing_positions(lab.run(duration_s=8.0, planner=TerrainPlanner(lab, [], "discrete", step_length=step)))
     xs = [l["x_m"] for l in sorted(flat, key=lambda l: l["t_s"]) if l["t_s"] > 1.5]
     edges = [0.5 * (xs[2 * i] + xs[2 * i + 1]) for i in range(4)]
-    heights = [0.02, 0.04, 0.02]
+    heights = [STAIR_RISE_M, 2 * STAIR_RISE_M, STAIR_RISE_M]
     boxes = [block(f"tread_{i}", edges[i], edges[i + 1] - edges[i], 0.0, 0.6, h) for i, h in enumerate(heights)]
     return step, flat, boxes
 
@@ -329,7 +330,7 @@ def stairs(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
     whether it completes depends on the draw, so one seed alone says little."""
     global _LAB
     step, flat, boxes = _stairs_scene(lab)
-    out = {}
+    out = {"step_height_m": STAIR_RISE_M, "step_length_m": step}
     keep = None
     for reset in (True, False):
         res, planner, good = _run_terrain(lab, boxes, "discrete", reset=reset, step_length=step, landings=flat)
@@ -347,7 +348,7 @@ def stairs(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
             done = [out[key]["completed"]] + [t["completed"] for t in trials if t["phase_reset"] == r]
             out[key]["seeds_completed"] = sum(done)
         out["seeds"], out["perception_seeds"] = len(seeds) + 1, trials
-    return {"figures": out, "thesis": {"with_reset": {"completed": True}, "step_height_m": 0.02},
+    return {"figures": out, "thesis": {"with_reset": {"completed": True}, "step_height_m": STAIR_RISE_M},
             "outcome": "ok" if out["with_reset"]["completed"] else "failed",
             "series": _series(*keep), "boxes": [b.as_dict() for b in boxes]}
 

@@ -28,7 +28,9 @@ ASTI_FOOT_M = (0.22, 0.16)        # Asti's foot, length × width (thesis 7.3.2: 
 STRATEGIES = ("none", "rhythmic", "discrete")      # ranked as in the thesis (7.3.1-7.3.2)
 VARIANTS = ("rhythmic_flat",)                       # measured beside them (TerrainPlanner)
 STAIR_RISE_M = 0.02     # each step of the stairs (7.5.1: "each one with 2 cm high")
-HEEL_ZONE_M = 0.06      # a landing heel this close past a higher edge: the swing's last forward travel (G1 5.8 cm)
+# a landing heel this close past a higher edge gets the step-down clearance: the learned swing's last forward
+# travel below the upper level (5.8 cm on the default robot)
+HEEL_ZONE_M = 0.06
 
 
 def _strike_z(lab: Lab) -> float:
@@ -183,8 +185,8 @@ class TerrainPlanner(Planner):
             # (the hip keeps its height, the legs take up the terrain), the level it leaves in the rhythmic one
             # (the hip follows the terrain); raised so that it clears the higher of the two levels by 1 cm more.
             # A step down whose heel lands close past the upper edge: by ``down_gain`` × the drop again, as the
-            # learned swing descends its last centimetres while still moving forward (2.3 cm above the landing
-            # with 5.8 cm to go on G1): without it the heel lands on the edge, early, and the step falls short
+            # learned swing descends its last centimetres while still moving forward (default robot: 2.3 cm above
+            # the landing with 5.8 cm to go): without it the heel lands on the edge, early, and the step falls short
             ref = 0.0 if self.strategy == "discrete" else h_old
             near_edge = land["heel_gap"] < HEEL_ZONE_M
             raise_m = max(h_old, h_new) - ref + 0.01 + near_edge * self.down_gain * max(-rise, 0.0)

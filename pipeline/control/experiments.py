@@ -669,8 +669,12 @@ def push(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
     # Δt sweep at the middle instant, forward
     t_mid = instants[len(instants) // 2]
     delays = [0.0, 0.05] if short else [0.0, 0.02, 0.05, 0.1]
-    dsw = _bisect_many([(t_mid, 1.0, True, d) for d in delays], hi, iters, jobs, after)
-    delay_sweep = [{"delay_s": d, "max_force_n": x["max_force_n"]} for d, x in zip(delays, dsw)]
+    # Δt = 0 is the table's own forward case with reset at that instant: not bisected again
+    at_mid = next(x for x in table if x["t_push_s"] == float(t_mid) and x["direction"] == "forward"
+                  and x["phase_reset"])
+    dsw = iter(_bisect_many([(t_mid, 1.0, True, d) for d in delays if d > 0], hi, iters, jobs, after))
+    delay_sweep = [{"delay_s": d, "max_force_n": at_mid["max_force_n"] if d == 0 else next(dsw)["max_force_n"]}
+                   for d in delays]
     # one push around the largest force survived with reset (Fig. 7.21), with and without reset
     g_mid = next(g for g in gains if g["direction"] == "forward" and g["after_foot_off_s"] == round(t_mid - t_off, 3))
     f21 = g_mid["with_n"]

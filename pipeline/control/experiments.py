@@ -339,7 +339,8 @@ def stairs(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
         out["with_reset" if reset else "without_reset"] = {
             "completed": bool(good), "fell": res.fell, "fall_time_s": res.fall_time_s,
             "resets": sum(1 for c in res.contacts if c["reset"]),
-            "early_contacts": sum(1 for c in res.contacts if c["phase_rad"] < lab.settings.contact_phase - 0.1)}
+            "early_contacts": sum(1 for c in res.contacts
+                                  if c["phase_rad"] < lab.settings.contact_phase - lab.settings.early_margin)}
         if reset:
             keep = (res, planner)
     if not short:
@@ -676,8 +677,7 @@ def push(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
     delay_sweep = [{"delay_s": d, "max_force_n": at_mid["max_force_n"] if d == 0 else next(dsw)["max_force_n"]}
                    for d in delays]
     # one push around the largest force survived with reset (Fig. 7.21), with and without reset
-    g_mid = next(g for g in gains if g["direction"] == "forward" and g["after_foot_off_s"] == round(t_mid - t_off, 3))
-    f21 = g_mid["with_n"]
+    f21 = at_mid["max_force_n"]
     runs = {}
     for r in (False, True):
         res = lab.run(duration_s=t_mid + after, pushes=[Push(t_mid, (f21, 0.0))], phase_reset=r)

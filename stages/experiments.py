@@ -117,7 +117,7 @@ def main(args) -> int:
     for name in names:
         t0 = time.perf_counter()
         log.info("%s: experiment %s%s", robot.name, name, " (short)" if args.short else "")
-        kw = {"jobs": args.jobs} if name in ("push", "stairs") else {}
+        kw = {"jobs": args.jobs} if name in ("step_up", "push", "stairs") else {}
         res = EXPERIMENTS[name](lab, short=args.short, **kw)
         doc = {"schema": SCHEMA, "robot": robot.name, "name": name, "short": bool(args.short),
                "inputs": {"walk": str(folder / "walk_nominal.npz"), "perception_sigma_m": args.sigma,
@@ -136,7 +136,7 @@ def cli(argv=None) -> int:
     robot_options(p)
     p.add_argument("--short", action="store_true", help="the reduced versions the tests run")
     p.add_argument("--jobs", type=int, default=2,
-                   help="parallel simulations (push bisections, stairs seeds; default 2)")
+                   help="parallel simulations (step-up searches, push bisections, stairs seeds; default 2)")
     p.add_argument("--sigma", type=float, default=0.002, help="perception noise, standard deviation [m]")
     p.add_argument("--seed", type=int, default=0, help="perception noise seed")
     return run(main, p.parse_args(argv))

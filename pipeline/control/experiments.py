@@ -23,6 +23,7 @@ from pipeline.control.sim import Box, Push, block
 from pipeline.validate.sweep import bisect
 
 log = logging.getLogger(__name__)
+
 ASTI_MASS_KG = 73.0
 ASTI_FOOT_M = (0.22, 0.16)        # Asti's foot, length × width (thesis 7.3.2: "16 cm × 22 cm")
 STRATEGIES = ("none", "rhythmic", "discrete")      # ranked as in the thesis (7.3.1-7.3.2)
@@ -31,6 +32,18 @@ STAIR_RISE_M = 0.02     # each step of the stairs (7.5.1: "each one with 2 cm hi
 # a landing heel this close past a higher edge gets the step-down clearance: the learned swing's last forward
 # travel below the upper level (5.8 cm on the default robot)
 HEEL_ZONE_M = 0.06
+
+
+_LAB: Lab | None = None            # the lab of the forked workers (set before the pool forks)
+
+
+def _map(fn, items, jobs: int):
+    """``[fn(a) for a in items]`` on ``jobs`` forked processes (they inherit :data:`_LAB`)."""
+    if jobs <= 1 or len(items) <= 1:
+        return [fn(a) for a in items]
+    import multiprocessing as mp
+    with mp.get_context("fork").Pool(min(jobs, len(items))) as pool:
+        return pool.map(fn, items)
 
 
 def _strike_z(lab: Lab) -> float:
@@ -225,38 +238,49 @@ def _block_on_landing(lab: Lab, side: str, index: int, height: float, scale: flo
                  l["y_m"] + dy, scale * width + margin, height)
 
 
-def step_up(lab: Lab, short: bool = False) -> dict:
-    """7.3.1-7.3.2: a block under one nominal left landing; the largest height walked over per strategy, and
-    the smallest footprint with the discrete strategy."""
-    iters = 3 if short else 6
-    # the bisection range of each strategy: 4 × the thesis' figure on Asti (0.5, 2.5, 5 cm), 2 mm up
-    ranges = {"none": 0.02, "rhythmic": 0.10, "rhythmic_flat": 0.10, "discrete": 0.20}
-    out = {"strategies": {}}
-    for strategy in STRATEGIES + (() if short else VARIANTS):
-        trials = []
+def _step_up_search(args) -> dict:
+    """One bisection of :func:`step_up` on the forked workers' lab: the largest block height a strategy walks
+    over (``("height", strategy, iters)``) or the smallest footprint of the discrete one on a 2 cm block
+    (``("footprint", None, iters)``)."""
+    kind, strategy, iters = args
+    lab, trials = _LAB, []
+    if kind == "height":
+        # the bisection range of each strategy: 4 × the thesis' figure on Asti (0.5, 2.5, 5 cm), 2 mm up
+        ranges = {"none": 0.02, "rhythmic": 0.10, "rhythmic_flat": 0.10, "discrete": 0.20}
 
-        def ok(h, strategy=strategy, trials=trials):
+        def ok(h):
             res, _, good = _run_terrain(lab, [_block_on_landing(lab, "left", 2, h)], strategy, reset=False)
             trials.append({"height_m": h, "ok": good, "fell": res.fell, "fall_time_s": res.fall_time_s})
             log.info("step_up %s: %.1f cm %s", strategy, 100 * h, "ok" if good else "failed")
             return good
 
         b = bisect(ok, 0.002, ranges[strategy], iters)
-        out["strategies"][strategy] = {"max_height_m": b["last_ok"], "bounded": b["bounded"], "trials": trials}
-    # the smallest footprint (discrete, 2 cm block): scale of the foot's support rectangle, no margin
-    trials = []
+        return {"max_height_m": b["last_ok"], "bounded": b["bounded"], "trials": trials}
 
     def ok_fp(s):
+        # scale of the foot's support rectangle, no margin
         res, _, good = _run_terrain(lab, [_block_on_landing(lab, "left", 2, 0.02, scale=s, margin=0.0)],
                                     "discrete", reset=False)
         trials.append({"scale": s, "ok": good})
         return good
 
-    b = bisect(ok_fp, 1.0, 0.1, 1 if short else 5)
+    b = bisect(ok_fp, 1.0, 0.1, iters)
     s = b["last_ok"]
-    r = lab.robot
-    out["footprint"] = {"height_m": 0.02, "scale": s, "trials": trials,
-                        "size_m": None if s is None else [s * v for v in r.contact_size_m]}
+    return {"height_m": 0.02, "scale": s, "trials": trials,
+            "size_m": None if s is None else [s * v for v in lab.robot.contact_size_m]}
+
+
+def step_up(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
+    """7.3.1-7.3.2: a block under one nominal left landing; the largest height walked over per strategy, and
+    the smallest footprint with the discrete strategy. The searches are independent: they run on ``jobs``
+    processes."""
+    global _LAB
+    _LAB = lab
+    strategies = STRATEGIES + (() if short else VARIANTS)
+    tasks = [("height", st, 3 if short else 6) for st in strategies] + [("footprint", None, 1 if short else 5)]
+    found = _map(_step_up_search, tasks, jobs)
+    out = {"strategies": dict(zip(strategies, found[:-1])), "footprint": found[-1]}
+    s = out["footprint"]["scale"]
     # series of the discrete strategy at its largest height (Fig. 7.5)
     hmax = out["strategies"]["discrete"]["max_height_m"] or 0.0
     top = _block_on_landing(lab, "left", 2, hmax)
@@ -595,22 +619,11 @@ def turn(lab: Lab, short: bool = False) -> dict:
 
 
 # ----------------------------------------------------------------------------------------------- pushes
-_LAB: Lab | None = None            # the lab of the forked workers (set before the pool forks)
-
-
 def _push_trial(args) -> bool:
     t_push, force, reset, delay, after = args
     res = _LAB.run(duration_s=t_push + after, pushes=[Push(t_push, (force, 0.0))], phase_reset=reset,
                    reset_delay_s=delay)
     return not res.fell
-
-
-def _map(fn, items, jobs: int):
-    if jobs <= 1 or len(items) <= 1:
-        return [fn(a) for a in items]
-    import multiprocessing as mp
-    with mp.get_context("fork").Pool(min(jobs, len(items))) as pool:
-        return pool.map(fn, items)
 
 
 def _bisect_many(cases, hi: float, iters: int, jobs: int, after: float) -> list[dict]:
@@ -667,6 +680,8 @@ def push(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
                           "without_n": a["max_force_n"], "with_n": b["max_force_n"],
                           "gain_n": b["max_force_n"] - a["max_force_n"]})
     raised = sum(1 for g in gains if g["gain_n"] > 0)
+    by_direction = {d: sum(1 for g in gains if g["direction"] == d and g["gain_n"] > 0)
+                    for d in ("forward", "backward")}
     # Δt sweep at the middle instant, forward
     t_mid = instants[len(instants) // 2]
     delays = [0.0, 0.05] if short else [0.0, 0.02, 0.05, 0.1]
@@ -696,6 +711,7 @@ def push(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
         final_err = None
     return {"figures": {"mass_kg": mass, "instants_s": [float(t - t_off) for t in instants], "table": table,
                         "gains": gains, "instants_raised": raised, "instants": len(gains),
+                        "instants_raised_by_direction": by_direction,
                         "delay_sweep": delay_sweep, "fig_7_21": {
                             "force_n": f21, "t_push_s": float(t_mid),
                             "fell_without_reset": runs["without_reset"].fell, "fell_with_reset": rw.fell,

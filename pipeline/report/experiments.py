@@ -132,6 +132,17 @@ def _comparison(name: str, doc: dict) -> Table:
     return Table(["quantity", "thesis", "ours"], rows, caption=f"{TITLES[name][0]}: ours vs thesis", align="lll")
 
 
+def _raised_by_direction(gains: list[dict]) -> str:
+    """"forward 5 of 8, backward 1 of 8": the instants whose gain is positive, per push direction."""
+    dirs = sorted({str(g.get("direction", "")) for g in gains}, key=lambda d: (d != "forward", d))
+    parts = []
+    for d in dirs:
+        mine = [g for g in gains if str(g.get("direction", "")) == d]
+        up = sum(1 for g in mine if _num(g.get("gain_n")) and g["gain_n"] > 0)
+        parts.append(f"{d} {up} of {len(mine)}")
+    return ", ".join(parts)
+
+
 def _push_blocks(doc: dict) -> list:
     """The gains of phase resetting per instant, the Δt sweep, and the Fig. 7.21 push beside the thesis'."""
     figs, thesis = doc.get("figures") or {}, doc.get("thesis") or {}
@@ -148,7 +159,8 @@ def _push_blocks(doc: dict) -> list:
                            kg(g.get("with_n")), kg(g.get("gain_n"))] for g in gains],
                          caption="Largest push survived (0.1 s at the CoM), without and with phase resetting",
                          notes=f"Raised by the reset at {figs.get('instants_raised', '—')} of "
-                               f"{figs.get('instants', len(gains))} instants (Fig. 7.20 analogue)."))
+                               f"{figs.get('instants', len(gains))} instants ({_raised_by_direction(gains)}; "
+                               "Fig. 7.20 analogue)."))
     sweep = [d for d in figs.get("delay_sweep") or [] if isinstance(d, dict)]
     if sweep:
         out.append(Table(["reset delay Δt [ms]", "largest push [N]"],

@@ -15,6 +15,7 @@ from pipeline.report.sections import BUILDER_MODULES, ReportContext, Table, Text
 
 GAINS = [{"direction": d, "after_foot_off_s": t, "without_n": 80.0, "with_n": 120.0, "gain_n": 40.0}
          for d in ("forward", "backward") for t in (0.0, 0.05, 0.1)]
+GAINS[-1].update(with_n=80.0, gain_n=0.0)                  # one backward instant the reset does not raise
 FIGURES = {
     "step_up": ({"max_height_m": {"none": 0.004, "rhythmic": 0.021, "discrete": 0.0625}, "ordered": True,
                  "footprint_m": [0.09, 0.05], "footprint_foot_ratio": 0.6},
@@ -23,7 +24,7 @@ FIGURES = {
     "step_over": ({"max_height_m": None, "bounded": True, "trials": [{"height_m": 0.01, "ok": False}]},
                   {"max_height_m": 0.05}),
     "turn": ({"passed": True, "touched": 0, "cog_lateral_at_obstacle_m": 0.31}, {"passed": True}),
-    "push": ({"mass_kg": 35.0, "table": [], "gains": GAINS, "instants_raised": 6, "instants": 6,
+    "push": ({"mass_kg": 35.0, "table": [], "gains": GAINS, "instants_raised": 5, "instants": 6,
               "delay_sweep": [{"delay_s": 0.0, "max_force_n": 120.0}, {"delay_s": 0.05, "max_force_n": 100.0}],
               "fig_7_21": {"force_n": 140.0, "fell_with_reset": False}},
              {"asti_mass_kg": 73.0, "fig_7_21_force_n": 500.0, "fig_7_21_force_n_per_kg": 500.0 / 73.0,
@@ -100,6 +101,7 @@ def test_push_gains_and_fig_7_21(robot):
     gains = _table(sec, "Largest push survived")
     assert len(gains.rows) == len(GAINS)
     assert gains.rows[1] == ["forward", "50", "80", "120", "40", "3.43", "1.14"]
+    assert "at 5 of 6 instants (forward 3 of 3, backward 2 of 3;" in gains.notes
     assert _table(sec, "Delay of the phase reset").rows == [["0", "120"], ["50", "100"]]
     text = "\n".join(b.text for b in sec.blocks if isinstance(b, Text))
     assert "140 N (4.00 N/kg)" in text and "500 N on Asti's 73.0 kg (6.85 N/kg)" in text

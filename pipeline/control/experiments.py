@@ -679,9 +679,9 @@ def push(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
             gains.append({"direction": d, "after_foot_off_s": a["after_foot_off_s"],
                           "without_n": a["max_force_n"], "with_n": b["max_force_n"],
                           "gain_n": b["max_force_n"] - a["max_force_n"]})
-    raised = sum(1 for g in gains if g["gain_n"] > 0)
     by_direction = {d: sum(1 for g in gains if g["direction"] == d and g["gain_n"] > 0)
                     for d in ("forward", "backward")}
+    raised = sum(by_direction.values())
     # Δt sweep at the middle instant, forward
     t_mid = instants[len(instants) // 2]
     delays = [0.0, 0.05] if short else [0.0, 0.02, 0.05, 0.1]

@@ -66,6 +66,7 @@ class Contact:
     leg: str
     phase: float          # the leg's phase at contact, wrapped to [-pi, pi) around the strike [rad]
     reset: bool
+    early: bool = False   # sooner than expected: more than early_margin before phi_contact (resets if enabled)
 
 
 @dataclass
@@ -238,8 +239,9 @@ class GaitController:
                 rel = float((ph - st.contact_phase + math.pi) % TWO_PI - math.pi)    # < 0: early
                 # "a phase reset is applied as soon as the robot senses the foot has hit the ground sooner
                 # than expected" (ch. 7.5.1): on time or late, the primitive goes on
-                reset = bool(st.phase_reset and rel < -st.early_margin)
-                self.contacts.append(Contact(self.t, side, float((ph + math.pi) % TWO_PI - math.pi), reset))
+                early = bool(rel < -st.early_margin)
+                reset = st.phase_reset and early
+                self.contacts.append(Contact(self.t, side, float((ph + math.pi) % TWO_PI - math.pi), reset, early))
                 if reset:
                     self.gait.osc.reset(side, st.contact_phase, st.reset_delay_s)
         self._fz_prev = fz

@@ -34,11 +34,14 @@ STAIR_RISE_M = 0.02     # each step of the stairs (7.5.1: "each one with 2 cm hi
 HEEL_ZONE_M = 0.06
 
 
-_LAB: Lab | None = None            # the lab of the forked workers (set before the pool forks)
+_LAB: Lab | None = None            # the lab the workers' functions read (set by _map before the pool forks)
 
 
-def _map(fn, items, jobs: int):
-    """``[fn(a) for a in items]`` on ``jobs`` forked processes (they inherit :data:`_LAB`)."""
+def _map(fn, items, jobs: int, lab: Lab):
+    """``[fn(a) for a in items]`` on ``jobs`` forked processes; ``fn`` reads ``lab`` as :data:`_LAB`, which the
+    forks inherit (the lab is not pickled)."""
+    global _LAB
+    _LAB = lab
     if jobs <= 1 or len(items) <= 1:
         return [fn(a) for a in items]
     import multiprocessing as mp
@@ -274,11 +277,9 @@ def step_up(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
     """7.3.1-7.3.2: a block under one nominal left landing; the largest height walked over per strategy, and
     the smallest footprint with the discrete strategy. The searches are independent: they run on ``jobs``
     processes."""
-    global _LAB
-    _LAB = lab
     strategies = STRATEGIES + (() if short else VARIANTS)
     tasks = [("height", st, 3 if short else 6) for st in strategies] + [("footprint", None, 1 if short else 5)]
-    found = _map(_step_up_search, tasks, jobs)
+    found = _map(_step_up_search, tasks, jobs, lab)
     out = {"strategies": dict(zip(strategies, found[:-1])), "footprint": found[-1]}
     s = out["footprint"]["scale"]
     # series of the discrete strategy at its largest height (Fig. 7.5)
@@ -334,13 +335,17 @@ def _stairs_scene(lab: Lab):
     return step, flat, boxes
 
 
+def _stairs_walk(lab: Lab, reset: bool, step, flat, boxes):
+    """One walk over the stairs of :func:`_stairs_scene`: the run, its planner and its outcome."""
+    res, planner, good = _run_terrain(lab, boxes, "discrete", reset=reset, step_length=step, landings=flat)
+    return res, planner, {"completed": bool(good), "fell": res.fell, "fall_time_s": res.fall_time_s}
+
+
 def _stairs_trial(args) -> dict:
-    """One stairs walk of the forked workers' lab with perception seed ``seed`` (with or without reset)."""
+    """One stairs walk of the workers' lab with perception seed ``seed`` (with or without reset)."""
     seed, reset, step, flat, boxes = args
-    lab = replace(_LAB, seed=seed)
-    res, _, good = _run_terrain(lab, boxes, "discrete", reset=reset, step_length=step, landings=flat)
-    return {"seed": seed, "phase_reset": reset, "completed": bool(good), "fell": res.fell,
-            "fall_time_s": res.fall_time_s}
+    _, _, walked = _stairs_walk(replace(_LAB, seed=seed), reset, step, flat, boxes)
+    return {"seed": seed, "phase_reset": reset, **walked}
 
 
 def stairs(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
@@ -354,23 +359,19 @@ def stairs(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
 
     The full run also walks the stairs with the perception noise of the next seven seeds (``perception_seeds``):
     whether it completes depends on the draw, so one seed alone says little."""
-    global _LAB
     step, flat, boxes = _stairs_scene(lab)
     out = {"step_height_m": STAIR_RISE_M, "step_length_m": step}
     keep = None
     for reset in (True, False):
-        res, planner, good = _run_terrain(lab, boxes, "discrete", reset=reset, step_length=step, landings=flat)
+        res, planner, walked = _stairs_walk(lab, reset, step, flat, boxes)
         out["with_reset" if reset else "without_reset"] = {
-            "completed": bool(good), "fell": res.fell, "fall_time_s": res.fall_time_s,
-            "resets": sum(1 for c in res.contacts if c["reset"]),
-            "early_contacts": sum(1 for c in res.contacts
-                                  if c["phase_rad"] < lab.settings.contact_phase - lab.settings.early_margin)}
+            **walked, "resets": sum(1 for c in res.contacts if c["reset"]),
+            "early_contacts": sum(1 for c in res.contacts if c["early"])}
         if reset:
             keep = (res, planner)
     if not short:
-        _LAB = lab
         seeds = [lab.seed + k for k in range(1, 8)]
-        trials = _map(_stairs_trial, [(sd, r, step, flat, boxes) for sd in seeds for r in (True, False)], jobs)
+        trials = _map(_stairs_trial, [(sd, r, step, flat, boxes) for sd in seeds for r in (True, False)], jobs, lab)
         for r, key in ((True, "with_reset"), (False, "without_reset")):
             done = [out[key]["completed"]] + [t["completed"] for t in trials if t["phase_reset"] == r]
             out[key]["seeds_completed"] = sum(done)
@@ -626,18 +627,18 @@ def _push_trial(args) -> bool:
     return not res.fell
 
 
-def _bisect_many(cases, hi: float, iters: int, jobs: int, after: float) -> list[dict]:
+def _bisect_many(lab: Lab, cases, hi: float, iters: int, jobs: int, after: float) -> list[dict]:
     """Largest force survived for each case (t_push, sign, reset, delay), bisected in lockstep so that the
     trials of all cases run in parallel."""
     lo = [0.0] * len(cases)
     hi_ = [hi] * len(cases)
-    top = _map(_push_trial, [(t, s * hi, r, d, after) for t, s, r, d in cases], jobs)
+    top = _map(_push_trial, [(t, s * hi, r, d, after) for t, s, r, d in cases], jobs, lab)
     best = [hi if ok else None for ok in top]
     for _ in range(iters):
         todo = [i for i, b in enumerate(best) if b is None or b < hi]
         mids = {i: 0.5 * (lo[i] + hi_[i]) for i in todo if best[i] != hi}
         res = _map(_push_trial, [(cases[i][0], cases[i][1] * m, cases[i][2], cases[i][3], after)
-                                 for i, m in mids.items()], jobs)
+                                 for i, m in mids.items()], jobs, lab)
         for (i, m), ok in zip(mids.items(), res):
             if ok:
                 lo[i] = m
@@ -650,8 +651,6 @@ def push(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
     """7.5.2, Figs. 7.20-7.21: a horizontal force at the CoM for 0.1 s, forward and backward, every 50 ms from a
     left foot-off to the next left strike of steady walking; the largest force survived, with and without phase
     resetting; a delay (Δt) sweep; the CoM speed and the phase difference around one push."""
-    global _LAB
-    _LAB = lab
     phi_off = lab.gait.stance_phase_end()
     cyc = lab.start_cycle + 2
     t_off, t_strike = lab.time_of(cyc + phi_off / (2 * math.pi)), lab.time_of(cyc + 1)
@@ -664,7 +663,7 @@ def push(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
     iters = 4 if short else 6                          # resolution hi / 2^iters: 0.6 and 0.16 N/kg
     after = 2.5 if short else 3.0
     cases = [(t, s, r, 0.0) for s in (1.0, -1.0) for t in instants for r in (False, True)]
-    found = _bisect_many(cases, hi, iters, jobs, after)
+    found = _bisect_many(lab, cases, hi, iters, jobs, after)
     table = []
     for (t, s, r, _), f in zip(cases, found):
         table.append({"t_push_s": float(t), "after_foot_off_s": round(float(t - t_off), 3),
@@ -688,7 +687,7 @@ def push(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
     # Δt = 0 is the table's own forward case with reset at that instant: not bisected again
     at_mid = next(x for x in table if x["t_push_s"] == float(t_mid) and x["direction"] == "forward"
                   and x["phase_reset"])
-    dsw = iter(_bisect_many([(t_mid, 1.0, True, d) for d in delays if d > 0], hi, iters, jobs, after))
+    dsw = iter(_bisect_many(lab, [(t_mid, 1.0, True, d) for d in delays if d > 0], hi, iters, jobs, after))
     delay_sweep = [{"delay_s": d, "max_force_n": at_mid["max_force_n"] if d == 0 else next(dsw)["max_force_n"]}
                    for d in delays]
     # one push around the largest force survived with reset (Fig. 7.21), with and without reset

@@ -287,5 +287,6 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
     series = {k: np.array(v) for k, v in rec.items()}
     t_s = series["t"]
     series["com_vel"] = np.gradient(series["com"], t_s, axis=0) if t_s.size > 1 else np.zeros_like(series["com"])
-    contacts = [{"t_s": c.t, "leg": c.leg, "phase_rad": c.phase, "reset": c.reset} for c in controller.contacts]
+    contacts = [{"t_s": c.t, "leg": c.leg, "phase_rad": c.phase, "reset": c.reset, "early": c.early}
+                for c in controller.contacts]
     return SimResult(fell, fall_t, reason, touched, series, contacts, time.perf_counter() - wall0)

@@ -192,7 +192,6 @@ def test_discrete_goals_follow_each_legs_modulation(gait):
     d.amplitude = d.amplitude * np.array([1.0, 1.0, 1.5])
     after = m.run(1.0 * T, dt)
     rise = {k: after[k][:, 2].max() - before[k][:, 2].max() for k in ("left", "right", "rhythmic_right")}
-    print({k: f"{1e3 * v:.2f} mm" for k, v in rise.items()})
     assert rise["rhythmic_right"] > 5e-3
     assert rise["right"] == pytest.approx(rise["rhythmic_right"], rel=0.1)
     assert abs(rise["left"]) < 5e-4

@@ -620,37 +620,47 @@ def turn(lab: Lab, short: bool = False) -> dict:
 
 
 # ----------------------------------------------------------------------------------------------- pushes
-def _push_trial(args) -> bool:
+def _push_trial(args) -> tuple[bool, int]:
+    """(survived, early contacts from the push on): with the reset on, each early contact resets a phase."""
     t_push, force, reset, delay, after = args
     res = _LAB.run(duration_s=t_push + after, pushes=[Push(t_push, (force, 0.0))], phase_reset=reset,
                    reset_delay_s=delay)
-    return not res.fell
+    return not res.fell, sum(1 for c in res.contacts if c["t_s"] >= t_push and c["early"])
 
 
 def _bisect_many(lab: Lab, cases, hi: float, iters: int, jobs: int, after: float) -> list[dict]:
     """Largest force survived for each case (t_push, sign, reset, delay), bisected in lockstep so that the
-    trials of all cases run in parallel."""
+    trials of all cases run in parallel; with the early contacts of the trial at that force (None when no force
+    tried was survived)."""
     lo = [0.0] * len(cases)
     hi_ = [hi] * len(cases)
+    early: list[int | None] = [None] * len(cases)
     top = _map(_push_trial, [(t, s * hi, r, d, after) for t, s, r, d in cases], jobs, lab)
-    best = [hi if ok else None for ok in top]
+    best = [hi if ok else None for ok, _ in top]
+    for i, (ok, n) in enumerate(top):
+        if ok:
+            early[i] = n
     for _ in range(iters):
         todo = [i for i, b in enumerate(best) if b is None or b < hi]
         mids = {i: 0.5 * (lo[i] + hi_[i]) for i in todo if best[i] != hi}
         res = _map(_push_trial, [(cases[i][0], cases[i][1] * m, cases[i][2], cases[i][3], after)
                                  for i, m in mids.items()], jobs, lab)
-        for (i, m), ok in zip(mids.items(), res):
+        for (i, m), (ok, n) in zip(mids.items(), res):
             if ok:
-                lo[i] = m
+                lo[i], early[i] = m, n
             else:
                 hi_[i] = m
-    return [{"max_force_n": (hi if best[i] == hi else lo[i]), "bounded": best[i] != hi} for i in range(len(cases))]
+    return [{"max_force_n": (hi if best[i] == hi else lo[i]), "bounded": best[i] != hi, "early_contacts": early[i]}
+            for i in range(len(cases))]
 
 
 def push(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
     """7.5.2, Figs. 7.20-7.21: a horizontal force at the CoM for 0.1 s, forward and backward, every 50 ms from a
     left foot-off to the next left strike of steady walking; the largest force survived, with and without phase
-    resetting; a delay (Δt) sweep; the CoM speed and the phase difference around one push."""
+    resetting; a delay (Δt) sweep; the CoM speed and the phase difference around one push.
+
+    Per instant and direction the gains also give the early contacts (the resets) from the push to the end of
+    the trial with reset at its largest force: where there are none, the reset cannot have changed the run."""
     phi_off = lab.gait.stance_phase_end()
     cyc = lab.start_cycle + 2
     t_off, t_strike = lab.time_of(cyc + phi_off / (2 * math.pi)), lab.time_of(cyc + 1)
@@ -669,7 +679,7 @@ def push(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
         table.append({"t_push_s": float(t), "after_foot_off_s": round(float(t - t_off), 3),
                       "direction": "forward" if s > 0 else "backward", "phase_reset": r,
                       "max_force_n": f["max_force_n"], "max_force_n_per_kg": f["max_force_n"] / mass,
-                      "bounded": f["bounded"]})
+                      "bounded": f["bounded"], "early_contacts": f["early_contacts"]})
     gains = []
     for d in ("forward", "backward"):
         for t in instants:
@@ -677,10 +687,16 @@ def push(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
             b = next(x for x in table if x["t_push_s"] == t and x["direction"] == d and x["phase_reset"])
             gains.append({"direction": d, "after_foot_off_s": a["after_foot_off_s"],
                           "without_n": a["max_force_n"], "with_n": b["max_force_n"],
-                          "gain_n": b["max_force_n"] - a["max_force_n"]})
+                          "gain_n": b["max_force_n"] - a["max_force_n"],
+                          # the contacts the reset acted on, at the largest push survived with it: none, and the
+                          # run with reset is the run without
+                          "early_contacts_with_reset": b["early_contacts"]})
     by_direction = {d: sum(1 for g in gains if g["direction"] == d and g["gain_n"] > 0)
                     for d in ("forward", "backward")}
     raised = sum(by_direction.values())
+    # where no contact came early at the largest push survived with reset, the reset had nothing to act on
+    no_early = {d: sum(1 for g in gains if g["direction"] == d and g["early_contacts_with_reset"] == 0)
+                for d in ("forward", "backward")}
     # Δt sweep at the middle instant, forward
     t_mid = instants[len(instants) // 2]
     delays = [0.0, 0.05] if short else [0.0, 0.02, 0.05, 0.1]
@@ -711,6 +727,7 @@ def push(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
     return {"figures": {"mass_kg": mass, "instants_s": [float(t - t_off) for t in instants], "table": table,
                         "gains": gains, "instants_raised": raised, "instants": len(gains),
                         "instants_raised_by_direction": by_direction,
+                        "instants_without_early_contact_by_direction": no_early,
                         "delay_sweep": delay_sweep, "fig_7_21": {
                             "force_n": f21, "t_push_s": float(t_mid),
                             "fell_without_reset": runs["without_reset"].fell, "fell_with_reset": rw.fell,

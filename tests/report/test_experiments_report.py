@@ -13,9 +13,10 @@ from pipeline.report.html import render_html
 from pipeline.report.pdf import render_pdf
 from pipeline.report.sections import BUILDER_MODULES, ReportContext, Table, Text, build_sections
 
-GAINS = [{"direction": d, "after_foot_off_s": t, "without_n": 80.0, "with_n": 120.0, "gain_n": 40.0}
-         for d in ("forward", "backward") for t in (0.0, 0.05, 0.1)]
-GAINS[-1].update(with_n=80.0, gain_n=0.0)                  # one backward instant the reset does not raise
+GAINS = [{"direction": d, "after_foot_off_s": t, "without_n": 80.0, "with_n": 120.0, "gain_n": 40.0,
+          "early_contacts_with_reset": 1} for d in ("forward", "backward") for t in (0.0, 0.05, 0.1)]
+# one backward instant the reset does not raise: no contact came early there
+GAINS[-1].update(with_n=80.0, gain_n=0.0, early_contacts_with_reset=0)
 FIGURES = {
     "step_up": ({"max_height_m": {"none": 0.004, "rhythmic": 0.021, "discrete": 0.0625}, "ordered": True,
                  "footprint_m": [0.09, 0.05], "footprint_foot_ratio": 0.6},
@@ -100,8 +101,10 @@ def test_push_gains_and_fig_7_21(robot):
     (sec,) = _sections({"robot_dir": robot})
     gains = _table(sec, "Largest push survived")
     assert len(gains.rows) == len(GAINS)
-    assert gains.rows[1] == ["forward", "50", "80", "120", "40", "3.43", "1.14"]
+    assert gains.rows[1] == ["forward", "50", "80", "120", "40", "3.43", "1.14", "1"]
+    assert gains.rows[-1][-1] == "0"
     assert "at 5 of 6 instants (forward 3 of 3, backward 2 of 3;" in gains.notes
+    assert "No contact came sooner than expected after the push at forward 0 of 3, backward 1 of 3" in gains.notes
     assert _table(sec, "Delay of the phase reset").rows == [["0", "120"], ["50", "100"]]
     text = "\n".join(b.text for b in sec.blocks if isinstance(b, Text))
     assert "140 N (4.00 N/kg)" in text and "500 N on Asti's 73.0 kg (6.85 N/kg)" in text

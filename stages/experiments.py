@@ -11,6 +11,7 @@ not part of `make all`).
 """
 from __future__ import annotations
 
+import inspect
 import logging
 import sys
 import time
@@ -117,7 +118,7 @@ def main(args) -> int:
     for name in names:
         t0 = time.perf_counter()
         log.info("%s: experiment %s%s", robot.name, name, " (short)" if args.short else "")
-        kw = {"jobs": args.jobs} if name in ("step_up", "push", "stairs") else {}
+        kw = {"jobs": args.jobs} if "jobs" in inspect.signature(EXPERIMENTS[name]).parameters else {}
         res = EXPERIMENTS[name](lab, short=args.short, **kw)
         doc = {"schema": SCHEMA, "robot": robot.name, "name": name, "short": bool(args.short),
                "inputs": {"walk": str(folder / "walk_nominal.npz"), "perception_sigma_m": args.sigma,

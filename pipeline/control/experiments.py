@@ -634,12 +634,9 @@ def _bisect_many(lab: Lab, cases, hi: float, iters: int, jobs: int, after: float
     tried was survived)."""
     lo = [0.0] * len(cases)
     hi_ = [hi] * len(cases)
-    early: list[int | None] = [None] * len(cases)
     top = _map(_push_trial, [(t, s * hi, r, d, after) for t, s, r, d in cases], jobs, lab)
     best = [hi if ok else None for ok, _ in top]
-    for i, (ok, n) in enumerate(top):
-        if ok:
-            early[i] = n
+    early = [n if ok else None for ok, n in top]
     for _ in range(iters):
         todo = [i for i, b in enumerate(best) if b is None or b < hi]
         mids = {i: 0.5 * (lo[i] + hi_[i]) for i in todo if best[i] != hi}
@@ -691,12 +688,13 @@ def push(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
                           # the contacts the reset acted on, at the largest push survived with it: none, and the
                           # run with reset is the run without
                           "early_contacts_with_reset": b["early_contacts"]})
-    by_direction = {d: sum(1 for g in gains if g["direction"] == d and g["gain_n"] > 0)
-                    for d in ("forward", "backward")}
+    def per_direction(keep) -> dict:
+        return {d: sum(1 for g in gains if g["direction"] == d and keep(g)) for d in ("forward", "backward")}
+
+    by_direction = per_direction(lambda g: g["gain_n"] > 0)
     raised = sum(by_direction.values())
     # where no contact came early at the largest push survived with reset, the reset had nothing to act on
-    no_early = {d: sum(1 for g in gains if g["direction"] == d and g["early_contacts_with_reset"] == 0)
-                for d in ("forward", "backward")}
+    no_early = per_direction(lambda g: g["early_contacts_with_reset"] == 0)
     # Δt sweep at the middle instant, forward
     t_mid = instants[len(instants) // 2]
     delays = [0.0, 0.05] if short else [0.0, 0.02, 0.05, 0.1]

@@ -132,19 +132,13 @@ def _comparison(name: str, doc: dict) -> Table:
     return Table(["quantity", "thesis", "ours"], rows, caption=f"{TITLES[name][0]}: ours vs thesis", align="lll")
 
 
-def _count_by_direction(gains: list[dict], keep) -> str:
-    """"forward 5 of 8, backward 1 of 8": the instants for which ``keep(gain)`` holds, per push direction."""
-    dirs = sorted({str(g.get("direction", "")) for g in gains}, key=lambda d: (d != "forward", d))
-    parts = []
-    for d in dirs:
-        mine = [g for g in gains if str(g.get("direction", "")) == d]
-        parts.append(f"{d} {sum(1 for g in mine if keep(g))} of {len(mine)}")
-    return ", ".join(parts)
-
-
-def _raised_by_direction(gains: list[dict]) -> str:
-    """The instants whose gain is positive, per push direction (:func:`_count_by_direction`)."""
-    return _count_by_direction(gains, lambda g: _num(g.get("gain_n")) and g["gain_n"] > 0)
+def _of_direction(counts, gains: list[dict]) -> str:
+    """"forward 5 of 8, backward 1 of 8" from the experiment's per-direction ``counts`` ({direction: k}) and the
+    instants of each direction in ``gains``; "" without counts (an older experiment file)."""
+    if not isinstance(counts, dict):
+        return ""
+    dirs = sorted(counts, key=lambda d: (d != "forward", d))
+    return ", ".join(f"{d} {counts[d]} of {sum(1 for g in gains if g.get('direction') == d)}" for d in dirs)
 
 
 def _push_blocks(doc: dict) -> list:
@@ -160,7 +154,8 @@ def _push_blocks(doc: dict) -> list:
             n = g.get("early_contacts_with_reset")
             return str(n) if _num(n) else "—"
 
-        quiet = _count_by_direction(gains, lambda g: g.get("early_contacts_with_reset") == 0)
+        raised = _of_direction(figs.get("instants_raised_by_direction"), gains)
+        quiet = _of_direction(figs.get("instants_without_early_contact_by_direction"), gains)
         out.append(Table(["direction", "after left foot-off [ms]", "without reset [N]", "with reset [N]",
                           "gain [N]", "with reset [N/kg]", "gain [N/kg]", "early contacts, with reset"],
                          [[str(g.get("direction", "")), ms(g.get("after_foot_off_s")),
@@ -168,11 +163,11 @@ def _push_blocks(doc: dict) -> list:
                            kg(g.get("with_n")), kg(g.get("gain_n")), early(g)] for g in gains],
                          caption="Largest push survived (0.1 s at the CoM), without and with phase resetting",
                          notes=f"Raised by the reset at {figs.get('instants_raised', '—')} of "
-                               f"{figs.get('instants', len(gains))} instants ({_raised_by_direction(gains)}; "
-                               "Fig. 7.20 analogue)."
+                               f"{figs.get('instants', len(gains))} instants ("
+                               + (f"{raised}; " if raised else "") + "Fig. 7.20 analogue)."
                                + (f" No contact came sooner than expected after the push at {quiet}: there the "
                                   "reset, which acts on early contacts only, leaves the run as it is without it."
-                                  if any(_num(g.get("early_contacts_with_reset")) for g in gains) else "")))
+                                  if quiet else "")))
     sweep = [d for d in figs.get("delay_sweep") or [] if isinstance(d, dict)]
     if sweep:
         out.append(Table(["reset delay Δt [ms]", "largest push [N]"],

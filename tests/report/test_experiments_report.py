@@ -26,6 +26,8 @@ FIGURES = {
                   {"max_height_m": 0.05}),
     "turn": ({"passed": True, "touched": 0, "cog_lateral_at_obstacle_m": 0.31}, {"passed": True}),
     "push": ({"mass_kg": 35.0, "table": [], "gains": GAINS, "instants_raised": 5, "instants": 6,
+              "instants_raised_by_direction": {"forward": 3, "backward": 2},
+              "instants_without_early_contact_by_direction": {"forward": 0, "backward": 1},
               "delay_sweep": [{"delay_s": 0.0, "max_force_n": 120.0}, {"delay_s": 0.05, "max_force_n": 100.0}],
               "fig_7_21": {"force_n": 140.0, "fell_with_reset": False}},
              {"asti_mass_kg": 73.0, "fig_7_21_force_n": 500.0, "fig_7_21_force_n_per_kg": 500.0 / 73.0,

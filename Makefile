@@ -33,7 +33,7 @@ SCALE_RULE ?= height
 STRIDES_N ?= 10
 EVENTS_METHOD ?= auto
 
-.PHONY: help setup all test bench raw clean ingest events strides compare report filter demo scale ik dmp walk replay dynamics sweep experiments FORCE
+.PHONY: help setup all check test bench raw clean ingest events strides compare report filter demo scale ik dmp walk replay dynamics sweep experiments FORCE
 
 # A setting's file changes only when its value does, so changing a variable (ROBOT=talos, EVENTS_METHOD=…)
 # rebuilds what depends on it, and nothing else.
@@ -52,7 +52,15 @@ $(VENV)/.installed: pyproject.toml
 
 setup: $(VENV)/.installed ## create .venv and install the project with its dependencies
 
-all: setup ingest events strides compare filter demo scale ik dmp walk replay dynamics report ## build every artifact from raw/ (rebuilds only what is stale)
+all: setup ingest events strides compare filter demo scale ik dmp walk replay dynamics report ## build every artifact from raw/ (rebuilds only what is stale), then check the walks
+	$(STAGE).check --robot $(ROBOT)
+
+check: $(VENV)/.installed ## one line per check of the robot's walks (replay ZMP, PyBullet); exit 1 if one failed
+	$(STAGE).check --robot $(ROBOT)
+
+# replay and dynamics exit 1 when a walk fails its check, after writing their reports: the build goes on to the
+# report, and `all` ends with the check lines and a non-zero status. Exit 2 (bad input) stops the build.
+TOLERATE_CHECK = || [ $$? -eq 1 ]
 
 ingest: $(INGEST_STAMP) ## read raw/trials.toml → processed/trials/<trial>.npz + .json
 
@@ -116,12 +124,12 @@ $(WALK_NPZ): $(DMP_JSON) stages/walk.py $(VALIDATE_SRC) $(SETTINGS)/STRIDES_N.va
 replay: $(REPLAY_JSON) ## kinematic replay of the walks: foot error, slip, limits, multibody ZMP → replay.json, PNG, GIF
 
 $(REPLAY_JSON): $(WALK_NPZ) stages/replay.py $(VALIDATE_SRC)
-	$(STAGE).replay --robot $(ROBOT) $(Q)
+	$(STAGE).replay --robot $(ROBOT) $(Q) $(TOLERATE_CHECK)
 
 dynamics: $(DYNAMICS_JSON) ## PyBullet check of the nominal walk → dynamics.json, dynamics.npz, dynamics.png
 
 $(DYNAMICS_JSON): $(WALK_NPZ) stages/dynamics.py $(VALIDATE_SRC)
-	$(STAGE).dynamics --robot $(ROBOT) $(Q)
+	$(STAGE).dynamics --robot $(ROBOT) $(Q) $(TOLERATE_CHECK)
 
 sweep: $(SWEEP_CSV) ## Table 6-1 analogue: largest step length / cadence walked in PyBullet → sweep.csv (minutes; not in all)
 

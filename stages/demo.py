@@ -2,60 +2,50 @@
 processed/demo.npz + .json.
 
     python -m stages.demo [--condition robot-like]
+    python -m stages.demo T.npz [T2.npz ...] --events-dir E/ -o DEMO.npz   (trials outside the manifest)
 
 Reads processed/trials/*.npz and processed/events/*.json; uses the trials of the chosen condition (trials
-that are another export of a pass are skipped).
+that are another export of a pass are skipped). Trials named on the command line are used whatever their
+condition (each with ``<events-dir>/<stem>.json``).
 """
 from __future__ import annotations
 
 import logging
 import sys
-from dataclasses import asdict
 from pathlib import Path
 
-import numpy as np
 
 from pipeline.errors import InputError
 from pipeline.gait.strides import find_strides
-from pipeline.io.artifacts import load_trial, read_json, write_json, write_npz
-from pipeline.transfer.demo import Demonstration, extract_demonstration
+from pipeline.io.artifacts import load_trial, read_json
+from pipeline.io.demo_file import save_demo
+from pipeline.transfer.demo import extract_demonstration
 from stages._cli import parser, run
 
 log = logging.getLogger("stages.demo")
-SCHEMA = "demo/1"
-ARRAYS = ("phase", "ankle", "sole", "cop", "pelvis_height")
-
-
-def save_demo(demo: Demonstration, out: Path, inputs: dict) -> None:
-    d = asdict(demo)
-    write_npz(out, SCHEMA, {k: np.asarray(d[k]) for k in ARRAYS})
-    meta = {k: v for k, v in d.items() if k not in ARRAYS}
-    write_json(out.with_suffix(".json"), {"schema": SCHEMA, **meta, "inputs": inputs})
-
-
-def load_demo(path: Path) -> Demonstration:
-    from pipeline.io.artifacts import read_npz
-
-    arrays = read_npz(path, SCHEMA)
-    meta = read_json(path.with_suffix(".json"), SCHEMA)
-    meta = {k: v for k, v in meta.items() if k not in ("schema", "inputs")}
-    return Demonstration(**meta, **{k: arrays[k] for k in ARRAYS})
 
 
 def main(args) -> int:
     items, inputs = [], {}
-    for f in sorted(Path(args.trials).glob("*.npz")):
+    named = [Path(f) for f in args.trial]
+    for f in named or sorted(Path(args.trials).glob("*.npz")):
+        if not f.exists():
+            raise InputError(f, "trial missing (run the ingest stage on it first)")
         t = load_trial(f)
-        if t.condition != args.condition or t.meta.get("export_of"):
+        if not named and (t.condition != args.condition or t.meta.get("export_of")):
             continue
         ev_path = Path(args.events_dir) / f"{f.stem}.json"
+        if not ev_path.exists():
+            raise InputError(ev_path, f"events of {f.name} missing (run the events stage on it first)")
         ev = read_json(ev_path, "events/1")
         strides = find_strides(ev["events"], t_first=float(t.times[0]), t_last=float(t.times[-1])).kept
         items.append((t, strides))
         inputs[f.stem] = t.sha256
     if not items:
         raise InputError(args.trials, f"no trial of condition {args.condition!r} to make a demonstration from")
-    demo = extract_demonstration(items, args.condition)
+    condition = args.condition if not named else (sorted({t.condition for t, _ in items if t.condition}) or
+                                                  [args.condition])[0]
+    demo = extract_demonstration(items, condition)
     save_demo(demo, Path(args.output), inputs)
     log.info("demonstration from %d strides of %d trials (%s): cycle %.3f s, stride %.3f m; CoP: %s", demo.n_strides,
              len(items), args.condition, demo.cycle_time_s, demo.stride_length_m, demo.cop_source)
@@ -64,6 +54,7 @@ def main(args) -> int:
 
 def cli(argv=None) -> int:
     p = parser("demo", __doc__)
+    p.add_argument("trial", nargs="*", help="trial .npz files to use (default: the --trials folder's, by condition)")
     p.add_argument("--condition", default="robot-like", help="condition of the demonstration (default robot-like)")
     p.add_argument("--trials", default="processed/trials")
     p.add_argument("--events-dir", default="processed/events")

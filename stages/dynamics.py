@@ -4,7 +4,8 @@ dynamics.npz, dynamics.png.
 
     python -m stages.dynamics [--robot g1] [--gait nominal] [--no-box-soles] [--kp 0.1] [--friction 1.0]
 
-A robot that falls is a result: the file says `fell: true` and when, and the stage exits 0. The model and the
+A robot that falls is a result: the file says `fell: true` and when; the walk then fails its check (as does one
+that covers less than 95 % of the planned distance), and the stage exits 1 after writing its files. The model and the
 measurements are documented in pipeline/validate/pybullet_check.py and docs/decisions.md.
 dynamics.npz (schema dynamics-series/1) holds the run at 100 Hz: t, root, root_plan, root_rpy_deg, cop, cop_ref,
 fz_n, fz_bw, sole, support.
@@ -19,6 +20,7 @@ import numpy as np
 
 from pipeline.io.artifacts import write_json, write_npz
 from pipeline.transfer.robot import load_robot
+from pipeline.validate.checks import dynamics_check
 from pipeline.validate.generate import count_landings
 from pipeline.validate.pybullet_check import run_check
 from stages._cli import parser, robot_options, run
@@ -95,7 +97,10 @@ def main(args) -> int:
              steps, res["distance_m"], res["plan_distance_m"], res["distance_ratio"] or 0.0,
              1e3 * (res["cop_rms_m"] or np.nan), 1e3 * (res["cop_rms_filtered_m"] or np.nan),
              1e3 * res["slip_max_m"], res["slip_yaw_max_deg"], res.get("realtime_factor") or 0.0)
-    return 0
+    check = dynamics_check(doc)
+    if not check.ok:
+        log.error("%s", check.line(robot.name))
+    return 0 if check.ok else 1
 
 
 def cli(argv=None) -> int:

@@ -20,7 +20,7 @@ import pinocchio as pin
 
 from pipeline.errors import InputError
 from pipeline.io.artifacts import read_json, read_npz, write_json, write_npz, write_text
-from pipeline.transfer.ik import IKTargets, solve_ik
+from pipeline.transfer.ik import IKError, IKTargets, UnreachableError, solve_ik
 from pipeline.transfer.robot import feet_relative_to_pelvis, load_robot
 from stages._cli import parser, robot_options, run
 
@@ -66,7 +66,16 @@ def main(args) -> int:
     p = read_npz(plan_path, "plan/1")
     targets = IKTargets(t=p["t"], left_foot=p["left"], right_foot=p["right"], left_yaw=p["left_yaw"],
                         right_yaw=p["right_yaw"], cog_xy=p["cog_xy"], cog_z=p["cog_z"], support=p["support"])
-    res = solve_ik(robot, targets)
+    try:
+        res = solve_ik(robot, targets)
+    except IKError as e:
+        # the plan and the robot config are the user's files: name them, and what would change the outcome
+        if isinstance(e, UnreachableError):
+            fix = "shorten the stride (--max-stride of the scale stage, or [walking] stride_max_m in"
+        else:  # a joint at its limit, or a frame that does not converge: the plan asks too much of the legs
+            fix = ("lower the stride or clearance, or move the pelvis (--max-stride / --max-clearance / "
+                   "--pelvis-offset of the scale stage, without --no-fit its fit does this, or [walking] in")
+        raise InputError(plan_path, f"{e.problem}; to change it, {fix} {robot.config_path})") from None
     folder = plan_path.parent
     cols = joint_columns(robot.model)
     write_text(folder / "joints.csv", joints_csv(res.t, res.q, cols))

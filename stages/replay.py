@@ -6,7 +6,8 @@ processed/robots/<robot>/replay.json, replay_<gait>.npz, replay_<gait>.png and r
 Reads walk_<gait>.npz (stage walk) for each gait: foot position error against the targets, stance-foot slip,
 ground penetration of the sole corners, joint position and velocity limit violations, the ZMP of the full
 multibody model and its margin to the support polygon, swing-foot clearance; snapshots like the thesis'
-Figs. 6.7/6.9 (PNG) and an animation (GIF).
+Figs. 6.7/6.9 (PNG) and an animation (GIF). A walk whose multibody ZMP leaves the support polygon fails its
+check: the stage says so and exits 1 after writing replay.json (pipeline/validate/checks.py).
 """
 from __future__ import annotations
 
@@ -21,6 +22,7 @@ from pipeline.io.artifacts import read_json, write_json, write_npz
 from pipeline.transfer.ik import IKTargets
 from pipeline.transfer.robot import load_robot
 from pipeline.validate.animation import draw_animation
+from pipeline.validate.checks import replay_checks
 from pipeline.validate.replay import draw_snapshots, replay_metrics, summary
 from stages._cli import parser, robot_options, run
 from stages.walk import GAITS, load_walk
@@ -72,7 +74,10 @@ def main(args) -> int:
                  1e3 * d["slip_m"], 1e3 * d["penetration_m"], 1e3 * d["zmp_margin_min_m"], d["zmp_outside_frames"],
                  d["position_limit_violations"], d["velocity_limit_violations"])
     write_json(folder / "replay.json", doc)
-    return 0
+    failed = [c for c in replay_checks(doc) if not c.ok]
+    for c in failed:
+        log.error("%s", c.line(robot.name))
+    return 1 if failed else 0
 
 
 def cli(argv=None) -> int:

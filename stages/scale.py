@@ -1,7 +1,13 @@
-"""Stage `scale`: the demonstration in the robot's proportions, a walking plan of N strides, and the CoG from
-the plan's CoP by the linear inverted pendulum (thesis ch. 6.1.1, eq. 6.2) → processed/robots/<robot>/plan.npz.
+"""Stage `scale`: the demonstration in the robot's proportions, fitted to what the robot can walk, a walking
+plan of N strides, and the CoG from the plan's CoP by the linear inverted pendulum (thesis ch. 6.1.1, eq. 6.2)
+→ processed/robots/<robot>/plan.npz + plan.json.
 
-    python -m stages.scale [--robot g1] [--rule height|leg|froude] [--strides 10]
+    python -m stages.scale [--robot g1] [--rule height|leg|froude] [--strides 10] [--no-fit]
+
+The fit (pipeline/transfer/fit.py) finds the largest part of the scaled stride, clearance and cadence that the
+robot's kinematics, joint limits and balance allow; plan.json records each adaptation with the constraint that
+bound it (``fit.lines``). The robot config's ``[walking]`` caps and ``--max-stride`` / ``--max-clearance`` /
+``--pelvis-offset`` are user overrides: the fit never exceeds them.
 """
 from __future__ import annotations
 
@@ -13,11 +19,11 @@ import numpy as np
 
 from pipeline.errors import InputError
 from pipeline.io.artifacts import write_json, write_npz
-from pipeline.transfer.lipm import SineHeight, cog_from_cop
+from pipeline.transfer.fit import FitError, cop_box, fit_gait, plan_cog
 from pipeline.transfer.robot import load_robot
-from pipeline.transfer.scaling import make_plan, scale_demonstration, scale_factors
+from pipeline.transfer.scaling import GaitSize, make_plan, scale_demonstration, scale_factors
 from stages._cli import parser, robot_options, run
-from stages.demo import load_demo
+from pipeline.io.demo_file import load_demo
 
 log = logging.getLogger("stages.scale")
 SCHEMA = "plan/1"
@@ -37,18 +43,27 @@ def main(args) -> int:
     walking = robot.config.get("walking", {}) if isinstance(robot.config, dict) else {}
     cap = args.max_clearance if args.max_clearance is not None else walking.get("foot_clearance_max_m")
     stride_cap = args.max_stride if args.max_stride is not None else walking.get("stride_max_m")
-    plan = make_plan(scaled, n_strides=args.strides, dt=1.0 / args.rate, max_clearance_m=cap, max_stride_m=stride_cap)
-    # CoG from the desired CoP: the vertical motion is the pelvis' sine fitted over the steady strides
     raise_m = args.pelvis_offset if args.pelvis_offset is not None else float(walking.get("pelvis_offset_m", 0.0))
-    robot_pelvis0 = float(robot.frame_placement(robot.q_nominal, robot.root_frame_id).translation[2]) + raise_m
-    com0 = float(robot.com(robot.q_nominal)[2]) + raise_m
-    cog_z = plan.pelvis_z - plan.pelvis_z.mean() + com0  # the CoG rides the pelvis' oscillation
-    height_model = SineHeight.fit(plan.t, cog_z, period_s=plan.cycle_time_s / 2)
-    cog = cog_from_cop(plan.t, plan.cop, height_model)
+    fit = None
+    if args.no_fit:
+        size = GaitSize.of(scaled)
+    else:
+        try:
+            fit = fit_gait(robot, scaled, demo, dt=1.0 / args.rate, pelvis_offset_m=raise_m,
+                           caps={"stride_m": stride_cap, "clearance_m": cap})
+        except FitError as e:
+            raise InputError(demo_path, f"{e.problem} (robot config {robot.config_path})") from None
+        size = fit.size
+        for line in fit.as_dict()["lines"]:
+            log.info("  %s", line)
+    plan = make_plan(scaled, n_strides=args.strides, dt=1.0 / args.rate, max_clearance_m=cap, max_stride_m=stride_cap,
+                     size=size, cop_box_m=cop_box(robot))
+    # CoG from the desired CoP: the vertical motion is the pelvis' sine fitted over the steady strides
+    cog, height_model, pelvis_z = plan_cog(robot, plan, raise_m)
     out = Path(args.out) / robot.name / "plan.npz"
     write_npz(out, SCHEMA, {"t": plan.t, "left": plan.left, "right": plan.right, "left_yaw": plan.left_yaw,
                             "right_yaw": plan.right_yaw, "support": plan.support.astype(str), "cop": plan.cop,
-                            "pelvis_z": plan.pelvis_z - plan.pelvis_z.mean() + robot_pelvis0,
+                            "pelvis_z": pelvis_z,
                             "cog_xy": cog.pos, "cog_z": cog.height, "cog_vel": cog.vel, "cog_acc": cog.acc,
                             "zmp": cog.zmp})
     write_json(out.with_suffix(".json"), {
@@ -59,6 +74,7 @@ def main(args) -> int:
         "strides": args.strides, "rate_hz": args.rate, "stride_length_m": plan.stride_length_m,
         "step_width_m": plan.step_width_m, "cycle_time_s": plan.cycle_time_s, "foot_clearance_m": plan.foot_clearance_m,
         "foot_clearance_cap_m": cap, "stride_cap_m": stride_cap, "pelvis_offset_m": raise_m,
+        "fit": fit.as_dict() if fit is not None else None,
         "footholds": [{"side": a, "x_m": b, "y_m": c, "strike_s": d} for a, b, c, d in plan.footholds],
         "cog_height": {"mean_m": height_model.mean_m, "amplitude_m": height_model.amplitude_m},
         "zmp_error_max_m": float(np.max(np.abs(cog.zmp[1:-1] - plan.cop[1:-1]))),
@@ -83,6 +99,8 @@ def cli(argv=None) -> int:
     p.add_argument("--pelvis-offset", type=float,
                    help="raise (+) or lower (−) the walking pelvis from the nominal posture's height [m] "
                         "(default: the robot config's [walking] pelvis_offset_m, else 0)")
+    p.add_argument("--no-fit", action="store_true",
+                   help="plan the scaled demonstration as it is (within the caps), without fitting it to the robot")
     p.add_argument("--demo", default="processed/demo.npz")
     return run(main, p.parse_args(argv))
 

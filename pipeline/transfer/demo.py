@@ -9,6 +9,10 @@ to 101 samples and averaged, in the progression frame with the origin at the mid
   whose whole cycle the plates saw; where no stride was seen whole (a real trial with two plates) it is
   modelled from the feet: under the stance foot, moving heel to toe, and across in double support;
 - ``pelvis_height``: mid hip joint centre height [m];
+- ``lift``: the left foot's clearance, the height of its lowest landmark (heel or toe, each lowered by its own
+  height on the floor in stance) above the floor [m]. A flat robot sole at that height clears the floor as the human foot
+  did. Unlike ``sole[:, 2]`` it is 0 at a heel-toe walk's foot off (toe on the floor, heel up) and at its
+  strike (heel on the floor, toe up), so the robot's swing starts and ends on the floor;
 - the events: opposite foot off, opposite foot strike and own foot off, as fractions of the cycle.
 
 The right leg is the left trajectory half a cycle later, mirrored laterally (thesis 7.2.2). Each signal is
@@ -61,6 +65,7 @@ class Demonstration:
     subject_height_m: float = float("nan")  # the demonstrator's stature and standing hip height, for scaling
     subject_leg_m: float = float("nan")
     trials: list[str] = field(default_factory=list)
+    lift: np.ndarray | None = None    # [101] left foot clearance above the floor (module docstring)
 
     @property
     def t(self) -> np.ndarray:
@@ -96,6 +101,15 @@ def _sole(trial, side: str) -> np.ndarray:
     s = "L" if side == "left" else "R"
     mid = 0.5 * (landmark(trial, s + "HEE") + landmark(trial, s + "TOE"))
     return mid
+
+
+def _landmark_lift(trial, side: str, t: np.ndarray, stance: np.ndarray) -> np.ndarray:
+    """Height [len(t)] of a foot's lowest landmark above the floor: heel and toe each lowered by their height
+    on the floor (the 10th percentile over ``stance``: a median would count the heel rise of push-off and the
+    toe's lift after a heel strike as floor), then the lower of the two."""
+    s = "L" if side == "left" else "R"
+    heel, toe = landmark(trial, s + "HEE")[:, 2], landmark(trial, s + "TOE")[:, 2]
+    return np.fmin(heel - np.nanpercentile(heel[stance], 10), toe - np.nanpercentile(toe[stance], 10))
 
 
 def _total_cop(trial, t: np.ndarray, weight: float) -> np.ndarray | None:
@@ -205,6 +219,7 @@ def extract_demonstration(items: list[tuple[object, list[Stride]]], condition: s
                           foot_length_m: float | None = None) -> Demonstration:
     """Average the left strides of ``items`` ((trial, kept strides) pairs, trials in the progression frame)."""
     ankles, soles, cops, heights, modelled, events, durations, widths, names = [], [], [], [], [], [], [], [], []
+    lifts = []
     strides_len, widths_step, heights_subject = [], [], []
     for trial, strides in items:
         left = [s for s in strides if s.side == "left"]
@@ -229,6 +244,8 @@ def extract_demonstration(items: list[tuple[object, list[Stride]]], condition: s
                 continue
             rel = lambda x: np.column_stack([x[:, 0] - m[:, 0], x[:, 1] - m[:, 1], x[:, 2]])
             soles.append(rel(sl))
+            lift = normalise(t, _landmark_lift(trial, "left", t, stance)[:, None], s)[:, 0]
+            lifts.append(np.where(np.isfinite(lift), lift, sl[:, 2]))
             ankles.append(np.column_stack([ank[:, :2] - m[:, :2], ank[:, 2] - m[:, 2]]))
             heights.append(m[:, 2])
             grid = np.linspace(s.start_s, s.end_s, N)
@@ -251,6 +268,7 @@ def extract_demonstration(items: list[tuple[object, list[Stride]]], condition: s
     ev = np.mean(events, axis=0)
     sole = np.mean(soles, axis=0)
     sole[:, 2] = np.maximum(sole[:, 2], 0.0)
+    lift = make_periodic(np.maximum(np.mean(lifts, axis=0), 0.0))
     profile = stance_profile(items)
     if cops:
         cop_source = f"plates ({len(cops)} strides with the whole load on the plates)"
@@ -269,4 +287,5 @@ def extract_demonstration(items: list[tuple[object, list[Stride]]], condition: s
         opposite_strike=float(ev[1]), off=float(ev[2]), n_strides=len(soles), cop_source=cop_source,
         hip_width_m=float(np.median(widths)), stride_length_m=float(np.mean(strides_len)),
         step_width_m=float(np.mean(widths_step)), subject_height_m=float(np.mean([h for h, _ in heights_subject])),
-        subject_leg_m=float(np.mean([g for _, g in heights_subject])), trials=sorted(set(names)))
+        subject_leg_m=float(np.mean([g for _, g in heights_subject])), trials=sorted(set(names)),
+        lift=np.maximum(lift, 0.0))

@@ -109,10 +109,15 @@ _MAX_STEP = 0.3         # largest step (norm of v·1 s) of one Newton iteration 
 
 
 class IKError(PipelineError):
-    """The IK targets are malformed, or a frame of the plan cannot be solved."""
+    """The IK targets are malformed, or a frame of the plan cannot be solved.
 
-    def __init__(self, problem: str):
+    ``frame`` (index) and ``joints`` (the leg joints at a position limit there: name, value [rad], "lower" or
+    "upper") say where and what bound it, for a caller that adapts the plan (:mod:`pipeline.transfer.fit`)."""
+
+    def __init__(self, problem: str, *, frame: int | None = None, joints: list | None = None):
         super().__init__(None, problem)
+        self.frame = frame
+        self.joints = list(joints or [])
 
 
 class UnreachableError(IKError):
@@ -727,8 +732,10 @@ def _check_frame(robot: Robot, prep: _Prepared, tg: IKTargets, k: int, q: np.nda
         ankle = targets[s] + _rz(np.array(yaws[s])) @ prep.ankle_offset[side]
         dist = float(np.linalg.norm(ankle - d.oMi[prep.hip_joint[s]].translation))
         if dist > prep.reach[side]:
-            raise UnreachableError(f"{where}: {side} foot out of reach: its ankle would be {dist:.3f} m from the "
-                                   f"hip, beyond the leg's reach {prep.reach[side]:.3f} m")
+            excess = dist - prep.reach[side]
+            raise UnreachableError(f"{where}: {side} foot out of reach: its ankle would be {dist:.4f} m from the "
+                                   f"hip, {max(1e3 * excess, 0.01):.2f} mm beyond the leg's reach {prep.reach[side]:.4f} m",
+                                   frame=k, joints=[(f"{side} leg", dist, "reach")])
     b = int(_base_limb(tg.support)[k])
     eb, es = (E[0:6], E[6:12])
     el, er = (eb, es) if b == 0 else (es, eb)
@@ -738,9 +745,10 @@ def _check_frame(robot: Robot, prep: _Prepared, tg: IKTargets, k: int, q: np.nda
     legs = q[7:]
     at = np.flatnonzero((legs <= prep.lo + 1e-9) | (legs >= prep.hi - 1e-9))
     lim = ""
+    joints = [(prep.joint_names[i], float(legs[i]), "lower" if legs[i] <= prep.lo[i] + 1e-9 else "upper") for i in at]
     if at.size:
-        lim = "; at their position limits: " + ", ".join(f"{prep.joint_names[i]} {legs[i]:+.3f} rad" for i in at)
-    raise IKError(f"{where}: the IK does not reach the plan ({detail}){lim}")
+        lim = "; at their position limits: " + ", ".join(f"{n} {v:+.3f} rad ({w} limit)" for n, v, w in joints)
+    raise IKError(f"{where}: the IK does not reach the plan ({detail}){lim}", frame=k, joints=joints)
 
 
 def _finish(robot, prep, tg, method, Q, E_all, P_all, C_all, base, iters, time_scaling,

@@ -47,6 +47,7 @@ def scale_demonstration(demo: Demonstration, s: Scale) -> Demonstration:
     """The demonstration in the robot's proportions (pelvis-relative signals scaled, events kept)."""
     k = np.array([s.vertical, s.lateral, s.vertical])
     return replace(demo, cycle_time_s=demo.cycle_time_s * s.time, ankle=demo.ankle * k, sole=demo.sole * k,
+                   lift=None if demo.lift is None else demo.lift * s.vertical,
                    cop=demo.cop * k[:2], pelvis_height=demo.pelvis_height * s.vertical,
                    hip_width_m=demo.hip_width_m * s.lateral, stride_length_m=demo.stride_length_m * s.vertical,
                    step_width_m=demo.step_width_m * s.lateral)
@@ -76,18 +77,62 @@ class Plan:
         return float(self.t[1] - self.t[0])
 
 
+SWING_EASE = 0.2  # fraction of the swing at each end over which the foot eases from and to rest
+
+
+def _ease(u: np.ndarray) -> np.ndarray:
+    """Window on u ∈ [0, 1]: 0 at both ends with zero slope, 1 on [SWING_EASE, 1 − SWING_EASE] (quintic ramps)."""
+    u = np.clip(np.asarray(u, float), 0.0, 1.0)
+    r = lambda x: (lambda y: y ** 3 * (10 - 15 * y + 6 * y * y))(np.clip(x / SWING_EASE, 0.0, 1.0))
+    return r(u) * r(1.0 - u)
+
+
+def _min_jerk(u: np.ndarray) -> np.ndarray:
+    u = np.clip(np.asarray(u, float), 0.0, 1.0)
+    return u ** 3 * (10 - 15 * u + 6 * u * u)
+
+
 def swing_profile(demo: Demonstration) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The left foot's swing in the demonstration: phase grid [M], forward progress 0→1 [M], height [M] [m]."""
+    """The left foot's swing in the demonstration as the robot's flat sole follows it: swing time 0→1 [M],
+    forward progress 0→1 [M] and lift above the floor [M] [m].
+
+    The lift is the demonstration's foot clearance (``demo.lift``, the lowest landmark's height; the sole
+    point's height for a demonstration without it) relative to the floor the foot leaves and lands on: the
+    straight line between its values at foot off and at strike is removed, so a heel-toe walk (sole point 5-9 cm
+    up at foot off, the toe still on the floor) and a flat-footed one both start and end at 0, and the part of
+    the swing where the foot is clear of the floor spans the robot's whole swing. Both profiles are
+    then eased to rest at the ends (over :data:`SWING_EASE` of the swing, minimum-jerk progress and zero lift
+    with zero slope): the robot's sole leaves and reaches the floor flat and at rest, so its trajectory is
+    continuous in position and velocity where the swing meets the stance. Between the ends it is the
+    demonstration's own shape.
+    """
     ph = demo.phase
     m = (ph >= demo.off) & (ph <= 1.0)
     x = demo.sole[m, 0]
-    # the foot moves forward over the ground by the pelvis travel plus its motion relative to the pelvis
     travel = (ph[m] - demo.off) / (1.0 - demo.off)
-    ground = x - x[0] + travel * 0  # relative to the pelvis; the pelvis' own travel is added below
+    # the foot moves over the ground by its motion relative to the pelvis plus the pelvis' own travel
     stride = demo_stride_length(demo)
+    ground = x - x[0]
     progress = (ground + (ph[m] - demo.off) * stride) / (ground[-1] + (1 - demo.off) * stride)
     progress = np.clip(np.maximum.accumulate(progress), 0.0, 1.0)
-    return travel, progress, demo.sole[m, 2]
+    raw = demo.lift[m] if demo.lift is not None else demo.sole[m, 2]
+    lift = raw - ((1.0 - travel) * raw[0] + travel * raw[-1])
+    # a heel-toe foot leaves the floor toe last and lands heel first, hovering within millimetres of it while
+    # it rolls: the part of the swing where the foot is clear of the floor (above 2 % of its peak, around the
+    # peak) is stretched over the whole swing, so that a flat sole does not slide along the floor
+    up = lift > 0.02 * lift.max() if lift.max() > 0 else np.ones(lift.shape, bool)
+    peak = int(np.argmax(lift))
+    a = peak - int(np.argmin(up[peak::-1])) if not up[:peak + 1].all() else 0
+    b = peak + int(np.argmin(up[peak:])) if not up[peak:].all() else len(lift) - 1
+    if b - a >= 3:
+        lift = np.interp(travel, np.linspace(0.0, 1.0, b - a + 1), lift[a:b + 1])
+    w = _ease(travel)
+    mj = _min_jerk(travel)
+    progress = np.clip(np.maximum.accumulate(mj + (progress - mj) * w), 0.0, 1.0)
+    lift = np.maximum(lift, 0.0) * w
+    if travel[0] > 0:  # the phase grid starts after the foot off: the swing starts at rest at u = 0
+        travel, progress, lift = (np.concatenate([[0.0], x]) for x in (travel, progress, lift))
+    return travel, progress, lift
 
 
 def demo_stride_length(demo: Demonstration) -> float:
@@ -100,28 +145,63 @@ def demo_stride_length(demo: Demonstration) -> float:
     return float(-np.polyfit(ph[m], demo.sole[m, 0], 1)[0])
 
 
+def demo_step_width(demo: Demonstration) -> float:
+    """Step width [m]: the measured mean when known, else twice the stance sole's median lateral offset."""
+    if np.isfinite(demo.step_width_m):
+        return float(demo.step_width_m)
+    return float(np.median(demo.sole[demo.phase <= demo.off, 1]) * 2)
+
+
+def demo_clearance(demo: Demonstration) -> float:
+    """The swing foot's largest lift above the floor [m] (:func:`swing_profile`)."""
+    return float(swing_profile(demo)[2].max())
+
+
+@dataclass(frozen=True)
+class GaitSize:
+    """The task parameters a plan is made at (thesis ch. 6.1.1's locomotion parameters): stride length [m],
+    swing foot clearance [m], step width [m], cycle time [s], and ``bob``, the factor on the demonstration's
+    vertical pelvis oscillation (1: as scaled)."""
+
+    stride_m: float
+    clearance_m: float
+    step_width_m: float
+    cycle_time_s: float
+    bob: float = 1.0
+
+    @classmethod
+    def of(cls, demo: Demonstration) -> "GaitSize":
+        """The (scaled) demonstration's own values."""
+        return cls(demo_stride_length(demo), demo_clearance(demo), demo_step_width(demo), float(demo.cycle_time_s))
+
+
 def make_plan(demo: Demonstration, n_strides: int = 10, dt: float = 0.01, stand_s: float = 1.0,
-              max_clearance_m: float | None = None, max_stride_m: float | None = None) -> Plan:
+              max_clearance_m: float | None = None, max_stride_m: float | None = None, *,
+              size: GaitSize | None = None, cop_box_m: tuple[float, float] | None = None) -> Plan:
     """``n_strides`` strides of the (scaled) demonstration with a start from standing and a stop.
 
-    ``max_clearance_m`` caps the swing height (the demonstration's swing profile scaled down to it): a robot
-    whose ankle cannot bend as far as the scaled human's would otherwise be asked for a flat foot it cannot
-    hold. ``max_stride_m`` likewise caps the stride length (the cadence is kept, so the walk is slower).
+    ``size``: the stride, clearance, step width, cycle time and pelvis oscillation to walk at (default: the
+    demonstration's own, :meth:`GaitSize.of`); the swing keeps the demonstration's shape
+    (:func:`swing_profile`) scaled to that clearance and stride. ``max_clearance_m`` and ``max_stride_m`` cap
+    the clearance and the stride (a user's override: the cadence is kept, so the walk is slower).
+    ``cop_box_m``: half-length and half-width [m] of the rectangle about the sole centre that the single-support
+    CoP must stay in (see :func:`_plan_cop`); None keeps the demonstration's path as scaled.
     """
-    T = demo.cycle_time_s
-    L = demo_stride_length(demo)
+    size = size or GaitSize.of(demo)
+    T = float(size.cycle_time_s)
+    L = float(size.stride_m)
     if max_stride_m is not None:
         L = min(L, float(max_stride_m))
-    width = float(demo.step_width_m) if np.isfinite(demo.step_width_m) else \
-        float(np.median(demo.sole[demo.phase <= demo.off, 1]) * 2)
-    clearance = float(demo.sole[:, 2].max())
+    width = float(size.step_width_m)
     tau_s, progress, height = swing_profile(demo)
     from scipy.interpolate import PchipInterpolator
 
     prog_fn = PchipInterpolator(tau_s, progress)
-    if max_clearance_m is not None and clearance > max_clearance_m:
-        height = height * (max_clearance_m / clearance)
-        clearance = float(max_clearance_m)
+    top = float(height.max())
+    clearance = float(size.clearance_m)
+    if max_clearance_m is not None:
+        clearance = min(clearance, float(max_clearance_m))
+    height = height * (clearance / top) if top > 0 else height
     height_fn = PchipInterpolator(tau_s, height)
     ds = demo.opposite_off  # opening double support [cycle fraction]
     step_T = T / 2
@@ -162,22 +242,47 @@ def make_plan(demo: Demonstration, n_strides: int = 10, dt: float = 0.01, stand_
         feet[side][after, 2] = 0.0
         last[side] = (hx, ts)
     support = np.where(on["left"] & on["right"], "double", np.where(on["left"], "left", "right"))
-    cop = _plan_cop(t, feet, on, demo, holds, stand_s)
-    pelvis = np.interp((t - t0) % T / T, demo.phase, demo.pelvis_height)
-    pelvis[t < t0] = demo.pelvis_height.mean()
-    pelvis[t > holds[-1][3]] = demo.pelvis_height.mean()
+    cop = _plan_cop(t, feet, on, demo, holds, stand_s, cop_box_m)
+    mean_z = float(demo.pelvis_height.mean())
+    pelvis = mean_z + size.bob * (np.interp((t - t0) % T / T, demo.phase, demo.pelvis_height) - mean_z)
+    pelvis[t < t0] = mean_z
+    pelvis[t > holds[-1][3]] = mean_z
     return Plan(t=t, left=feet["left"], right=feet["right"], left_yaw=np.zeros(len(t)), right_yaw=np.zeros(len(t)),
                 support=support, cop=cop, pelvis_z=pelvis, footholds=holds, stride_length_m=L, step_width_m=width,
                 cycle_time_s=T, foot_clearance_m=clearance)
 
 
-def _plan_cop(t, feet, on, demo: Demonstration, holds, stand_s: float) -> np.ndarray:
+def fit_in_box(rel: np.ndarray, half: tuple[float, float]) -> np.ndarray:
+    """``rel`` [M, 2] (a CoP path about the sole centre) moved and shrunk, per axis, into ``[-half, half]``: a
+    path that already fits is returned unchanged; one that does not keeps its shape, shifted to the box's
+    centre by the least needed and scaled about its own midpoint so that its range spans at most the box."""
+    out = np.array(rel, float)
+    for k, h in enumerate(half):
+        lo, hi = float(out[:, k].min()), float(out[:, k].max())
+        if lo >= -h and hi <= h:
+            continue
+        mid, span = 0.5 * (lo + hi), 0.5 * (hi - lo)
+        f = min(1.0, h / span) if span > 0 else 1.0
+        centre = float(np.clip(mid, -h + f * span, h - f * span))
+        out[:, k] = centre + f * (out[:, k] - mid)
+    return out
+
+
+def _plan_cop(t, feet, on, demo: Demonstration, holds, stand_s: float,
+              box: tuple[float, float] | None = None) -> np.ndarray:
     """Desired CoP [N, 2]: between the feet while standing; under the stance foot along the demonstration's
-    path relative to that foot in single support; moving across in double support."""
+    path relative to that foot in single support; moving across in double support.
+
+    ``box``: the single-support path is fitted into that rectangle about the sole centre (:func:`fit_in_box`).
+    A heel-toe demonstration's CoP rolls from behind the heel marker to the toes: scaled, it can run past a
+    robot's sole, whose flat foot cannot roll over its edge; the robot keeps the shape of the rollover within
+    its own support."""
     # the demonstration's CoP relative to the left sole during left single support, as a function of phase
     ph = demo.phase
     ss = (ph >= demo.opposite_off) & (ph <= demo.opposite_strike)
     rel = demo.cop[ss] - demo.sole[ss, :2]
+    if box is not None:
+        rel = fit_in_box(rel, box)
     sigma = (ph[ss] - demo.opposite_off) / (demo.opposite_strike - demo.opposite_off)
     cop = np.zeros((len(t), 2))
     mid = 0.5 * (feet["left"][:, :2] + feet["right"][:, :2])

@@ -88,20 +88,22 @@ def test_unknown_robot(built, capsys):
 
 
 def test_unreachable_plan(built, tmp_path, capsys):
-    # a stride far beyond G1's legs: the IK says which frame and foot, one line, and writes nothing
+    # a stride far beyond G1's legs, planned as it is (no fit): the IK says which frame and foot, one line,
+    # names the plan and the setting that would change it, and writes nothing
     out = tmp_path / "robots"
     assert scale_stage.cli(["-q", "--robot", "g1", "--robots", str(ROOT / "robots"), "--strides", "3",
-                            "--max-stride", "5.0", "--demo", str(_long_demo(built, tmp_path)),
+                            "--no-fit", "--demo", str(_long_demo(built, tmp_path)),
                             "--out", str(out)]) == 0
     code = ik_stage.cli(["-q", "--robot", "g1", "--robots", str(ROOT / "robots"), "--out", str(out)])
     err = _err(capsys)
     assert code == 2 and len(err) == 1 and "reach" in err[0]
+    assert err[0].startswith(f"error: {out / 'g1' / 'plan.npz'}:") and "--max-stride" in err[0]
     assert not (out / "g1" / "joints.csv").exists()
 
 
 def _long_demo(built, tmp_path):
     """The demonstration with its stride tripled (a plan no robot leg can reach)."""
-    from stages.demo import load_demo, save_demo
+    from pipeline.io.demo_file import load_demo, save_demo
 
     d = load_demo(built / "demo.npz")
     d.stride_length_m *= 3.0
@@ -142,7 +144,8 @@ def test_every_robot_walks_the_default_demonstration(built, tmp_path, robot):
 
 
 def test_walk_replay_and_dynamics_stages(built, capsys):
-    """dmp → walk → replay → dynamics on the built demonstration; a fall is a result (exit 0), not an error."""
+    """dmp → walk → replay → dynamics on the built demonstration; a fall is a result written down, and a
+    failed check (exit 1), not an input error (exit 2)."""
     from stages import dmp as dmp_stage
     from stages import dynamics as dynamics_stage
     from stages import replay as replay_stage
@@ -168,14 +171,15 @@ def test_walk_replay_and_dynamics_stages(built, capsys):
         assert (g1 / r["png"]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert (g1 / r["gif"]).read_bytes()[:6] in (b"GIF89a", b"GIF87a")
         assert read_npz(g1 / f"replay_{gait}.npz", "replay-series/1")["zmp_margin"].min() > 0
-    assert dynamics_stage.cli(robots) == 0
+    code = dynamics_stage.cli(robots)
     dyn = json.loads((g1 / "dynamics.json").read_text())
+    assert code == (0 if not dyn["fell"] and dyn["distance_ratio"] >= 0.95 else 1)
     # (a DMP fitted on this fixture's 3-stride plan is not the default gait; whether it walks is
     # tests/validate/test_dynamic_walk.py's question, on the default data)
     assert dyn["schema"] == "dynamics/2" and isinstance(dyn["fell"], bool) and dyn["steps_planned"] >= 6
     assert (g1 / "dynamics.png").exists() and read_npz(g1 / "dynamics.npz", "dynamics-series/1")["t"].size > 100
-    # servos too weak to hold the robot: it falls, and that is written down with exit 0
-    assert dynamics_stage.cli([*robots, "--kp", "0.001"]) == 0
+    # servos too weak to hold the robot: it falls, that is written down, and the check fails (exit 1)
+    assert dynamics_stage.cli([*robots, "--kp", "0.001"]) == 1
     fell = json.loads((g1 / "dynamics.json").read_text())
     assert fell["fell"] is True and fell["fall_time_s"] is not None and fell["fall_reason"]
 

@@ -108,15 +108,19 @@ def test_demonstration_from_a_real_normal_trial():
     robot = load_robot("g1", robots_dir=ROOT / "robots")
     s = scale_factors(d.subject_height_m, d.subject_leg_m, d.hip_width_m, robot.height_m, robot.leg_length_m,
                       robot.hip_width_m)
-    # a person's normal stride is too long for straight robot legs kept under a bent-knee pelvis: cap it
-    plan = make_plan(scale_demonstration(d, s), n_strides=3, max_clearance_m=0.05, max_stride_m=0.35)
+    scaled = scale_demonstration(d, s)
+    # a person's normal stride is too long for the robot: the fit finds what it can walk, with no cap set
+    from pipeline.transfer.fit import cop_box, fit_gait, plan_cog, plan_targets
+    from pipeline.transfer.ik import solve_ik
+
+    fit = fit_gait(robot, scaled, d)
+    stride = fit.adaptations[0]
+    assert stride.parameter == "stride" and 0.1 < stride.fraction < 1.0 and stride.binding
+    assert "→ scaled" in stride.line() and "%" in stride.line()
+    plan = make_plan(scaled, n_strides=3, size=fit.size, cop_box_m=cop_box(robot))
     assert np.isfinite(plan.cop).all() and np.isfinite(plan.left).all()
     # … and on to the robot's joints, as the stages do
-    com0 = float(robot.com(robot.q_nominal)[2])
-    # the CoG rides the demonstration's pelvis oscillation (lowest in double support), as in the scale stage
-    height = SineHeight.fit(plan.t, plan.pelvis_z - plan.pelvis_z.mean() + com0, period_s=plan.cycle_time_s / 2)
-    cog = cog_from_cop(plan.t, plan.cop, height)
-    res = solve_ik(robot, IKTargets(plan.t, plan.left, plan.right, plan.left_yaw, plan.right_yaw, cog.pos,
-                                    cog.height, plan.support))
+    cog, _, _ = plan_cog(robot, plan)
+    res = solve_ik(robot, plan_targets(plan, cog))
     summary = res.summary()
     assert summary["foot_pos_err_m"] <= 1e-3 and summary["cog_err_m"] <= 1e-3

@@ -1,0 +1,59 @@
+"""Benchmark of the automatic fit of a demonstration to a robot (pipeline.transfer.fit), per robot.
+
+The demonstration is the synthetic lab's normal walk (heel-toe, the kind a real lab records) of the default
+subject, made in a temporary folder. The figure is the wall time of one :func:`fit_gait` (target: at most 60 s
+per robot and demonstration on the 2-core machine, issue 16); the baseline, measured in the same run, is one
+:func:`evaluate` of the scaled gait, so the ratio (baseline / fit) is one over the number of tests' worth the
+search costs. ``python -m bench fit`` runs it alone.
+"""
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROBOTS = ("g1", "talos", "romeo", "icub")
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _normal_demo(folder: Path) -> Path:
+    from stages import demo, events, ingest
+
+    trials, ev = folder / "trials", folder / "events"
+    assert ingest.cli(["-q", "--manifest", str(ROOT / "raw" / "trials.toml"), "--out", str(trials)]) == 0
+    assert events.cli(["-q", "--method", "auto", "--trials", str(trials), "--out", str(ev)]) == 0
+    assert demo.cli(["-q", "--condition", "normal", "--trials", str(trials), "--events-dir", str(ev),
+                     "-o", str(folder / "demo.npz")]) == 0
+    return folder / "demo.npz"
+
+
+def bench_fit(rows: list) -> None:
+    from pipeline.errors import PipelineError
+    from pipeline.io.demo_file import load_demo
+    from pipeline.transfer.fit import evaluate, fit_gait
+    from pipeline.transfer.robot import load_robot
+    from pipeline.transfer.scaling import GaitSize, scale_demonstration, scale_factors
+
+    with tempfile.TemporaryDirectory() as tmp:
+        demo = load_demo(_normal_demo(Path(tmp)))
+    for name in ROBOTS:
+        robot = load_robot(name)
+        s = scale_factors(demo.subject_height_m, demo.subject_leg_m, demo.hip_width_m, robot.height_m,
+                          robot.leg_length_m, robot.hip_width_m, "height")
+        scaled = scale_demonstration(demo, s)
+        t0 = time.perf_counter()
+        evaluate(robot, scaled, GaitSize.of(scaled))
+        t_one = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        try:
+            fit = fit_gait(robot, scaled, demo)
+            what = f"{fit.tests} tests, stride ×{fit.fractions['stride']:.2f}"
+        except PipelineError as e:
+            print(f"bench_fit: {name}: {e.problem}", file=sys.stderr)
+            what = "no walkable gait"
+        t_fit = time.perf_counter() - t0
+        rows.append(("fit", "evaluate: one test of the scaled gait (baseline)", f"{name}: synthetic normal walk",
+                     t_one, "s", 1.0))
+        rows.append(("fit", f"fit_gait ({what}; target ≤ 60 s)", f"{name}: synthetic normal walk", t_fit, "s",
+                     t_one / t_fit))

@@ -1,0 +1,359 @@
+"""Fit the scaled demonstration to the robot: the largest part of the human gait the robot can walk (thesis
+ch. 6.1.1 carried to its end).
+
+The scaling rules of ch. 6.1.1 give the robot the human's stride, clearance, step width and cadence in its own
+proportions (:func:`pipeline.transfer.scaling.scale_demonstration`). A real walk scaled to a small humanoid asks
+for more than its joints allow: a 1.3 m human stride becomes 1 m on a 1.3 m robot, and no flat-footed robot
+leg reaches that. :func:`fit_gait` finds, by bisection, how much of the scaled gait the robot can do.
+
+The test (:func:`evaluate`) is the transfer itself on a short walk (``strides`` strides from standing to
+standing, the stride taken ``headroom`` × longer, so that the walk stage's modulated gait fits too):
+
+1. the plan at that size (:func:`pipeline.transfer.scaling.make_plan`; the single-support CoP within the
+   robot's support rectangle less its margin);
+2. the CoG from the CoP by the LIPM (eq. 6.2, :func:`plan_cog`);
+3. the CoG-Jacobian IK (eqs. 6.6-6.31): every frame solved, no leg joint at a position limit, every joint
+   speed within its URDF velocity limit;
+4. the dynamics filter of the generation path (:mod:`pipeline.validate.generate`) and the multibody ZMP
+   (:func:`pipeline.validate.replay.replay_metrics`): at least ``zmp_margin_m`` inside the support polygon on
+   every sample.
+
+The search (:func:`fit_gait`), each fraction relative to the scaled value:
+
+- the scaled gait as it is, if it passes;
+- else a *uniform* bisection on ``s`` ∈ [``floor``, 1]: stride, clearance and the pelvis' vertical oscillation
+  all × s, which keeps the demonstration's proportions (the spirit of ch. 6.1.1's uniform scaling);
+- then each parameter alone, by bisection in [s, 1] with the others held: the stride first (it sets the
+  speed), then the clearance;
+- the cadence throughout: where a joint would exceed its velocity limit, the cadence is lowered by that
+  ratio (joint speeds scale with it for the same path, ch. 4.4.2) and the test repeated, down to
+  ``min_cadence`` of the scaled one;
+- the hip height: the robot's nominal posture plus ``pelvis_offset_m`` (a user setting, default 0);
+- the step width: the scaled one, widened only where the soles would come closer than
+  :data:`FOOT_GAP_M`.
+
+Every adaptation is recorded with its size and the constraint that bound it (joint, limit, cycle phase), as
+:class:`Adaptation`; the search is deterministic (same inputs, same result).
+
+Frames and units: world frame of DESIGN §3 (x forward, y left, z up); metres, seconds, radians.
+"""
+from __future__ import annotations
+
+import logging
+import math
+from dataclasses import asdict, dataclass, field, replace
+
+import numpy as np
+
+from pipeline.errors import PipelineError
+from pipeline.transfer.demo import Demonstration
+from pipeline.transfer.ik import IKError, IKTargets, UnreachableError, solve_ik
+from pipeline.transfer.lipm import SineHeight, cog_from_cop
+from pipeline.transfer.robot import Robot
+from pipeline.transfer.scaling import GaitSize, Plan, make_plan
+
+log = logging.getLogger(__name__)
+
+FOOT_GAP_M = 0.02       # least lateral gap between the two soles' support rectangles [m]
+COP_MARGIN = (0.5, 0.5)  # the plan's single-support CoP keeps these fractions of the sole's half-length and
+                          # half-width free: the swing leg's momentum moves the multibody ZMP sideways most
+LIMIT_MARGIN_RAD = 0.05  # a leg joint closer than this to a position limit binds: the DMP's reproduction of the
+                          # plan (and its modulated gait) moves the joints by a few hundredths of a radian
+FILTER_PASSES = 3       # dynamics-filter passes of the test (the walk stage runs 3)
+
+
+class FitError(PipelineError):
+    """Not even the smallest part of the demonstration is walkable on the robot."""
+
+
+@dataclass
+class Adaptation:
+    """One task parameter's fit: the demonstrated (human) value, the scaled value, the kept one, their ratio,
+    and the binding constraint (None where the scaled value was kept)."""
+
+    parameter: str
+    unit: str
+    demonstrated: float
+    scaled: float
+    kept: float
+    binding: str | None = None
+
+    @property
+    def fraction(self) -> float:
+        return self.kept / self.scaled if self.scaled else 1.0
+
+    def line(self) -> str:
+        """``stride 1.341 m → scaled 1.012 m → 0.520 m (51 %): right knee at its lower limit at 38 % of the cycle``."""
+        f = lambda v: f"{v:.3f} {self.unit}" if self.unit != "steps/min" else f"{v:.1f} {self.unit}"
+        head = f"{self.parameter} {f(self.demonstrated)} → scaled {f(self.scaled)}"
+        if self.binding is None and abs(self.kept - self.scaled) <= 1e-9 * max(1.0, abs(self.scaled)):
+            return head + " (kept)"
+        return head + f" → {f(self.kept)} ({100 * self.fraction:.0f} %)" + (f": {self.binding}" if self.binding else "")
+
+    def as_dict(self) -> dict:
+        return {**asdict(self), "fraction": self.fraction}
+
+
+@dataclass
+class Evaluation:
+    """The outcome of one test: passed or not, what bound it, the worst ZMP margin [m] and joint speed ratio."""
+
+    ok: bool
+    binding: str | None = None
+    kind: str | None = None          # "reach", "position", "velocity", "balance"
+    zmp_margin_m: float = float("nan")
+    velocity_ratio: float = float("nan")
+
+
+@dataclass
+class GaitFit:
+    """The result of :func:`fit_gait`: the size to plan at, the fractions of the scaled gait, the adaptations,
+    the last test's figures and the number of tests run."""
+
+    size: GaitSize
+    scaled: GaitSize
+    fractions: dict
+    adaptations: list
+    evaluation: Evaluation
+    tests: int
+    notes: list = field(default_factory=list)
+
+    def as_dict(self) -> dict:
+        return {"fractions": dict(self.fractions), "adaptations": [a.as_dict() for a in self.adaptations],
+                "tests": self.tests, "zmp_margin_min_m": self.evaluation.zmp_margin_m,
+                "velocity_ratio": self.evaluation.velocity_ratio, "notes": list(self.notes),
+                "lines": [a.line() for a in self.adaptations]}
+
+
+def cop_box(robot: Robot) -> tuple[float, float]:
+    """Half-length and half-width [m] of the rectangle about the sole centre that the plan's single-support CoP
+    keeps to: the support rectangle less :data:`COP_MARGIN` of each half-dimension."""
+    return ((1 - COP_MARGIN[0]) * robot.foot_length_m / 2, (1 - COP_MARGIN[1]) * robot.foot_width_m / 2)
+
+
+def plan_cog(robot: Robot, plan: Plan, pelvis_offset_m: float = 0.0):
+    """The LIPM CoG of ``plan`` (eq. 6.2) and the pelvis height [N] on the robot.
+
+    The CoG height rides the plan's pelvis oscillation about the nominal posture's CoM height (raised by
+    ``pelvis_offset_m``), fitted by a sine at the step period (:class:`~pipeline.transfer.lipm.SineHeight`).
+    Returns ``(cog, height_model, pelvis_z)``."""
+    pelvis0 = float(robot.frame_placement(robot.q_nominal, robot.root_frame_id).translation[2]) + pelvis_offset_m
+    com0 = float(robot.com(robot.q_nominal)[2]) + pelvis_offset_m
+    cog_z = plan.pelvis_z - plan.pelvis_z.mean() + com0
+    height = SineHeight.fit(plan.t, cog_z, period_s=plan.cycle_time_s / 2)
+    return cog_from_cop(plan.t, plan.cop, height), height, plan.pelvis_z - plan.pelvis_z.mean() + pelvis0
+
+
+def plan_targets(plan: Plan, cog) -> IKTargets:
+    """IK targets of a plan and its CoG."""
+    return IKTargets(t=plan.t, left_foot=plan.left, right_foot=plan.right, left_yaw=plan.left_yaw,
+                     right_yaw=plan.right_yaw, cog_xy=cog.pos, cog_z=cog.height, support=plan.support)
+
+
+def _phase(plan: Plan, k: int) -> str:
+    """Where frame ``k`` lies: ``at 38 % of the cycle (t = 2.41 s)`` from the left strike, or standing."""
+    t = float(plan.t[k])
+    stepping = np.flatnonzero(plan.support != "double")
+    if not stepping.size or k < stepping[0] or k > stepping[-1]:
+        return f"at t = {t:.2f} s (standing)"
+    strike = plan.footholds[0][3]
+    return f"at {100 * (((t - strike) / plan.cycle_time_s) % 1.0):.0f} % of the cycle (t = {t:.2f} s)"
+
+
+def evaluate(robot: Robot, scaled: Demonstration, size: GaitSize, *, strides: int = 2, dt: float = 0.01,
+             pelvis_offset_m: float = 0.0, zmp_margin_m: float = 0.005, headroom: float = 1.2) -> Evaluation:
+    """Test one gait size on the robot (module docstring, steps 1-4)."""
+    from pipeline.validate.multibody import multibody_zmp
+    from pipeline.validate.replay import replay_metrics
+
+    test = replace(size, stride_m=size.stride_m * headroom)
+    plan = make_plan(scaled, n_strides=strides, dt=dt, size=test, cop_box_m=cop_box(robot))
+    try:
+        cog, height, _ = plan_cog(robot, plan, pelvis_offset_m)
+    except ValueError as e:  # a CoG height the LIPM cannot hold
+        return Evaluation(False, f"the LIPM cannot hold the CoG ({e})", "balance")
+    tg = plan_targets(plan, cog)
+    try:
+        res = solve_ik(robot, tg, time_scaling=False)
+    except UnreachableError as e:
+        return Evaluation(False, f"the {e.joints[0][0]} out of reach {_phase(plan, e.frame)}", "reach")
+    except IKError as e:
+        if e.frame is None:
+            raise
+        what = ", ".join(f"{n} at its {w} limit ({v:+.2f} rad)" for n, v, w in e.joints) or "no IK solution"
+        return Evaluation(False, f"{what} {_phase(plan, e.frame)}", "position")
+    m = robot.model
+    names = list(res.leg_joints)
+    iq = np.array([m.joints[m.getJointId(n)].idx_q for n in names], dtype=int)
+    legs = res.q[:, iq]
+    lo, hi = m.lowerPositionLimit[iq] + LIMIT_MARGIN_RAD, m.upperPositionLimit[iq] - LIMIT_MARGIN_RAD
+    near = (legs < lo) | (legs > hi)
+    if near.any():
+        k, i = (int(x) for x in np.argwhere(near)[0])
+        side = "lower" if legs[k, i] < lo[i] else "upper"
+        return Evaluation(False, f"{names[i]} at its {side} limit ({legs[k, i]:+.2f} rad, within "
+                                 f"{LIMIT_MARGIN_RAD:g} rad) {_phase(plan, k)}", "position")
+    if res.velocity_ratio > 1.0:
+        k = int(np.argmax(np.max(np.abs(np.diff(res.q[:, 7:], axis=0)), axis=1)))
+        return Evaluation(False, f"{res.limiting_joint} at {res.velocity_ratio:.2f} × its velocity limit "
+                                 f"{_phase(plan, k)}", "velocity", velocity_ratio=res.velocity_ratio)
+    # the dynamics filter of the generation path: the multibody ZMP error fed back into the CoG
+    cog_xy = cog.pos.copy()
+    cop = plan.cop
+    for _ in range(FILTER_PASSES):
+        mb = multibody_zmp(robot.model, res.q, dt)
+        err = mb["zmp"] - cop
+        err[~np.isfinite(err)] = 0.0
+        cog_xy = cog_xy + cog_from_cop(plan.t, -err, height).pos
+        tg = IKTargets(t=plan.t, left_foot=plan.left, right_foot=plan.right, left_yaw=plan.left_yaw,
+                       right_yaw=plan.right_yaw, cog_xy=cog_xy, cog_z=cog.height, support=plan.support)
+        try:
+            res = solve_ik(robot, tg, time_scaling=False)
+        except IKError as e:
+            return Evaluation(False, f"the balanced CoG is out of reach ({e.problem})", "balance")
+    m = replay_metrics(robot, res.t, res.q, targets=tg, support=plan.support)
+    margin = float(m["zmp_margin_min_m"])
+    vr = float(res.velocity_ratio)
+    if not margin >= zmp_margin_m:
+        k = int(np.nanargmin(m["zmp_margin"]))
+        return Evaluation(False, f"the multibody ZMP {1e3 * margin:.1f} mm from the support polygon's edge "
+                                 f"({plan.support[k]} support) {_phase(plan, k)}", "balance", margin, vr)
+    if vr > 1.0:
+        return Evaluation(False, f"{res.limiting_joint} at {vr:.2f} × its velocity limit once balanced",
+                          "velocity", margin, vr)
+    return Evaluation(True, None, None, margin, vr)
+
+
+def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strides: int = 2, dt: float = 0.01,
+             pelvis_offset_m: float = 0.0, zmp_margin_m: float = 0.005, headroom: float = 1.2,
+             floor: float = 0.1, min_cadence: float = 0.5, steps: int = 6,
+             caps: dict | None = None) -> GaitFit:
+    """The largest part of the scaled gait ``scaled`` that ``robot`` walks (module docstring).
+
+    ``human`` is the demonstration before scaling (for the record). ``caps``: user overrides,
+    ``{"stride_m", "clearance_m"}`` upper bounds that the search never exceeds. ``steps``: bisection steps per
+    search (resolution 2^-steps of the searched range). Raises :class:`FitError` if the gait at ``floor`` × the
+    scaled stride and clearance, at ``min_cadence`` × its cadence, still fails."""
+    caps = {k: v for k, v in (caps or {}).items() if v is not None}
+    full = GaitSize.of(scaled)
+    width = full.step_width_m
+    notes = []
+    gap = width - robot.foot_width_m
+    width_binding = None
+    if gap < FOOT_GAP_M:
+        width_binding = (f"the soles ({robot.foot_width_m:.3f} m wide) would come within {1e3 * gap:.0f} mm of "
+                         f"each other; widened to a {1e3 * FOOT_GAP_M:.0f} mm gap")
+        width = robot.foot_width_m + FOOT_GAP_M
+    cap_s = min(1.0, caps.get("stride_m", math.inf) / full.stride_m)
+    cap_c = min(1.0, caps.get("clearance_m", math.inf) / full.clearance_m) if full.clearance_m > 0 else 1.0
+    n_tests = 0
+    cache: dict = {}
+
+    def size_of(fs, fc, cad):
+        return GaitSize(stride_m=full.stride_m * fs, clearance_m=full.clearance_m * fc, step_width_m=width,
+                        cycle_time_s=full.cycle_time_s / cad, bob=min(fs, 1.0))
+
+    def test(fs, fc, cad=1.0):
+        """Evaluate at stride / clearance fractions (fs, fc), lowering the cadence from ``cad`` where a joint
+        speed binds; returns (Evaluation, cadence fraction)."""
+        nonlocal n_tests
+        key = (round(fs, 9), round(fc, 9), round(cad, 9))
+        if key in cache:
+            return cache[key]
+        ev = None
+        for _ in range(4):
+            n_tests += 1
+            ev = evaluate(robot, scaled, size_of(fs, fc, cad), strides=strides, dt=dt,
+                          pelvis_offset_m=pelvis_offset_m, zmp_margin_m=zmp_margin_m, headroom=headroom)
+            log.debug("fit test stride ×%.3f clearance ×%.3f cadence ×%.3f: %s", fs, fc, cad,
+                      "passes" if ev.ok else ev.binding)
+            if ev.kind != "velocity" or not np.isfinite(ev.velocity_ratio):
+                break
+            new = cad / (ev.velocity_ratio * 1.03)
+            if new < min_cadence:
+                break
+            cad = new
+        cache[key] = (ev, cad)
+        return ev, cad
+
+    def bisect(ok_at, lo, hi, fn):
+        """Largest x in [lo, hi] with fn(x) passing, given fn(lo) passes (``ok_at`` its result); returns
+        (x, its result, the result of the smallest failing x tried or None)."""
+        best, fail = ok_at, None
+        if hi - lo <= 1e-9:
+            return lo, best, fail
+        r = fn(hi)
+        if r[0].ok:
+            return hi, r, None
+        fail = r
+        for _ in range(steps):
+            mid = 0.5 * (lo + hi)
+            r = fn(mid)
+            if r[0].ok:
+                lo, best = mid, r
+            else:
+                hi, fail = mid, r
+        return lo, best, fail
+
+    # 1. the scaled gait (within the user's caps)
+    fs, fc = cap_s, cap_c
+    ev, cad = test(fs, fc)
+    binding = {"stride": None, "clearance": None}
+    if not ev.ok:
+        # 2. uniform: stride, clearance and the pelvis bob together
+        lo = floor * min(cap_s, cap_c) / max(cap_s, cap_c)
+        base = test(floor * cap_s, floor * cap_c)
+        if not base[0].ok:
+            raise FitError(None, f"{robot.name} cannot walk even {100 * floor:.0f} % of the demonstration's "
+                                 f"stride ({floor * cap_s * full.stride_m:.3f} m) and clearance "
+                                 f"({floor * cap_c * full.clearance_m:.3f} m): {base[0].binding}. Check the "
+                                 f"robot config's posture and feet, or lower --pelvis-offset")
+        del lo
+        s, (ev, cad), fail = bisect(base, floor, 1.0, lambda x: test(x * cap_s, x * cap_c))
+        fs, fc = s * cap_s, s * cap_c
+        uniform_fail = fail[0].binding if fail else None
+        # 3. each alone: the stride, then the clearance
+        x, (ev, cad), fail = bisect((ev, cad), fs, cap_s, lambda v: test(v, fc, cad))
+        binding["stride"] = fail[0].binding if fail else None
+        fs = x
+        x, (ev, cad), fail = bisect((ev, cad), fc, cap_c, lambda v: test(fs, v, cad))
+        binding["clearance"] = fail[0].binding if fail else None
+        fc = x
+        if uniform_fail and not binding["stride"] and fs < cap_s:
+            binding["stride"] = uniform_fail
+    if fs < 1.0 and binding["stride"] is None and cap_s < 1.0:
+        binding["stride"] = "the user's cap (stride_max_m / --max-stride)"
+    if fc < 1.0 and binding["clearance"] is None and cap_c < 1.0:
+        binding["clearance"] = "the user's cap (foot_clearance_max_m / --max-clearance)"
+    cadence_binding = None
+    if cad < 1.0:
+        cadence_binding = f"a joint velocity limit ({ev.velocity_ratio:.2f} × at the scaled cadence)" \
+            if np.isfinite(ev.velocity_ratio) else "a joint velocity limit"
+    size = size_of(fs, fc, cad)
+    human_cad = 120.0 / human.cycle_time_s
+    adaptations = [
+        Adaptation("stride", "m", float(human.stride_length_m), full.stride_m, size.stride_m, binding["stride"]),
+        Adaptation("clearance", "m", float(_human_clearance(human)), full.clearance_m, size.clearance_m,
+                   binding["clearance"]),
+        Adaptation("step width", "m", float(human.step_width_m), full.step_width_m, size.step_width_m,
+                   width_binding),
+        Adaptation("cadence", "steps/min", human_cad, 120.0 / full.cycle_time_s, 120.0 / size.cycle_time_s,
+                   cadence_binding),
+        Adaptation("hip height oscillation", "m", float(np.ptp(human.pelvis_height)), float(np.ptp(scaled.pelvis_height)),
+                   float(np.ptp(scaled.pelvis_height)) * size.bob,
+                   "follows the stride" if size.bob < 1.0 else None),
+    ]
+    if headroom != 1.0:
+        notes.append(f"tested at {headroom:g} × the kept stride (room for the walk stage's modulated gait)")
+    if pelvis_offset_m:
+        notes.append(f"pelvis {1e3 * pelvis_offset_m:+.0f} mm from the nominal posture")
+    fractions = {"stride": fs, "clearance": fc, "cadence": cad, "step_width": size.step_width_m / full.step_width_m,
+                 "hip_height_oscillation": size.bob}
+    return GaitFit(size=size, scaled=full, fractions=fractions, adaptations=adaptations, evaluation=ev,
+                   tests=n_tests, notes=notes)
+
+
+def _human_clearance(human: Demonstration) -> float:
+    from pipeline.transfer.scaling import demo_clearance
+
+    return demo_clearance(human)

@@ -1,0 +1,139 @@
+"""The transfer of any demonstration to a robot (issue 16): swing trajectories from heel-toe and flat-footed
+demonstrations, and the automatic fit of the scaled gait to the robot (pipeline/transfer/fit.py).
+
+Demonstrations: the synthetic lab's normal (heel-toe) and robot-like (flat-footed) walks of raw/, each from two
+passes with their labelled events, built in a temporary folder by the stages.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pipeline.io.artifacts import load_trial, write_json
+from pipeline.io.demo_file import load_demo
+from pipeline.transfer.fit import FitError, cop_box, evaluate, fit_gait
+from pipeline.transfer.robot import load_robot
+from pipeline.transfer.scaling import GaitSize, fit_in_box, make_plan, scale_demonstration, scale_factors, \
+    swing_profile
+from stages import demo as demo_stage
+from stages import ingest as ingest_stage
+from tests.conftest import ROOT
+
+RAW = ROOT / "raw"
+
+
+def _demo(root, condition: str, tids: tuple[str, ...]):
+    trials, events = root / "trials", root / "events"
+    events.mkdir(parents=True, exist_ok=True)
+    for tid in tids:
+        assert ingest_stage.cli(["-q", str(RAW / f"{tid}.c3d"), "-o", str(trials / f"{tid}.npz"),
+                                 "--condition", condition, "--height", "1.85", "--mass", "76"]) == 0
+        t = load_trial(trials / f"{tid}.npz")
+        write_json(events / f"{tid}.json", {"schema": "events/1", "trial": tid, "method": "labels", "labelled": [],
+                                            "accuracy": None, "events": [
+                                                {"side": e.side, "kind": e.kind, "time_s": e.time_s, "frame": 0,
+                                                 "source": "label"} for e in t.events]})
+    assert demo_stage.cli(["-q", *[str(trials / f"{t}.npz") for t in tids], "--events-dir", str(events),
+                           "-o", str(root / "demo.npz")]) == 0
+    return load_demo(root / "demo.npz")
+
+
+@pytest.fixture(scope="module")
+def demos(tmp_path_factory):
+    root = tmp_path_factory.mktemp("fit")
+    return {"normal": _demo(root / "normal", "normal", ("S01_normal_01", "S01_normal_02")),
+            "robot-like": _demo(root / "robot", "robot-like", ("S01_robot_01", "S01_robot_02"))}
+
+
+@pytest.fixture(scope="module")
+def g1():
+    return load_robot("g1", robots_dir=ROOT / "robots")
+
+
+def _scaled(demo, robot):
+    s = scale_factors(demo.subject_height_m, demo.subject_leg_m, demo.hip_width_m, robot.height_m,
+                      robot.leg_length_m, robot.hip_width_m)
+    return scale_demonstration(demo, s)
+
+
+@pytest.mark.parametrize("condition", ["normal", "robot-like"])
+def test_swing_leaves_and_reaches_the_floor_at_rest(demos, condition):
+    """Heel-toe and flat-footed demonstrations both give a swing that starts and ends at z = 0 with zero
+    velocity, continuous in position and velocity (the old plan jumped 7.3 cm in one 10 ms sample)."""
+    d = demos[condition]
+    if condition == "normal":  # a heel-toe walk: the sole point is well above the floor at foot off
+        assert d.sole[int(np.ceil(d.off * 100)), 2] > 0.03
+    tau, progress, lift = swing_profile(d)
+    assert lift[0] == pytest.approx(0.0, abs=1e-6) and lift[-1] == pytest.approx(0.0, abs=1e-6)  # [m]
+    assert progress[0] == pytest.approx(0.0, abs=1e-4) and progress[-1] == pytest.approx(1.0, abs=1e-4)
+    assert lift.max() > 0.01 and np.all(np.diff(progress) >= -1e-12)
+    dv = {}
+    for dt in (0.005, 0.0025):
+        plan = make_plan(d, n_strides=3, dt=dt)
+        for side in ("left", "right"):
+            p = getattr(plan, side)
+            v = np.diff(p, axis=0) / dt
+            assert np.abs(v).max() < 8.0          # no jump: m/s, not a step of centimetres in one sample
+            dv[dt, side] = np.abs(np.diff(v, axis=0)).max()
+            on = plan.support != ("right" if side == "left" else "left")
+            assert np.all(p[on, 2] == 0.0)        # on the floor while it stands
+            for k in np.flatnonzero(np.diff(on.astype(int))):  # lift-offs and touch-downs: at rest
+                assert np.abs(v[max(k - 1, 0):k + 2, 2]).max() < 0.05
+    for side in ("left", "right"):  # velocity continuous: its change per sample halves with the sample step
+        assert dv[0.0025, side] < 0.65 * dv[0.005, side]
+
+
+def test_cop_fits_in_the_robot_sole():
+    """A CoP path longer than the sole keeps its shape, shrunk into the box; one that fits is unchanged."""
+    rel = np.column_stack([np.linspace(-0.05, 0.15, 50), 0.02 * np.sin(np.linspace(0, 3, 50))])
+    out = fit_in_box(rel, (0.04, 0.01))
+    assert np.all(np.abs(out[:, 0]) <= 0.04 + 1e-12) and np.all(np.abs(out[:, 1]) <= 0.01 + 1e-12)
+    assert np.corrcoef(out[:, 0], rel[:, 0])[0, 1] == pytest.approx(1.0)
+    small = 0.3 * rel * [0.1, 0.1]
+    assert np.array_equal(fit_in_box(small, (0.04, 0.01)), small)
+
+
+def test_fit_of_a_heel_toe_demonstration_to_g1(demos, g1):
+    """The scaled normal walk is too long for G1: the fit keeps a part of it that passes the test, records
+    the binding constraint (joint or balance, with the cycle phase), and is deterministic."""
+    d = demos["normal"]
+    scaled = _scaled(d, g1)
+    assert not evaluate(g1, scaled, GaitSize.of(scaled)).ok
+    fit = fit_gait(g1, scaled, d)
+    stride = {a.parameter: a for a in fit.adaptations}["stride"]
+    assert 0.15 < stride.fraction < 1.0 and stride.kept < stride.scaled < stride.demonstrated
+    assert stride.binding and ("limit" in stride.binding or "ZMP" in stride.binding or "reach" in stride.binding)
+    assert "% of the cycle" in stride.binding or "standing" in stride.binding
+    line = stride.line()
+    assert line.startswith("stride ") and "→ scaled" in line and "%" in line
+    assert fit.evaluation.ok and fit.evaluation.zmp_margin_m >= 0.005
+    assert evaluate(g1, scaled, fit.size).ok
+    # the plan the stage makes from it walks (the IK reaches it) and the search is repeatable
+    plan = make_plan(scaled, n_strides=2, size=fit.size, cop_box_m=cop_box(g1))
+    assert plan.stride_length_m == pytest.approx(fit.size.stride_m)
+    again = fit_gait(g1, scaled, d)
+    assert again.fractions == fit.fractions and again.tests == fit.tests
+
+
+def test_robot_like_demonstration_is_kept_whole_on_g1(demos, g1):
+    """The default (flat-footed) demonstration walks on G1 as scaled: the fit changes nothing."""
+    d = demos["robot-like"]
+    fit = fit_gait(g1, _scaled(d, g1), d)
+    assert fit.tests == 1 and all(v == pytest.approx(1.0) for v in fit.fractions.values())
+    assert all(a.binding is None for a in fit.adaptations)
+    assert all(a.line().endswith("(kept)") for a in fit.adaptations)
+
+
+def test_user_caps_bound_the_fit(demos, g1):
+    d = demos["robot-like"]
+    fit = fit_gait(g1, _scaled(d, g1), d, caps={"stride_m": 0.2, "clearance_m": 0.03})
+    assert fit.size.stride_m == pytest.approx(0.2) and fit.size.clearance_m == pytest.approx(0.03)
+    stride = {a.parameter: a for a in fit.adaptations}["stride"]
+    assert "cap" in stride.binding
+
+
+def test_nothing_walkable_is_one_error(demos, g1):
+    d = demos["robot-like"]
+    with pytest.raises(FitError) as e:
+        fit_gait(g1, _scaled(d, g1), d, pelvis_offset_m=0.3)  # the pelvis above the legs' reach
+    assert "cannot walk" in e.value.problem and "g1" in e.value.problem

@@ -33,7 +33,7 @@ SCALE_RULE ?= height
 STRIDES_N ?= 10
 EVENTS_METHOD ?= auto
 
-.PHONY: help setup all check test bench raw clean ingest events strides compare report filter demo scale ik dmp walk replay dynamics sweep experiments FORCE
+.PHONY: help setup lock all check test bench raw clean ingest events strides compare report filter demo scale ik dmp walk replay dynamics sweep experiments FORCE
 
 # A setting's file changes only when its value does, so changing a variable (ROBOT=talos, EVENTS_METHOD=…)
 # rebuilds what depends on it, and nothing else.
@@ -44,11 +44,16 @@ $(SETTINGS)/%.var: FORCE
 help: ## list the targets
 	@grep -hE '^[a-z_-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{ printf "  %-8s %s\n", $$1, $$2 }'
 
-$(VENV)/.installed: pyproject.toml
+$(VENV)/.installed: pyproject.toml constraints.txt
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -e '.[dev]'
+	$(BIN)/pip install -q -c constraints.txt -e '.[dev]'
 	touch $@
+
+lock: ## refresh constraints.txt: the newest versions pyproject.toml allows, installed in a fresh venv, frozen
+	rm -rf .venv-lock && $(PY) -m venv .venv-lock && .venv-lock/bin/pip install -q -e '.[dev]'
+	{ sed -n '1,2p' constraints.txt; .venv-lock/bin/pip freeze --exclude-editable | grep -v mocap2humanoid; } > constraints.tmp
+	mv constraints.tmp constraints.txt && rm -rf .venv-lock
 
 setup: $(VENV)/.installed ## create .venv and install the project with its dependencies
 

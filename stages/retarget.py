@@ -56,8 +56,8 @@ def main(args) -> int:
                     *anthropometry]),
         ("events", [str(trial), "--method", args.method, "-o", str(events)]),
         ("demo", [str(trial), "--events-dir", str(events.parent), "-o", str(out / "demo.npz")]),
-        ("scale", [*robot_args, "--demo", str(out / "demo.npz"), "--rule", args.rule, "--strides",
-                   str(args.strides)]),
+        # the DMPs learn from the plan's steady strides: it has make's 10 whatever the length of the walk
+        ("scale", [*robot_args, "--demo", str(out / "demo.npz"), "--rule", args.rule, "--strides", "10"]),
         ("ik", robot_args),
         ("dmp", ["--robot", args.robot, "--out", str(robots)]),
         ("walk", [*robot_args, "--strides", str(args.strides)]),

@@ -15,12 +15,56 @@ from pipeline.synth.dataset import build_raw
 RAW = ROOT / "raw"
 
 
-def test_make_raw_regenerates_raw_byte_for_byte(tmp_path):
-    files = build_raw(tmp_path)
+def _close(a, b, path="") -> None:
+    """Recursive comparison of two JSON documents: equal structure and text, numbers within 1e-6 relative
+    (floating-point results of another CPU's maths library differ in their last digits)."""
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and sorted(a) == sorted(b), path
+        for k in a:
+            _close(a[k], b[k], f"{path}.{k}")
+    elif isinstance(a, list):
+        assert isinstance(b, list) and len(a) == len(b), path
+        for i, (x, y) in enumerate(zip(a, b)):
+            _close(x, y, f"{path}[{i}]")
+    elif isinstance(a, (int, float)) and not isinstance(a, bool):
+        assert b == pytest.approx(a, rel=1e-6, abs=1e-9), path
+    else:
+        assert a == b, path
+
+
+def _same_trial(a, b, name: str) -> None:
+    """Decoded contents of two recordings agree: markers within 1 µm (the files store float32 millimetres),
+    plate forces within 1 mN, events and rates exactly."""
+    assert a.marker_names == b.marker_names, name
+    assert np.array_equal(np.isnan(a.markers), np.isnan(b.markers)), name
+    assert np.nanmax(np.abs(a.markers - b.markers)) <= 1e-6, name
+    assert (a.point_rate, a.analog_rate) == (b.point_rate, b.analog_rate), name
+    assert len(a.plates) == len(b.plates), name
+    for pa, pb in zip(a.plates, b.plates):
+        assert np.max(np.abs(pa.force - pb.force)) <= 1e-3, name
+    assert [(e.side, e.kind) for e in a.events] == [(e.side, e.kind) for e in b.events], name
+    assert np.allclose([e.time_s for e in a.events], [e.time_s for e in b.events], atol=1e-9), name
+
+
+def test_make_raw_regenerates_raw(tmp_path):
+    """`make raw` rebuilds the committed data: the same bytes twice on one machine, and the committed files'
+    contents within floating-point tolerance (another CPU rounds its maths differently: the bytes of a float32
+    can differ in their last bit)."""
+    files = build_raw(tmp_path / "a")
+    again = build_raw(tmp_path / "b")
+    assert [p.read_bytes() for p in files] == [p.read_bytes() for p in again]
     committed = sorted(p.name for p in RAW.iterdir() if p.is_file())
     assert sorted(p.name for p in files) == committed
     for p in files:
-        assert p.read_bytes() == (RAW / p.name).read_bytes(), p.name
+        ref = RAW / p.name
+        if p.suffix == ".c3d":
+            _same_trial(read_c3d(p), read_c3d(ref), p.name)
+        elif p.suffix == ".csv":
+            _same_trial(read_vicon_csv(p), read_vicon_csv(ref), p.name)
+        elif p.suffix == ".json":
+            _close(json.loads(p.read_text()), json.loads(ref.read_text()), p.name)
+        else:
+            assert p.read_bytes() == ref.read_bytes(), p.name
 
 
 def test_protocol_has_ten_passes_or_more():

@@ -1,0 +1,86 @@
+"""One capture in, robot motion out (stages.retarget), and the check lines that end `make all` (stages.check).
+
+The retarget runs are real: a real lab's C3D (../shared/data, skipped without it) and the default data's Nexus
+CSV export (a heel-toe normal walk), each through every stage on G1 with 2 strides.
+"""
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from pipeline.io.artifacts import write_json
+from stages import check as check_stage
+from stages import retarget as retarget_stage
+from tests.conftest import ROOT, shared_file
+
+ARTIFACTS = ("plan.json", "joints.csv", "dmp.json", "walk_nominal.csv", "walk_modulated.csv", "replay.json",
+             "dynamics.json")
+
+
+def _retarget(path, out, capsys):
+    code = retarget_stage.cli(["-q", str(path), "--robot", "g1", "--robots", str(ROOT / "robots"), "--height",
+                               "1.75", "--mass", "70", "--strides", "2", "-o", str(out)])
+    return code, capsys.readouterr()
+
+
+@pytest.mark.parametrize("source", ["real c3d", "nexus csv"])
+def test_retarget_one_capture(source, tmp_path, capsys):
+    path = shared_file("btk/PiG_Motion3_FF.c3d") if source == "real c3d" else ROOT / "raw" / "S01_normal_03.csv"
+    out = tmp_path / "out"
+    code, cap = _retarget(path, out, capsys)
+    summary = json.loads((out / "summary.json").read_text())
+    g1 = out / "robots" / "g1"
+    assert all((g1 / f).exists() for f in ARTIFACTS)
+    # the exit status is the checks' verdict, and the summary and the printed lines say the same
+    assert code == (0 if summary["passed"] else 1)
+    names = {c["name"]: c["ok"] for c in summary["checks"]}
+    assert set(names) == {"replay nominal", "replay modulated", "dynamics nominal"}
+    lines = cap.out.splitlines()
+    assert sum(ln.startswith(("PASS", "FAIL")) for ln in lines) == 3
+    # the fit adapted the human stride to G1 and says what bound it
+    stride = next(a for a in summary["adaptations"] if a["parameter"] == "stride")
+    assert stride["kept"] < stride["scaled"] and stride["binding"]
+    assert any(ln.strip().startswith("stride ") and "→ scaled" in ln for ln in lines)
+    # the heel-toe demonstration's walk is balanced: the multibody ZMP stays inside the support polygon
+    assert names["replay nominal"]
+
+
+def test_retarget_refuses_what_it_cannot_read(tmp_path, capsys):
+    png = tmp_path / "walk.png"
+    png.write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(64))
+    code = retarget_stage.cli(["-q", str(png), "-o", str(tmp_path / "out")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and err[0].startswith(f"error: {png}:")
+    code = retarget_stage.cli(["-q", str(tmp_path / "none.c3d"), "-o", str(tmp_path / "out")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "no such file" in err[0]
+    assert not (tmp_path / "out").exists()
+
+
+def _robot_folder(root, outside: int, fell: bool, ratio: float):
+    g = root / "g1"
+    g.mkdir(parents=True)
+    write_json(g / "replay.json", {"schema": "replay/2", "gaits": {
+        "nominal": {"zmp_outside_frames": 0, "zmp_margin_min_m": 0.012, "n_frames": 900},
+        "modulated": {"zmp_outside_frames": outside, "zmp_margin_min_m": -0.02 if outside else 0.01,
+                      "n_frames": 900}}})
+    write_json(g / "dynamics.json", {"schema": "dynamics/2", "gait": "nominal", "fell": fell,
+                                     "fall_time_s": 4.5 if fell else None, "fall_reason": "trunk tilt" if fell else None,
+                                     "distance_ratio": ratio, "mean_speed_mps": 0.3})
+
+
+@pytest.mark.parametrize("outside, fell, ratio, ok", [(0, False, 0.99, True), (3, False, 0.99, False),
+                                                      (0, True, 0.2, False), (0, False, 0.9, False)])
+def test_check_lines_and_status(tmp_path, capsys, outside, fell, ratio, ok):
+    _robot_folder(tmp_path, outside, fell, ratio)
+    code = check_stage.cli(["-q", "--robot", "g1", "--out", str(tmp_path)])
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert code == (0 if ok else 1) and len(lines) == 3
+    assert lines[0].startswith("FAIL" if outside else "PASS") and "replay modulated" in lines[0]
+    assert lines[2].startswith("PASS" if not fell and ratio >= 0.95 else "FAIL") and "dynamics" in lines[2]
+
+
+def test_check_without_artifacts_fails(tmp_path, capsys):
+    code = check_stage.cli(["-q", "--robot", "g1", "--out", str(tmp_path)])
+    assert code == 1 and "missing" in capsys.readouterr().out

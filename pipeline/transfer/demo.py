@@ -9,6 +9,8 @@ to 101 samples and averaged, in the progression frame with the origin at the mid
   whose whole cycle the plates saw; where no stride was seen whole (a real trial with two plates) it is
   modelled from the feet: under the stance foot, moving heel to toe, and across in double support;
 - ``pelvis_height``: mid hip joint centre height [m];
+- ``foot_clearance_m``: the thesis' foot clearance F_c (Table 5-3, Fig. 5.5): the heel marker's peak height
+  above its floor level over the swing, mean over the strides [m];
 - ``lift``: the left foot's clearance, the height of its lowest landmark (heel or toe, each lowered by its own
   height on the floor in stance) above the floor [m]. A flat robot sole at that height clears the floor as the human foot
   did. Unlike ``sole[:, 2]`` it is 0 at a heel-toe walk's foot off (toe on the floor, heel up) and at its
@@ -66,6 +68,7 @@ class Demonstration:
     subject_leg_m: float = float("nan")
     trials: list[str] = field(default_factory=list)
     lift: np.ndarray | None = None    # [101] left foot clearance above the floor (module docstring)
+    foot_clearance_m: float = float("nan")  # Table 5-3's F_c: the heel marker's peak height in swing
 
     @property
     def t(self) -> np.ndarray:
@@ -219,7 +222,7 @@ def extract_demonstration(items: list[tuple[object, list[Stride]]], condition: s
                           foot_length_m: float | None = None) -> Demonstration:
     """Average the left strides of ``items`` ((trial, kept strides) pairs, trials in the progression frame)."""
     ankles, soles, cops, heights, modelled, events, durations, widths, names = [], [], [], [], [], [], [], [], []
-    lifts = []
+    lifts, heel_peaks = [], []
     strides_len, widths_step, heights_subject = [], [], []
     for trial, strides in items:
         left = [s for s in strides if s.side == "left"]
@@ -246,6 +249,10 @@ def extract_demonstration(items: list[tuple[object, list[Stride]]], condition: s
             soles.append(rel(sl))
             lift = normalise(t, _landmark_lift(trial, "left", t, stance)[:, None], s)[:, 0]
             lifts.append(np.where(np.isfinite(lift), lift, sl[:, 2]))
+            heel = landmark(trial, "LHEE")[:, 2]
+            swing = (t >= s.off_s) & (t <= s.end_s)
+            if swing.any() and np.isfinite(heel[swing]).any():
+                heel_peaks.append(float(np.nanmax(heel[swing]) - np.nanpercentile(heel[stance], 10)))
             ankles.append(np.column_stack([ank[:, :2] - m[:, :2], ank[:, 2] - m[:, 2]]))
             heights.append(m[:, 2])
             grid = np.linspace(s.start_s, s.end_s, N)
@@ -288,4 +295,4 @@ def extract_demonstration(items: list[tuple[object, list[Stride]]], condition: s
         hip_width_m=float(np.median(widths)), stride_length_m=float(np.mean(strides_len)),
         step_width_m=float(np.mean(widths_step)), subject_height_m=float(np.mean([h for h, _ in heights_subject])),
         subject_leg_m=float(np.mean([g for _, g in heights_subject])), trials=sorted(set(names)),
-        lift=np.maximum(lift, 0.0))
+        lift=np.maximum(lift, 0.0), foot_clearance_m=float(np.mean(heel_peaks)) if heel_peaks else float("nan"))

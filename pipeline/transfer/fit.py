@@ -32,6 +32,13 @@ The search (:func:`fit_gait`), each fraction relative to the scaled value:
 - the step width: the scaled one, widened only where the soles would come closer than
   :data:`FOOT_GAP_M`.
 
+Then the fitted gait is checked through the generation path it will be walked by (:func:`verify_walks`): its
+plan's IK gives the feet, gait DMPs are fitted to them, and the walk stage's two gaits (nominal and
+:data:`MODULATION`) are generated from them (:func:`pipeline.validate.generate.generate_walk`, 2 strides) and
+replayed: every sample's multibody ZMP inside the support polygon. The DMP walk starts and stops by ramps the
+plan does not have, and the modulated gait asks for more; where either fails, stride and clearance shrink
+together by :data:`VERIFY_SHRINK` until both pass (at most :data:`VERIFY_ROUNDS` rounds).
+
 Every adaptation is recorded with its size and the constraint that bound it (joint, limit, cycle phase), as
 :class:`Adaptation`; the search is deterministic (same inputs, same result).
 
@@ -55,10 +62,13 @@ from pipeline.transfer.scaling import GaitSize, Plan, make_plan
 log = logging.getLogger(__name__)
 
 FOOT_GAP_M = 0.02       # least lateral gap between the two soles' support rectangles [m]
-COP_MARGIN = (0.5, 0.5)  # the plan's single-support CoP keeps these fractions of the sole's half-length and
+COP_MARGIN = (0.5, 1.0)  # the plan's single-support CoP keeps these fractions of the sole's half-length and
                           # half-width free: the swing leg's momentum moves the multibody ZMP sideways most
 LIMIT_MARGIN_RAD = 0.05  # a leg joint closer than this to a position limit binds: the DMP's reproduction of the
                           # plan (and its modulated gait) moves the joints by a few hundredths of a radian
+MODULATION = {"step_length": 1.2, "foot_clearance": 0.8}  # the walk stage's default modulated gait (factors)
+VERIFY_SHRINK = 0.93    # stride and clearance factor per failed verification round
+VERIFY_ROUNDS = 6
 FILTER_PASSES = 3       # dynamics-filter passes of the test (the walk stage runs 3)
 
 
@@ -325,6 +335,20 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
         binding["stride"] = "the user's cap (stride_max_m / --max-stride)"
     if fc < 1.0 and binding["clearance"] is None and cap_c < 1.0:
         binding["clearance"] = "the user's cap (foot_clearance_max_m / --max-clearance)"
+    # the generation path: the DMP walks (nominal and modulated) of the fitted gait
+    rounds = 0
+    while True:
+        check = verify_walks(robot, scaled, size_of(fs, fc, cad), dt=dt, pelvis_offset_m=pelvis_offset_m)
+        n_tests += 1
+        if check.ok or rounds >= VERIFY_ROUNDS:
+            break
+        rounds += 1
+        fs, fc = fs * VERIFY_SHRINK, fc * VERIFY_SHRINK
+        binding["stride"] = binding["clearance"] = check.binding
+    if not check.ok:
+        notes.append(f"the DMP walks still fail after {rounds} rounds: {check.binding}")
+    elif rounds:
+        notes.append(f"stride and clearance × {VERIFY_SHRINK ** rounds:.3f} for the DMP walks ({rounds} rounds)")
     cadence_binding = None
     if cad < 1.0:
         cadence_binding = f"a joint velocity limit ({ev.velocity_ratio:.2f} × at the scaled cadence)" \
@@ -351,6 +375,43 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
                  "hip_height_oscillation": size.bob}
     return GaitFit(size=size, scaled=full, fractions=fractions, adaptations=adaptations, evaluation=ev,
                    tests=n_tests, notes=notes)
+
+
+def verify_walks(robot: Robot, scaled: Demonstration, size: GaitSize, *, dt: float = 0.01,
+                 pelvis_offset_m: float = 0.0, modulation: dict | None = None) -> Evaluation:
+    """Walk ``size`` through the generation path (module docstring): plan of 4 strides → IK → feet → gait
+    DMPs → the nominal and modulated walks of 2 strides → their multibody ZMP margins."""
+    from pipeline.dmp.gait_dmp import fit_from_feet
+    from pipeline.transfer.robot import feet_relative_to_pelvis
+    from pipeline.validate.generate import generate_walk
+    from pipeline.validate.replay import replay_metrics
+
+    modulation = MODULATION if modulation is None else modulation
+    plan = make_plan(scaled, n_strides=4, dt=dt, size=size, cop_box_m=cop_box(robot))
+    try:
+        cog, _, _ = plan_cog(robot, plan, pelvis_offset_m)
+        res = solve_ik(robot, plan_targets(plan, cog), time_scaling=False)
+        feet = feet_relative_to_pelvis(robot, res.q, plan.cop)
+        feet.update(t=res.t, support=plan.support)
+        strikes = np.array([h[3] for h in plan.footholds if h[0] == "left"])
+        gait, _ = fit_from_feet(feet, plan.cycle_time_s, left_strikes=strikes)
+    except (IKError, ValueError) as e:
+        return Evaluation(False, f"the fitted plan does not transfer ({e})", "position")
+    worst = Evaluation(True, None, None, float("inf"))
+    for name, task in (("nominal", {}), ("modulated", {k: gait.nominal[k] * f for k, f in modulation.items()})):
+        try:
+            w = generate_walk(robot, gait, strides=2, dt=dt, task=task)
+        except (IKError, ValueError) as e:
+            return Evaluation(False, f"the {name} walk cannot be generated ({getattr(e, 'problem', e)})", "position")
+        m = replay_metrics(robot, w.t, w.q, support=w.support)
+        margin = float(m["zmp_margin_min_m"])
+        if not margin > 0:
+            k = int(np.nanargmin(m["zmp_margin"]))
+            return Evaluation(False, f"the {name} walk's multibody ZMP {1e3 * margin:.1f} mm from the support "
+                                     f"polygon's edge ({w.support[k]} support) at t = {w.t[k]:.2f} s", "balance",
+                              margin)
+        worst.zmp_margin_m = min(worst.zmp_margin_m, margin)
+    return worst
 
 
 def _human_clearance(human: Demonstration) -> float:

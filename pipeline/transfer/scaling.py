@@ -48,6 +48,7 @@ def scale_demonstration(demo: Demonstration, s: Scale) -> Demonstration:
     k = np.array([s.vertical, s.lateral, s.vertical])
     return replace(demo, cycle_time_s=demo.cycle_time_s * s.time, ankle=demo.ankle * k, sole=demo.sole * k,
                    lift=None if demo.lift is None else demo.lift * s.vertical,
+                   foot_clearance_m=demo.foot_clearance_m * s.vertical,
                    cop=demo.cop * k[:2], pelvis_height=demo.pelvis_height * s.vertical,
                    hip_width_m=demo.hip_width_m * s.lateral, stride_length_m=demo.stride_length_m * s.vertical,
                    step_width_m=demo.step_width_m * s.lateral)
@@ -126,6 +127,9 @@ def swing_profile(demo: Demonstration) -> tuple[np.ndarray, np.ndarray, np.ndarr
     b = peak + int(np.argmin(up[peak:])) if not up[peak:].all() else len(lift) - 1
     if b - a >= 3:
         lift = np.interp(travel, np.linspace(0.0, 1.0, b - a + 1), lift[a:b + 1])
+    # one rise and one fall: the heel-toe foot's mid-swing dip (its minimum toe clearance, a human ankle's
+    # doing) is filled, since a flat sole carried through it low would scuff the floor
+    lift = np.minimum(np.maximum.accumulate(lift), np.maximum.accumulate(lift[::-1])[::-1])
     w = _ease(travel)
     mj = _min_jerk(travel)
     progress = np.clip(np.maximum.accumulate(mj + (progress - mj) * w), 0.0, 1.0)
@@ -153,8 +157,12 @@ def demo_step_width(demo: Demonstration) -> float:
 
 
 def demo_clearance(demo: Demonstration) -> float:
-    """The swing foot's largest lift above the floor [m] (:func:`swing_profile`)."""
-    return float(swing_profile(demo)[2].max())
+    """The demonstration's foot clearance [m]: the thesis' F_c (Table 5-3: the heel marker's peak height in
+    swing) when the demonstration has it, else the swing profile's peak (:func:`swing_profile`). For a
+    flat-footed walk the two agree; for a heel-toe walk F_c is the height the heel reaches, which a flat robot
+    sole then lifts to (as far as the robot allows: :mod:`pipeline.transfer.fit`)."""
+    fc = float(getattr(demo, "foot_clearance_m", float("nan")))
+    return fc if np.isfinite(fc) and fc > 0 else float(swing_profile(demo)[2].max())
 
 
 @dataclass(frozen=True)

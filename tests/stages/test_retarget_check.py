@@ -1,7 +1,8 @@
 """One capture in, robot motion out (stages.retarget), and the check lines that end `make all` (stages.check).
 
 The retarget runs are real: a real lab's C3D (../shared/data, skipped without it) and the default data's Nexus
-CSV export (a heel-toe normal walk), each through every stage on G1 with 2 strides.
+CSV export (a heel-toe normal walk), each through every stage on G1 (a walk of 2 strides), and both pass
+every check.
 """
 from __future__ import annotations
 
@@ -42,8 +43,8 @@ def test_retarget_one_capture(source, tmp_path, capsys):
     stride = next(a for a in summary["adaptations"] if a["parameter"] == "stride")
     assert stride["kept"] < stride["scaled"] and stride["binding"]
     assert any(ln.strip().startswith("stride ") and "→ scaled" in ln for ln in lines)
-    # the heel-toe demonstration's walk is balanced: the multibody ZMP stays inside the support polygon
-    assert names["replay nominal"]
+    # the heel-toe demonstration walks: both gaits balanced, and PyBullet walks it without a fall (issue 16)
+    assert summary["passed"], summary["checks"]
 
 
 def test_retarget_refuses_what_it_cannot_read(tmp_path, capsys):

@@ -11,7 +11,7 @@ import pytest
 
 from pipeline.io.artifacts import load_trial, write_json
 from pipeline.io.demo_file import load_demo
-from pipeline.transfer.fit import FitError, cop_box, evaluate, fit_gait
+from pipeline.transfer.fit import FitError, cop_box, evaluate, fit_gait, verify_walks
 from pipeline.transfer.robot import load_robot
 from pipeline.transfer.scaling import GaitSize, fit_in_box, make_plan, scale_demonstration, scale_factors, \
     swing_profile
@@ -108,6 +108,8 @@ def test_fit_of_a_heel_toe_demonstration_to_g1(demos, g1):
     assert line.startswith("stride ") and "→ scaled" in line and "%" in line
     assert fit.evaluation.ok and fit.evaluation.zmp_margin_m >= 0.005
     assert evaluate(g1, scaled, fit.size).ok
+    # and its DMP walks, nominal and modulated, keep the multibody ZMP inside the support polygon
+    assert verify_walks(g1, scaled, fit.size).ok
     # the plan the stage makes from it walks (the IK reaches it) and the search is repeatable
     plan = make_plan(scaled, n_strides=2, size=fit.size, cop_box_m=cop_box(g1))
     assert plan.stride_length_m == pytest.approx(fit.size.stride_m)
@@ -116,10 +118,11 @@ def test_fit_of_a_heel_toe_demonstration_to_g1(demos, g1):
 
 
 def test_robot_like_demonstration_is_kept_whole_on_g1(demos, g1):
-    """The default (flat-footed) demonstration walks on G1 as scaled: the fit changes nothing."""
+    """The default (flat-footed) demonstration walks on G1 as scaled: the fit changes nothing (one test of the
+    plan, one of the DMP walks)."""
     d = demos["robot-like"]
     fit = fit_gait(g1, _scaled(d, g1), d)
-    assert fit.tests == 1 and all(v == pytest.approx(1.0) for v in fit.fractions.values())
+    assert fit.tests == 2 and all(v == pytest.approx(1.0) for v in fit.fractions.values())
     assert all(a.binding is None for a in fit.adaptations)
     assert all(a.line().endswith("(kept)") for a in fit.adaptations)
 

@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pipeline.io.artifacts import write_json, write_npz
+from pipeline.io.artifacts import read_json, write_json, write_npz
 from pipeline.transfer.robot import load_robot
 from pipeline.validate.checks import dynamics_check
 from pipeline.validate.generate import count_landings
@@ -87,6 +87,13 @@ def main(args) -> int:
     ser = res["series"]
     doc = {"schema": SCHEMA, "robot": robot.name, "gait": args.gait, **scalars(res), "steps_planned": steps,
            "strides_planned": steps // 2, "inputs": {"walk": str(folder / f"walk_{args.gait}.npz")}}
+    # the steady walking speed: the gait's own (step length × cadence) times the share of the planned distance
+    # walked; mean_speed_mps also counts the standing start and stop
+    meta = folder / f"walk_{args.gait}.json"
+    task = (read_json(meta).get("task") or {}) if meta.exists() else {}
+    if task.get("step_length") and task.get("cadence") and res.get("distance_ratio") is not None:
+        doc["walking_speed_mps"] = float(task["step_length"]) * float(task["cadence"]) / 60.0 * \
+            float(res["distance_ratio"])
     write_npz(folder / "dynamics.npz", "dynamics-series/1", {k: np.asarray(v) for k, v in ser.items()})
     draw(ser, folder / "dynamics.png", f"{robot.display_name}: PyBullet, {args.gait} gait"
          + (f" — fell at {res['fall_time_s']:.2f} s" if res["fell"] else ""))

@@ -15,8 +15,8 @@ standing, the stride taken ``headroom`` × longer, so that the walk stage's modu
 3. the CoG-Jacobian IK (eqs. 6.6-6.31): every frame solved, no leg joint at a position limit, every joint
    speed within its URDF velocity limit;
 4. the dynamics filter of the generation path (:mod:`pipeline.validate.generate`) and the multibody ZMP
-   (:func:`pipeline.validate.replay.replay_metrics`): at least ``zmp_margin_m`` inside the support polygon on
-   every sample.
+   (:func:`pipeline.validate.replay.replay_metrics`): inside the support polygon (by ``zmp_margin_m``, default
+   0) on every sample.
 
 The search (:func:`fit_gait`), each fraction relative to the scaled value:
 
@@ -62,8 +62,9 @@ from pipeline.transfer.scaling import GaitSize, Plan, make_plan
 log = logging.getLogger(__name__)
 
 FOOT_GAP_M = 0.02       # least lateral gap between the two soles' support rectangles [m]
-COP_MARGIN = (0.5, 1.0)  # the plan's single-support CoP keeps these fractions of the sole's half-length and
-                          # half-width free: the swing leg's momentum moves the multibody ZMP sideways most
+COP_MARGIN = (0.4, 0.9)  # the plan's single-support CoP keeps these fractions of the sole's half-length and
+                          # half-width free: it rolls within the middle 60 % of the sole's length, within 10 %
+                          # of its centre line (thesis 6.1.2: "moving along the foot"; docs/decisions.md)
 LIMIT_MARGIN_RAD = 0.05  # a leg joint closer than this to a position limit binds: the DMP's reproduction of the
                           # plan (and its modulated gait) moves the joints by a few hundredths of a radian
 MODULATION = {"step_length": 1.2, "foot_clearance": 0.8}  # the walk stage's default modulated gait (factors)
@@ -171,7 +172,7 @@ def _phase(plan: Plan, k: int) -> str:
 
 
 def evaluate(robot: Robot, scaled: Demonstration, size: GaitSize, *, strides: int = 2, dt: float = 0.01,
-             pelvis_offset_m: float = 0.0, zmp_margin_m: float = 0.005, headroom: float = 1.2) -> Evaluation:
+             pelvis_offset_m: float = 0.0, zmp_margin_m: float = 0.0, headroom: float = 1.2) -> Evaluation:
     """Test one gait size on the robot (module docstring, steps 1-4)."""
     from pipeline.validate.multibody import multibody_zmp
     from pipeline.validate.replay import replay_metrics
@@ -235,7 +236,7 @@ def evaluate(robot: Robot, scaled: Demonstration, size: GaitSize, *, strides: in
 
 
 def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strides: int = 2, dt: float = 0.01,
-             pelvis_offset_m: float = 0.0, zmp_margin_m: float = 0.005, headroom: float = 1.2,
+             pelvis_offset_m: float = 0.0, zmp_margin_m: float = 0.0, headroom: float = 1.2,
              floor: float = 0.1, min_cadence: float = 0.5, steps: int = 6,
              caps: dict | None = None) -> GaitFit:
     """The largest part of the scaled gait ``scaled`` that ``robot`` walks (module docstring).

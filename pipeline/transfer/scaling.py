@@ -93,19 +93,34 @@ def _min_jerk(u: np.ndarray) -> np.ndarray:
     return u ** 3 * (10 - 15 * u + 6 * u * u)
 
 
+FLAT_FOOT_OFF = 0.25  # a foot off is flat-footed when the sole point is below this share of its swing peak
+
+
+def flat_foot_off(demo: Demonstration) -> bool:
+    """Whether the demonstrated foot leaves the floor flat (the robot-like gait, thesis ch. 5): its sole point
+    is at most :data:`FLAT_FOOT_OFF` of its swing peak high at the foot off. A heel-toe foot rolls off its toes
+    with the heel up: its sole point is then most of its peak height above the floor (5-9 cm in real walks)."""
+    m = demo.phase >= demo.off
+    z = demo.sole[m, 2]
+    return bool(z.max() <= 0 or z[0] <= FLAT_FOOT_OFF * z.max())
+
+
 def swing_profile(demo: Demonstration) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The left foot's swing in the demonstration as the robot's flat sole follows it: swing time 0→1 [M],
     forward progress 0→1 [M] and lift above the floor [M] [m].
 
-    The lift is the demonstration's foot clearance (``demo.lift``, the lowest landmark's height; the sole
-    point's height for a demonstration without it) relative to the floor the foot leaves and lands on: the
-    straight line between its values at foot off and at strike is removed, so a heel-toe walk (sole point 5-9 cm
-    up at foot off, the toe still on the floor) and a flat-footed one both start and end at 0, and the part of
-    the swing where the foot is clear of the floor spans the robot's whole swing. Both profiles are
-    then eased to rest at the ends (over :data:`SWING_EASE` of the swing, minimum-jerk progress and zero lift
-    with zero slope): the robot's sole leaves and reaches the floor flat and at rest, so its trajectory is
-    continuous in position and velocity where the swing meets the stance. Between the ends it is the
-    demonstration's own shape.
+    A flat-footed demonstration (:func:`flat_foot_off`, the thesis' robot-like gait) is kept as demonstrated:
+    its sole point's height, and its forward progress. (It leaves the floor within a centimetre of it; the
+    generation path fades that step, :func:`pipeline.validate.generate.world_targets`. Easing it here too moved
+    the ch. 7 experiments' figures, which were measured on this demonstration: docs/decisions.md.)
+
+    A heel-toe demonstration's sole point is 5-9 cm up at foot off (toe on the floor, heel up); a flat robot
+    sole cannot follow that. Its swing follows the foot's clearance instead (``demo.lift``, the lowest
+    landmark's height): the straight line between its values at foot off and at strike is removed, the part of
+    the swing where the foot is clear of the floor spans the robot's whole swing, its mid-swing dip is filled,
+    and both profiles are eased to rest at the ends (over :data:`SWING_EASE` of the swing: minimum-jerk
+    progress, zero lift with zero slope), so the sole leaves and reaches the floor flat and at rest, continuous
+    in position and velocity. Its height is then scaled to the clearance (:func:`demo_clearance`).
     """
     ph = demo.phase
     m = (ph >= demo.off) & (ph <= 1.0)
@@ -116,6 +131,8 @@ def swing_profile(demo: Demonstration) -> tuple[np.ndarray, np.ndarray, np.ndarr
     ground = x - x[0]
     progress = (ground + (ph[m] - demo.off) * stride) / (ground[-1] + (1 - demo.off) * stride)
     progress = np.clip(np.maximum.accumulate(progress), 0.0, 1.0)
+    if flat_foot_off(demo):
+        return travel, progress, demo.sole[m, 2]
     raw = demo.lift[m] if demo.lift is not None else demo.sole[m, 2]
     lift = raw - ((1.0 - travel) * raw[0] + travel * raw[-1])
     # a heel-toe foot leaves the floor toe last and lands heel first, hovering within millimetres of it while
@@ -157,10 +174,12 @@ def demo_step_width(demo: Demonstration) -> float:
 
 
 def demo_clearance(demo: Demonstration) -> float:
-    """The demonstration's foot clearance [m]: the thesis' F_c (Table 5-3: the heel marker's peak height in
-    swing) when the demonstration has it, else the swing profile's peak (:func:`swing_profile`). For a
-    flat-footed walk the two agree; for a heel-toe walk F_c is the height the heel reaches, which a flat robot
-    sole then lifts to (as far as the robot allows: :mod:`pipeline.transfer.fit`)."""
+    """The demonstration's foot clearance [m]. Flat-footed (:func:`flat_foot_off`): the sole point's peak
+    height, as demonstrated. Heel-toe: the thesis' F_c (Table 5-3, Fig. 5.5: the heel marker's peak height in
+    swing) when the demonstration has it, which a flat robot sole then lifts to (as far as the robot allows:
+    :mod:`pipeline.transfer.fit`), else the swing profile's peak."""
+    if flat_foot_off(demo):
+        return float(demo.sole[:, 2].max())
     fc = float(getattr(demo, "foot_clearance_m", float("nan")))
     return fc if np.isfinite(fc) and fc > 0 else float(swing_profile(demo)[2].max())
 
@@ -251,8 +270,10 @@ def make_plan(demo: Demonstration, n_strides: int = 10, dt: float = 0.01, stand_
         last[side] = (hx, ts)
     support = np.where(on["left"] & on["right"], "double", np.where(on["left"], "left", "right"))
     cop = _plan_cop(t, feet, on, demo, holds, stand_s, cop_box_m)
-    mean_z = float(demo.pelvis_height.mean())
-    pelvis = mean_z + size.bob * (np.interp((t - t0) % T / T, demo.phase, demo.pelvis_height) - mean_z)
+    mean_z = demo.pelvis_height.mean()
+    pelvis = np.interp((t - t0) % T / T, demo.phase, demo.pelvis_height)
+    if size.bob != 1.0:
+        pelvis = mean_z + size.bob * (pelvis - mean_z)
     pelvis[t < t0] = mean_z
     pelvis[t > holds[-1][3]] = mean_z
     return Plan(t=t, left=feet["left"], right=feet["right"], left_yaw=np.zeros(len(t)), right_yaw=np.zeros(len(t)),

@@ -48,5 +48,6 @@ def dynamics_check(doc: dict) -> Check:
     ok = not fell and ratio >= MIN_DISTANCE_RATIO
     what = f"fell at {doc.get('fall_time_s', float('nan')):.2f} s ({doc.get('fall_reason')})" if fell else "walked"
     return Check(f"dynamics {doc.get('gait', 'nominal')}", ok,
-                 f"{what}, distance ratio {ratio:.3f} (≥ {MIN_DISTANCE_RATIO:g} needed), "
-                 f"mean speed {float(doc.get('mean_speed_mps') or 0.0):.3f} m/s")
+                 f"{what}, distance ratio {ratio:.3f} (≥ {MIN_DISTANCE_RATIO:g} needed), walking speed "
+                 f"{float(doc.get('walking_speed_mps') or 0.0):.3f} m/s (mean {float(doc.get('mean_speed_mps') or 0.0):.3f} "
+                 f"m/s with the standing start and stop)")

@@ -124,6 +124,20 @@ def draw_dmp(feet: dict, dmp: dict):
     return draw
 
 
+def _fit_blocks(fit: dict | None) -> list:
+    """The fit of the scaled demonstration to the robot (plan.json ``fit``): one row per task parameter with the
+    demonstrated, scaled and kept values and what bound it."""
+    if not fit:
+        return []
+    fmt = lambda a, v: f"{v:.1f}" if a["unit"] == "steps/min" else f"{v:.3f}"
+    rows = [[f"{a['parameter']} [{a['unit']}]", fmt(a, a["demonstrated"]), fmt(a, a["scaled"]), fmt(a, a["kept"]),
+             f"{100 * a['fraction']:.0f} %", a["binding"] or "—"] for a in fit.get("adaptations", [])]
+    return [Table(["parameter", "demonstrated", "scaled (ch. 6.1.1)", "kept", "kept / scaled", "bound by"], rows,
+                  caption=f"Fit of the demonstration to the robot ({fit.get('tests', 0)} tests of the transfer: IK, "
+                          f"joint limits, multibody ZMP of the plan and of the DMP walks)",
+                  notes=" ".join(fit.get("notes", [])))]
+
+
 @register
 def transfer_sections(ctx):
     out = []
@@ -162,6 +176,7 @@ def transfer_sections(ctx):
                        "hip-width ratio, cadence kept) and laid out as a walk from standing to standing; the CoG "
                        "follows from the desired CoP through the linear inverted pendulum (eq. 6.2)."),
                   Table(["", "value"], rows, caption="Walking plan"),
+                  *_fit_blocks(pj.get("fit")),
                   Figure(draw_plan(plan), "Footholds, the desired CoP and the LIPM CoG on the floor (top); the "
                          "lateral CoP, the ZMP the CoG implies and the CoG over time (bottom).",
                          title="Plan, CoP and CoG", size=(8.0, 6.5))]

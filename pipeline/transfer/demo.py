@@ -91,6 +91,14 @@ def other_leg(signal: np.ndarray) -> np.ndarray:
     return out
 
 
+def relative_stride_length(phase: np.ndarray, sole: np.ndarray, opposite_off: float, opposite_strike: float) -> float:
+    """Stride length [m] from the stance foot's backward travel relative to the pelvis in single support,
+    extrapolated over the cycle: the walking speed relative to the floor the foot stands on, overground or on
+    a treadmill belt (where the feet's displacement over the room is nil)."""
+    m = (phase >= opposite_off) & (phase <= opposite_strike)
+    return float(-np.polyfit(phase[m], sole[m, 0], 1)[0])
+
+
 def make_periodic(x: np.ndarray, sigma: float = 1.0) -> np.ndarray:
     """Remove the end-start mismatch of a [101, …] cycle by a linear ramp, then smooth it circularly."""
     x = np.asarray(x, float)
@@ -274,6 +282,12 @@ def extract_demonstration(items: list[tuple[object, list[Stride]]], condition: s
                                        f"demonstration needs (hip, knee, ankle, heel and toe markers)")
     ev = np.mean(events, axis=0)
     sole = np.mean(soles, axis=0)
+    stride_length = float(np.mean(strides_len))
+    belt = relative_stride_length(np.linspace(0, 1, N), sole, float(ev[0]), float(ev[1]))
+    if stride_length < 0.5 * belt:
+        # the feet hardly move over the room while the stance foot travels back under the pelvis: a treadmill
+        # (its belt carries the stance foot); the stride is the belt's travel
+        stride_length = belt
     sole[:, 2] = np.maximum(sole[:, 2], 0.0)
     lift = make_periodic(np.maximum(np.mean(lifts, axis=0), 0.0))
     profile = stance_profile(items)
@@ -292,7 +306,7 @@ def extract_demonstration(items: list[tuple[object, list[Stride]]], condition: s
         ankle=make_periodic(np.mean(ankles, axis=0)), sole=make_periodic(sole), cop=make_periodic(cop),
         pelvis_height=make_periodic(np.mean(heights, axis=0)), opposite_off=float(ev[0]),
         opposite_strike=float(ev[1]), off=float(ev[2]), n_strides=len(soles), cop_source=cop_source,
-        hip_width_m=float(np.median(widths)), stride_length_m=float(np.mean(strides_len)),
+        hip_width_m=float(np.median(widths)), stride_length_m=stride_length,
         step_width_m=float(np.mean(widths_step)), subject_height_m=float(np.mean([h for h, _ in heights_subject])),
         subject_leg_m=float(np.mean([g for _, g in heights_subject])), trials=sorted(set(names)),
         lift=np.maximum(lift, 0.0), foot_clearance_m=float(np.mean(heel_peaks)) if heel_peaks else float("nan"))

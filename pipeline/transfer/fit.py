@@ -155,10 +155,11 @@ def plan_cog(robot: Robot, plan: Plan, pelvis_offset_m: float = 0.0):
     return cog_from_cop(plan.t, plan.cop, height), height, plan.pelvis_z - plan.pelvis_z.mean() + pelvis0
 
 
-def plan_targets(plan: Plan, cog) -> IKTargets:
-    """IK targets of a plan and its CoG."""
+def plan_targets(plan: Plan, cog, cog_xy: np.ndarray | None = None) -> IKTargets:
+    """IK targets of a plan and its CoG (``cog_xy``: a corrected horizontal CoG instead of ``cog.pos``)."""
     return IKTargets(t=plan.t, left_foot=plan.left, right_foot=plan.right, left_yaw=plan.left_yaw,
-                     right_yaw=plan.right_yaw, cog_xy=cog.pos, cog_z=cog.height, support=plan.support)
+                     right_yaw=plan.right_yaw, cog_xy=cog.pos if cog_xy is None else cog_xy, cog_z=cog.height,
+                     support=plan.support)
 
 
 def _phase(plan: Plan, k: int) -> str:
@@ -216,8 +217,7 @@ def evaluate(robot: Robot, scaled: Demonstration, size: GaitSize, *, strides: in
         err = mb["zmp"] - cop
         err[~np.isfinite(err)] = 0.0
         cog_xy = cog_xy + cog_from_cop(plan.t, -err, height).pos
-        tg = IKTargets(t=plan.t, left_foot=plan.left, right_foot=plan.right, left_yaw=plan.left_yaw,
-                       right_yaw=plan.right_yaw, cog_xy=cog_xy, cog_z=cog.height, support=plan.support)
+        tg = plan_targets(plan, cog, cog_xy)
         try:
             res = solve_ik(robot, tg, time_scaling=False)
         except IKError as e:
@@ -247,6 +247,9 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
     scaled stride and clearance, at ``min_cadence`` × its cadence, still fails."""
     caps = {k: v for k, v in (caps or {}).items() if v is not None}
     full = GaitSize.of(scaled)
+    if not (np.isfinite(full.stride_m) and full.stride_m > 0 and full.cycle_time_s > 0):
+        raise FitError(None, f"the demonstration's stride ({full.stride_m:.3f} m) and cycle "
+                             f"({full.cycle_time_s:.3f} s) must be positive: not a walk to transfer")
     width = full.step_width_m
     notes = []
     gap = width - robot.foot_width_m
@@ -312,14 +315,12 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
     binding = {"stride": None, "clearance": None}
     if not ev.ok:
         # 2. uniform: stride, clearance and the pelvis bob together
-        lo = floor * min(cap_s, cap_c) / max(cap_s, cap_c)
         base = test(floor * cap_s, floor * cap_c)
         if not base[0].ok:
             raise FitError(None, f"{robot.name} cannot walk even {100 * floor:.0f} % of the demonstration's "
                                  f"stride ({floor * cap_s * full.stride_m:.3f} m) and clearance "
                                  f"({floor * cap_c * full.clearance_m:.3f} m): {base[0].binding}. Check the "
                                  f"robot config's posture and feet, or lower --pelvis-offset")
-        del lo
         s, (ev, cad), fail = bisect(base, floor, 1.0, lambda x: test(x * cap_s, x * cap_c))
         fs, fc = s * cap_s, s * cap_c
         uniform_fail = fail[0].binding if fail else None

@@ -17,7 +17,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from pipeline.runs import run_list
-from pipeline.transfer.demo import Demonstration
+from pipeline.transfer.demo import Demonstration, relative_stride_length
 
 
 @dataclass(frozen=True)
@@ -161,9 +161,7 @@ def demo_stride_length(demo: Demonstration) -> float:
     travel relative to the pelvis in single support, extrapolated over the cycle."""
     if np.isfinite(demo.stride_length_m):
         return float(demo.stride_length_m)
-    ph = demo.phase
-    m = (ph >= demo.opposite_off) & (ph <= demo.opposite_strike)
-    return float(-np.polyfit(ph[m], demo.sole[m, 0], 1)[0])
+    return relative_stride_length(demo.phase, demo.sole, demo.opposite_off, demo.opposite_strike)
 
 
 def demo_step_width(demo: Demonstration) -> float:

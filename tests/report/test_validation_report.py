@@ -260,3 +260,21 @@ def test_sections_render_to_html_and_pdf(robots):
     pdf = render_pdf(sections, title="T")
     assert pdf.startswith(b"%PDF")
     assert render_html(sections, title="T") == html   # deterministic
+
+
+def test_fit_table_shows_each_adaptation_and_its_binding():
+    """plan.json's fit becomes a table: demonstrated, scaled and kept values, their ratio and the constraint."""
+    from pipeline.report.transfer import _fit_blocks
+
+    fit = {"tests": 25, "notes": ["stride and clearance × 0.865 for the DMP walks (2 rounds)"], "adaptations": [
+        {"parameter": "stride", "unit": "m", "demonstrated": 1.341, "scaled": 1.012, "kept": 0.309, "fraction": 0.305,
+         "binding": "left_knee_joint at its lower limit at 38 % of the cycle"},
+        {"parameter": "cadence", "unit": "steps/min", "demonstrated": 110.5, "scaled": 110.5, "kept": 110.5,
+         "fraction": 1.0, "binding": None}]}
+    (table,) = _fit_blocks(fit)
+    stride, cadence = table.rows
+    assert stride == ["stride [m]", "1.341", "1.012", "0.309", "30 %",
+                      "left_knee_joint at its lower limit at 38 % of the cycle"]
+    assert cadence == ["cadence [steps/min]", "110.5", "110.5", "110.5", "100 %", "—"]
+    assert "25 tests" in table.caption and "2 rounds" in table.notes
+    assert _fit_blocks(None) == []

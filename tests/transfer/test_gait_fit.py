@@ -167,3 +167,19 @@ def test_nothing_walkable_is_one_error(demos, g1):
     with pytest.raises(FitError) as e:
         fit_gait(g1, _scaled(d, g1), d, pelvis_offset_m=0.3)  # the pelvis above the legs' reach
     assert "cannot walk" in e.value.problem and "g1" in e.value.problem
+
+
+def test_treadmill_stride_is_the_belt_travel(tmp_path):
+    """On a treadmill the feet do not travel over the room: the stride is the stance foot's travel relative to
+    the pelvis (the belt's), not the ~0 m between two strikes of a foot in the room."""
+    from stages import events as events_stage
+    from tests.conftest import shared_file
+
+    src = shared_file("gaitkit/fukuchi_WBDS19walkT01.c3d")
+    t, e = tmp_path / "t" / "T.npz", tmp_path / "e" / "T.json"
+    assert ingest_stage.cli(["-q", str(src), "-o", str(t), "--condition", "normal", "--height", "1.75"]) == 0
+    assert events_stage.cli(["-q", str(t), "--method", "auto", "-o", str(e)]) == 0
+    assert demo_stage.cli(["-q", str(t), "--events-dir", str(e.parent), "-o", str(tmp_path / "demo.npz")]) == 0
+    d = load_demo(tmp_path / "demo.npz")
+    speed = d.stride_length_m / d.cycle_time_s
+    assert 0.2 < speed < 0.8 and d.cycle_time_s > 1.5   # a very slow walk on the belt (~2 s strides)

@@ -353,8 +353,7 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
         notes.append(f"stride and clearance × {VERIFY_SHRINK ** rounds:.3f} for the DMP walks ({rounds} rounds)")
     cadence_binding = None
     if cad < 1.0:
-        cadence_binding = f"a joint velocity limit ({ev.velocity_ratio:.2f} × at the scaled cadence)" \
-            if np.isfinite(ev.velocity_ratio) else "a joint velocity limit"
+        cadence_binding = "joint velocity limits (lowered until every joint speed is within its URDF limit)"
     size = size_of(fs, fc, cad)
     human_cad = 120.0 / human.cycle_time_s
     adaptations = [

@@ -2,9 +2,10 @@
 
 The demonstration is the synthetic lab's normal walk (heel-toe, the kind a real lab records) of the default
 subject, made in a temporary folder. The figure is the wall time of one :func:`fit_gait` (target: at most 60 s
-per robot and demonstration on the 2-core machine, issue 16); the baseline, measured in the same run, is one
-:func:`evaluate` of the scaled gait, so the ratio (baseline / fit) is one over the number of tests' worth the
-search costs. ``python -m bench fit`` runs it alone.
+per robot and demonstration on the 2-core machine, issue 16), with the robot config's ``[walking]`` caps as the
+scale stage applies them; the baseline, measured in the same run, is one :func:`evaluate` of the fitted gait
+(a test that passes, so every step of it runs), and the ratio (baseline / fit) is one over the number of such
+tests the whole fit costs. ``python -m bench fit`` runs it alone.
 """
 from __future__ import annotations
 
@@ -33,7 +34,7 @@ def bench_fit(rows: list) -> None:
     from pipeline.io.demo_file import load_demo
     from pipeline.transfer.fit import evaluate, fit_gait
     from pipeline.transfer.robot import load_robot
-    from pipeline.transfer.scaling import GaitSize, scale_demonstration, scale_factors
+    from pipeline.transfer.scaling import scale_demonstration, scale_factors
 
     with tempfile.TemporaryDirectory() as tmp:
         demo = load_demo(_normal_demo(Path(tmp)))
@@ -42,18 +43,20 @@ def bench_fit(rows: list) -> None:
         s = scale_factors(demo.subject_height_m, demo.subject_leg_m, demo.hip_width_m, robot.height_m,
                           robot.leg_length_m, robot.hip_width_m, "height")
         scaled = scale_demonstration(demo, s)
-        t0 = time.perf_counter()
-        evaluate(robot, scaled, GaitSize.of(scaled))
-        t_one = time.perf_counter() - t0
+        walking = robot.config.get("walking", {}) if isinstance(robot.config, dict) else {}
+        caps = {"stride_m": walking.get("stride_max_m"), "clearance_m": walking.get("foot_clearance_max_m")}
         t0 = time.perf_counter()
         try:
-            fit = fit_gait(robot, scaled, demo)
-            what = f"{fit.tests} tests, stride ×{fit.fractions['stride']:.2f}"
+            fit = fit_gait(robot, scaled, demo, caps=caps,
+                           pelvis_offset_m=float(walking.get("pelvis_offset_m", 0.0)))
         except PipelineError as e:
             print(f"bench_fit: {name}: {e.problem}", file=sys.stderr)
-            what = "no walkable gait"
+            continue
         t_fit = time.perf_counter() - t0
-        rows.append(("fit", "evaluate: one test of the scaled gait (baseline)", f"{name}: synthetic normal walk",
-                     t_one, "s", 1.0))
-        rows.append(("fit", f"fit_gait ({what}; target ≤ 60 s)", f"{name}: synthetic normal walk", t_fit, "s",
-                     t_one / t_fit))
+        t0 = time.perf_counter()
+        evaluate(robot, scaled, fit.size, pelvis_offset_m=float(walking.get("pelvis_offset_m", 0.0)))
+        t_one = time.perf_counter() - t0
+        label = f"{name}: synthetic normal walk"
+        rows.append(("fit", "evaluate: one passing test of the fitted gait (baseline)", label, t_one, "s", 1.0))
+        rows.append(("fit", f"fit_gait ({fit.tests} tests, stride ×{fit.fractions['stride']:.2f}; target ≤ 60 s)",
+                     label, t_fit, "s", t_one / t_fit))

@@ -13,27 +13,14 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from pipeline.io.artifacts import read_json
-from pipeline.validate.checks import Check, dynamics_check, replay_checks
+from pipeline.validate.checks import folder_checks
 from stages._cli import parser, run
-
-
-def robot_checks(folder: Path) -> list[Check]:
-    """The checks of one robot's folder (processed/robots/<robot>/)."""
-    out = []
-    for name, fn in (("replay.json", lambda d: replay_checks(d)), ("dynamics.json", lambda d: [dynamics_check(d)])):
-        path = folder / name
-        if not path.exists():
-            out.append(Check(name.split(".")[0], False, f"{path} missing (its stage did not run)"))
-            continue
-        out.extend(fn(read_json(path)))
-    return out
 
 
 def main(args) -> int:
     failed = 0
     for robot in args.robot:
-        for c in robot_checks(Path(args.out) / robot):
+        for c in folder_checks(Path(args.out) / robot):
             print(c.line(robot))
             failed += not c.ok
     if failed:

@@ -23,8 +23,8 @@ from pipeline.transfer.robot import load_robot
 from pipeline.validate.checks import dynamics_check
 from pipeline.validate.generate import count_landings
 from pipeline.validate.pybullet_check import run_check
+from pipeline.io.robot_files import GAITS, load_walk
 from stages._cli import parser, robot_options, run
-from stages.walk import GAITS, load_walk
 
 log = logging.getLogger("stages.dynamics")
 SCHEMA = "dynamics/2"

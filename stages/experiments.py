@@ -24,8 +24,8 @@ from pipeline.control.lab import make_lab
 from pipeline.errors import InputError
 from pipeline.io.artifacts import atomic_path, write_json
 from pipeline.transfer.robot import load_robot
+from pipeline.io.robot_files import load_demonstration_walk
 from stages._cli import parser, robot_options, run
-from stages.walk import load_demonstration_walk
 
 log = logging.getLogger("stages.experiments")
 SCHEMA = "experiment/1"

@@ -10,7 +10,6 @@ feet.npz: the soles and the CoP relative to the pelvis (root frame) by forward k
 """
 from __future__ import annotations
 
-import io
 import logging
 import sys
 from pathlib import Path
@@ -20,6 +19,7 @@ import pinocchio as pin
 
 from pipeline.errors import InputError
 from pipeline.io.artifacts import read_json, read_npz, write_json, write_npz, write_text
+from pipeline.io.robot_files import joint_columns, joints_csv
 from pipeline.transfer.ik import IKError, IKTargets, UnreachableError, solve_ik
 from pipeline.transfer.robot import feet_relative_to_pelvis, load_robot
 from stages._cli import parser, robot_options, run
@@ -27,24 +27,6 @@ from stages._cli import parser, robot_options, run
 log = logging.getLogger("stages.ik")
 SCHEMA = "ik/1"
 EXPORT_RATE = 30.0
-
-
-def joint_columns(model) -> list[str]:
-    """CSV column names: time, root pose, then every one-DoF joint of the model in q order."""
-    names = ["time_s", "root_x_m", "root_y_m", "root_z_m", "root_qx", "root_qy", "root_qz", "root_qw"]
-    for j in range(2, model.njoints):  # 0 universe, 1 the free flyer
-        if model.joints[j].nq == 1:
-            names.append(f"{model.names[j]}_rad")
-    return names
-
-
-def joints_csv(t: np.ndarray, q: np.ndarray, columns: list[str]) -> str:
-    """The text of a joints CSV: one row per sample, time then the configuration, in ``columns``' order."""
-    buf = io.StringIO()
-    buf.write(",".join(columns) + "\n")
-    for tt, row in zip(t, q):
-        buf.write(",".join([f"{tt:.6f}"] + [f"{x:.9f}" for x in row]) + "\n")
-    return buf.getvalue()
 
 
 def resample(model, t: np.ndarray, q: np.ndarray, rate: float) -> tuple[np.ndarray, np.ndarray]:

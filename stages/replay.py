@@ -24,8 +24,8 @@ from pipeline.transfer.robot import load_robot
 from pipeline.validate.animation import draw_animation
 from pipeline.validate.checks import replay_checks
 from pipeline.validate.replay import draw_snapshots, replay_metrics, summary
+from pipeline.io.robot_files import GAITS, load_walk
 from stages._cli import parser, robot_options, run
-from stages.walk import GAITS, load_walk
 
 log = logging.getLogger("stages.replay")
 SCHEMA = "replay/2"

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from pipeline.errors import InputError
 from pipeline.io.artifacts import read_json, write_json
-from pipeline.validate.checks import dynamics_check, replay_checks
+from pipeline.validate.checks import folder_checks
 from stages._cli import parser, run
 
 log = logging.getLogger("stages.retarget")
@@ -74,7 +74,7 @@ def main(args) -> int:
             return 1
     folder = robots / args.robot
     plan = read_json(folder / "plan.json")
-    checks = replay_checks(read_json(folder / "replay.json")) + [dynamics_check(read_json(folder / "dynamics.json"))]
+    checks = folder_checks(folder)
     fit = plan.get("fit") or {}
     summary = {"schema": SCHEMA, "input": str(src), "robot": args.robot, "rule": args.rule,
                "adaptations": fit.get("adaptations", []), "fit_lines": fit.get("lines", []),

@@ -22,8 +22,8 @@ from pipeline.errors import InputError
 from pipeline.io.artifacts import write_json, write_text
 from pipeline.transfer.robot import load_robot
 from pipeline.validate.sweep import ASTI_LEG_M, TABLE_6_1, bisect_max, scaled_fixed
+from pipeline.io.robot_files import load_gait
 from stages._cli import parser, robot_options, run
-from stages.walk import load_gait
 
 log = logging.getLogger("stages.sweep")
 SCHEMA = "sweep/1"

@@ -18,21 +18,18 @@ import logging
 import sys
 from pathlib import Path
 
-import numpy as np
 
-from pipeline.dmp import export
 from pipeline.dmp.gait_dmp import TASK_PARAMETERS
 from pipeline.errors import InputError
-from pipeline.io.artifacts import read_json, read_npz, write_json, write_npz, write_text
+from pipeline.io.artifacts import write_json, write_npz, write_text
+from pipeline.io.robot_files import GAITS, WALK_SCHEMA as SCHEMA, joint_columns, joints_csv, load_gait, \
+    walk_paths
 from pipeline.transfer.ik import IKError
 from pipeline.transfer.robot import load_robot
 from pipeline.validate.generate import generate_walk
 from stages._cli import parser, robot_options, run
-from stages.ik import joint_columns, joints_csv
 
 log = logging.getLogger("stages.walk")
-SCHEMA = "walk/1"
-GAITS = ("nominal", "modulated")
 DEFAULT_MODULATION = "step_length=*1.2,foot_clearance=*0.8"
 
 
@@ -50,47 +47,6 @@ def parse_task(spec: str, nominal: dict, where: str = "--modulated") -> dict:
         except ValueError:
             raise InputError(where, f"{item!r}: {val!r} is not a number or *factor") from None
     return task
-
-
-def walk_paths(folder: Path, gait: str) -> dict[str, Path]:
-    return {"npz": folder / f"walk_{gait}.npz", "json": folder / f"walk_{gait}.json",
-            "csv": folder / f"walk_{gait}.csv"}
-
-
-def load_walk(folder: Path, gait: str) -> dict:
-    """The arrays of walk_<gait>.npz (a one-line InputError if it is missing or malformed)."""
-    path = walk_paths(folder, gait)["npz"]
-    if not path.exists():
-        raise InputError(path, "missing (run the walk stage first)")
-    w = read_npz(path, SCHEMA)
-    for k in ("t", "q", "support", "cop", "left", "right"):
-        if k not in w:
-            raise InputError(path, f"array {k!r} missing")
-    w["support"] = np.asarray(w["support"]).astype(str)
-    return w
-
-
-def load_demonstration_walk(folder: Path) -> dict:
-    """walk_nominal.npz's arrays with ``cadence`` [steps/min] of its task (walk_nominal.json): the ch. 7
-    controller's demonstration, which needs the oscillator ``phases`` too (one-line InputErrors)."""
-    w = load_walk(folder, "nominal")
-    meta_path = walk_paths(folder, "nominal")["json"]
-    if not meta_path.exists():
-        raise InputError(meta_path, "missing (run the walk stage first)")
-    try:
-        w["cadence"] = float(read_json(meta_path)["task"]["cadence"])
-    except (KeyError, TypeError, ValueError) as e:
-        raise InputError(meta_path, f"no task cadence ({e})") from None
-    if "phases" not in w:
-        raise InputError(walk_paths(folder, "nominal")["npz"], "array 'phases' missing (rerun the walk stage)")
-    return w
-
-
-def load_gait(folder: Path):
-    path = folder / "dmp.json"
-    if not path.exists():
-        raise InputError(path, "missing (run the dmp stage first)")
-    return path, export.load(path)
 
 
 def main(args) -> int:

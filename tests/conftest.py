@@ -94,7 +94,7 @@ def g1_walk_folder(g1_dmp_folder):
 
 @pytest.fixture(scope="session")
 def g1_walk(g1_walk_folder):
-    from stages.walk import load_demonstration_walk
+    from pipeline.io.robot_files import load_demonstration_walk
 
     return load_demonstration_walk(g1_walk_folder / "g1")
 

@@ -114,13 +114,16 @@ def _sole(trial, side: str) -> np.ndarray:
     return mid
 
 
-def _landmark_lift(trial, side: str, t: np.ndarray, stance: np.ndarray) -> np.ndarray:
-    """Height [len(t)] of a foot's lowest landmark above the floor: heel and toe each lowered by their height
-    on the floor (the 10th percentile over ``stance``: a median would count the heel rise of push-off and the
-    toe's lift after a heel strike as floor), then the lower of the two."""
-    s = "L" if side == "left" else "R"
-    heel, toe = landmark(trial, s + "HEE")[:, 2], landmark(trial, s + "TOE")[:, 2]
-    return np.fmin(heel - np.nanpercentile(heel[stance], 10), toe - np.nanpercentile(toe[stance], 10))
+def _left_foot_clearance(heel: np.ndarray, toe: np.ndarray, stance: np.ndarray,
+                         swing: np.ndarray) -> tuple[np.ndarray, float]:
+    """The left foot's clearance over one stride from its heel and toe marker heights [T] [m]: the height of its
+    lowest landmark above the floor [T] (heel and toe each lowered by their height on the floor, the 10th
+    percentile over ``stance``: a median would count the heel rise of push-off and the toe's lift after a heel
+    strike as floor), and the heel's peak height above its floor level over ``swing`` (F_c; NaN if unseen)."""
+    heel_floor = np.nanpercentile(heel[stance], 10)
+    lift = np.fmin(heel - heel_floor, toe - np.nanpercentile(toe[stance], 10))
+    seen = swing.any() and np.isfinite(heel[swing]).any()
+    return lift, float(np.nanmax(heel[swing]) - heel_floor) if seen else float("nan")
 
 
 def _total_cop(trial, t: np.ndarray, weight: float) -> np.ndarray | None:
@@ -241,6 +244,7 @@ def extract_demonstration(items: list[tuple[object, list[Stride]]], condition: s
         mid = 0.5 * (hjc["left"] + hjc["right"])
         widths.append(float(np.nanmedian(np.linalg.norm(hjc["left"] - hjc["right"], axis=1))))
         sole_l_abs, sole_r_abs = _sole(trial, "left"), _sole(trial, "right")
+        heel_z, toe_z = landmark(trial, "LHEE")[:, 2], landmark(trial, "LTOE")[:, 2]
         t = trial.times
         for s in left:
             stance = (t >= s.start_s) & (t <= s.off_s)
@@ -255,12 +259,11 @@ def extract_demonstration(items: list[tuple[object, list[Stride]]], condition: s
                 continue
             rel = lambda x: np.column_stack([x[:, 0] - m[:, 0], x[:, 1] - m[:, 1], x[:, 2]])
             soles.append(rel(sl))
-            lift = normalise(t, _landmark_lift(trial, "left", t, stance)[:, None], s)[:, 0]
+            lift, heel_peak = _left_foot_clearance(heel_z, toe_z, stance, (t >= s.off_s) & (t <= s.end_s))
+            lift = normalise(t, lift[:, None], s)[:, 0]
             lifts.append(np.where(np.isfinite(lift), lift, sl[:, 2]))
-            heel = landmark(trial, "LHEE")[:, 2]
-            swing = (t >= s.off_s) & (t <= s.end_s)
-            if swing.any() and np.isfinite(heel[swing]).any():
-                heel_peaks.append(float(np.nanmax(heel[swing]) - np.nanpercentile(heel[stance], 10)))
+            if np.isfinite(heel_peak):
+                heel_peaks.append(heel_peak)
             ankles.append(np.column_stack([ank[:, :2] - m[:, :2], ank[:, 2] - m[:, 2]]))
             heights.append(m[:, 2])
             grid = np.linspace(s.start_s, s.end_s, N)

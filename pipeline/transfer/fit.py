@@ -57,7 +57,7 @@ from pipeline.transfer.demo import Demonstration
 from pipeline.transfer.ik import IKError, IKTargets, UnreachableError, solve_ik
 from pipeline.transfer.lipm import SineHeight, cog_from_cop
 from pipeline.transfer.robot import Robot
-from pipeline.transfer.scaling import GaitSize, Plan, make_plan
+from pipeline.transfer.scaling import GaitSize, Plan, demo_clearance, make_plan
 
 log = logging.getLogger(__name__)
 
@@ -358,7 +358,7 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
     human_cad = 120.0 / human.cycle_time_s
     adaptations = [
         Adaptation("stride", "m", float(human.stride_length_m), full.stride_m, size.stride_m, binding["stride"]),
-        Adaptation("clearance", "m", float(_human_clearance(human)), full.clearance_m, size.clearance_m,
+        Adaptation("clearance", "m", demo_clearance(human), full.clearance_m, size.clearance_m,
                    binding["clearance"]),
         Adaptation("step width", "m", float(human.step_width_m), full.step_width_m, size.step_width_m,
                    width_binding),
@@ -413,9 +413,3 @@ def verify_walks(robot: Robot, scaled: Demonstration, size: GaitSize, *, dt: flo
                               margin)
         worst.zmp_margin_m = min(worst.zmp_margin_m, margin)
     return worst
-
-
-def _human_clearance(human: Demonstration) -> float:
-    from pipeline.transfer.scaling import demo_clearance
-
-    return demo_clearance(human)

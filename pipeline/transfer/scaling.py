@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from pipeline.blend import quintic
 from pipeline.runs import run_list
 from pipeline.transfer.demo import Demonstration, relative_stride_length
 
@@ -84,13 +85,7 @@ SWING_EASE = 0.2  # fraction of the swing at each end over which the foot eases 
 def _ease(u: np.ndarray) -> np.ndarray:
     """Window on u ∈ [0, 1]: 0 at both ends with zero slope, 1 on [SWING_EASE, 1 − SWING_EASE] (quintic ramps)."""
     u = np.clip(np.asarray(u, float), 0.0, 1.0)
-    r = lambda x: (lambda y: y ** 3 * (10 - 15 * y + 6 * y * y))(np.clip(x / SWING_EASE, 0.0, 1.0))
-    return r(u) * r(1.0 - u)
-
-
-def _min_jerk(u: np.ndarray) -> np.ndarray:
-    u = np.clip(np.asarray(u, float), 0.0, 1.0)
-    return u ** 3 * (10 - 15 * u + 6 * u * u)
+    return quintic(u / SWING_EASE) * quintic((1.0 - u) / SWING_EASE)
 
 
 FLAT_FOOT_OFF = 0.25  # a foot off is flat-footed when the sole point is below this share of its swing peak
@@ -148,7 +143,7 @@ def swing_profile(demo: Demonstration) -> tuple[np.ndarray, np.ndarray, np.ndarr
     # doing) is filled, since a flat sole carried through it low would scuff the floor
     lift = np.minimum(np.maximum.accumulate(lift), np.maximum.accumulate(lift[::-1])[::-1])
     w = _ease(travel)
-    mj = _min_jerk(travel)
+    mj = quintic(travel)
     progress = np.clip(np.maximum.accumulate(mj + (progress - mj) * w), 0.0, 1.0)
     lift = np.maximum(lift, 0.0) * w
     if travel[0] > 0:  # the phase grid starts after the foot off: the swing starts at rest at u = 0

@@ -11,6 +11,9 @@ A check that fails is a failure: the stages that measure them exit 1 after writi
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
+
+from pipeline.io.artifacts import read_json
 
 MIN_DISTANCE_RATIO = 0.95
 
@@ -51,3 +54,16 @@ def dynamics_check(doc: dict) -> Check:
                  f"{what}, distance ratio {ratio:.3f} (≥ {MIN_DISTANCE_RATIO:g} needed), walking speed "
                  f"{float(doc.get('walking_speed_mps') or 0.0):.3f} m/s (mean {float(doc.get('mean_speed_mps') or 0.0):.3f} "
                  f"m/s with the standing start and stop)")
+
+
+def folder_checks(folder: Path) -> list[Check]:
+    """The checks of one robot's folder (processed/robots/<robot>/): its replay.json per gait and its
+    dynamics.json; a missing artifact is a failed check (the stage that writes it did not run)."""
+    out = []
+    for name, fn in (("replay.json", replay_checks), ("dynamics.json", lambda d: [dynamics_check(d)])):
+        path = Path(folder) / name
+        if not path.exists():
+            out.append(Check(name.split(".")[0], False, f"{path} missing (its stage did not run)"))
+            continue
+        out.extend(fn(read_json(path)))
+    return out

@@ -42,6 +42,7 @@ import numpy as np
 from pipeline.dmp.canonical import TWO_PI
 from pipeline.dmp.gait_dmp import TASK_PARAMETERS, GaitDMP
 from pipeline.runs import run_list
+from pipeline.blend import quintic as _quintic
 from pipeline.transfer.ik import IKResult, IKTargets, solve_ik
 from pipeline.transfer.lipm import cog_from_cop
 from pipeline.transfer.robot import Robot
@@ -53,10 +54,6 @@ SOFT_FLOOR_M = 2e-4   # width of the swing foot's smooth floor [m]
 SETTLE_CYCLES = 0.5   # the primitives come to rest (amplitudes zero) for this long before the final stand
 
 
-def _quintic(u):
-    """Minimum-jerk blend 0 → 1 on u ∈ [0, 1] (zero velocity and acceleration at both ends)."""
-    u = np.clip(u, 0.0, 1.0)
-    return u * u * u * (10.0 - 15.0 * u + 6.0 * u * u)
 
 
 def min_jerk(u) -> float:

@@ -143,7 +143,7 @@ def test_support_inferred_from_the_floor():
 
 # ------------------------------------------------------------------------------------------------ io, speed, figure
 def test_read_joints_csv_round_trip(tmp_path):
-    from stages.ik import joint_columns
+    from pipeline.io.robot_files import joint_columns
 
     r, tg, res, m = _walk()
     cols = joint_columns(r.model)

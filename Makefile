@@ -149,8 +149,11 @@ $(EXPERIMENTS_STAMP): $(WALK_NPZ) stages/experiments.py $(CONTROL_SRC) $(VALIDAT
 raw: $(VENV)/.installed ## regenerate the synthetic default data in raw/ (byte for byte)
 	$(STAGE).raw $(Q)
 
-test: $(VENV)/.installed ## run the tests
-	$(PYTHON) -m pytest -q
+# one pytest worker per core, at most 4 (each worker builds the session fixtures once); a test module stays on
+# one worker, so its module fixtures are built once
+TEST_JOBS ?= $(shell n=$$(nproc 2>/dev/null || echo 1); echo $$(( n < 4 ? n : 4 )))
+test: $(VENV)/.installed ## run the tests (TEST_JOBS=1: in one process)
+	$(PYTHON) -m pytest -q -n $(TEST_JOBS) --dist loadfile
 
 bench: $(VENV)/.installed ## run the benchmarks and print a table
 	$(PYTHON) -m bench $(Q)

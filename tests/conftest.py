@@ -50,11 +50,8 @@ def build_default_feet(folder: Path) -> tuple[Path, Path]:
 
 @pytest.fixture(scope="session")
 def default_feet(tmp_path_factory) -> tuple[Path, Path]:
-    """G1's feet.npz and plan.json of the default data: processed/ when `make all` has built them, else built
-    here (a clean clone)."""
-    feet, plan = ROOT / "processed/robots/g1/feet.npz", ROOT / "processed/robots/g1/plan.json"
-    if feet.exists() and plan.exists():
-        return feet, plan
+    """G1's feet.npz and plan.json of the default data, built here as `make all` builds them (never read from
+    processed/: the tests see what a clean clone sees)."""
     return build_default_feet(tmp_path_factory.mktemp("default_feet"))
 
 

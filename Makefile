@@ -152,8 +152,9 @@ raw: $(VENV)/.installed ## regenerate the synthetic default data in raw/ (byte f
 # one pytest worker per core, at most 4 (each worker builds the session fixtures once); a test module stays on
 # one worker, so its module fixtures are built once
 TEST_JOBS ?= $(shell n=$$(nproc 2>/dev/null || echo 1); echo $$(( n < 4 ? n : 4 )))
+# one BLAS/OpenMP thread per worker: two workers' spinning BLAS threads on two cores cost more than they gain
 test: $(VENV)/.installed ## run the tests (TEST_JOBS=1: in one process)
-	$(PYTHON) -m pytest -q -n $(TEST_JOBS) --dist loadfile
+	OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 $(PYTHON) -m pytest -q -n $(TEST_JOBS) --dist loadfile --durations=25
 
 bench: $(VENV)/.installed ## run the benchmarks and print a table
 	$(PYTHON) -m bench $(Q)

@@ -32,8 +32,14 @@ DEMO_CONDITION ?= robot-like
 SCALE_RULE ?= height
 STRIDES_N ?= 10
 EVENTS_METHOD ?= auto
+# The survey: every capture of SURVEY_DATA retargeted onto each of SURVEY_ROBOTS (stages.survey; about 2-5 min
+# per file and robot on 2 cores, so not part of `all`); `make report` then shows its table.
+SURVEY_DATA ?= ../shared/data
+SURVEY_ROBOTS ?= g1 talos romeo icub
+SURVEY_JOBS ?= 2
+SURVEY_JSON := processed/survey/survey.json
 
-.PHONY: help setup lock all check test bench raw clean ingest events strides compare report filter demo scale ik dmp walk replay dynamics sweep experiments FORCE
+.PHONY: help setup lock all check survey test bench raw clean ingest events strides compare report filter demo scale ik dmp walk replay dynamics sweep experiments FORCE
 
 # A setting's file changes only when its value does, so changing a variable (ROBOT=talos, EVENTS_METHOD=…)
 # rebuilds what depends on it, and nothing else.
@@ -92,7 +98,7 @@ $(COMPARISON): $(STRIDES_STAMP) stages/compare.py
 
 report: $(REPORT) ## gait report → reports/gait_report.html + .pdf
 
-$(REPORT): $(COMPARISON) $(JOINTS_CSV) $(DMP_JSON) $(REPLAY_JSON) $(DYNAMICS_JSON) $(sort $(wildcard pipeline/report/*.py)) stages/report.py $(SETTINGS)/ROBOT.var
+$(REPORT): $(COMPARISON) $(JOINTS_CSV) $(DMP_JSON) $(REPLAY_JSON) $(DYNAMICS_JSON) $(wildcard $(SURVEY_JSON)) $(sort $(wildcard pipeline/report/*.py)) stages/report.py $(SETTINGS)/ROBOT.var
 	$(STAGE).report --robot $(ROBOT) $(Q)
 
 filter: $(JOINTS_STAMP) ## joint centres with constant segment lengths (eqs. 4.11-4.12) → processed/joints/
@@ -158,6 +164,11 @@ test: $(VENV)/.installed ## run the tests (TEST_JOBS=1: in one process)
 
 bench: $(VENV)/.installed ## run the benchmarks and print a table
 	$(PYTHON) -m bench $(Q)
+
+# the report is rebuilt with the table whatever the outcome; the survey's status (1: a run failed) is make's
+survey: $(VENV)/.installed ## retarget every capture of SURVEY_DATA onto SURVEY_ROBOTS → processed/survey/, then the report
+	$(STAGE).survey $(SURVEY_DATA) --robot $(SURVEY_ROBOTS) --height 1.75 --mass 70 --jobs $(SURVEY_JOBS) $(Q); \
+	rc=$$?; $(MAKE) report || exit $$?; exit $$rc
 
 clean: ## remove generated artifacts (processed/, reports/), keep .venv
 	rm -rf processed reports

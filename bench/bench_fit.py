@@ -2,8 +2,8 @@
 
 The demonstration is the synthetic lab's normal walk (heel-toe, the kind a real lab records) of the default
 subject, made in a temporary folder. The figure is the wall time of one :func:`fit_gait` (target: at most 60 s
-per robot and demonstration on the 2-core machine, issue 16), with the robot config's ``[walking]`` caps as the
-scale stage applies them; the baseline, measured in the same run, is one :func:`evaluate` of the fitted gait
+per robot and demonstration on the 2-core machine, issue 16) as the scale stage runs it: the robot config's
+``[walking]`` caps, a 10-stride walk, and its PyBullet walk (``simulate``); the baseline, measured in the same run, is one :func:`evaluate` of the fitted gait
 (a test that passes, so every step of it runs), and the ratio (baseline / fit) is one over the number of such
 tests the whole fit costs. ``python -m bench fit`` runs it alone.
 """
@@ -47,16 +47,18 @@ def bench_fit(rows: list) -> None:
         caps = {"stride_m": walking.get("stride_max_m"), "clearance_m": walking.get("foot_clearance_max_m")}
         t0 = time.perf_counter()
         try:
-            fit = fit_gait(robot, scaled, demo, caps=caps,
+            fit = fit_gait(robot, scaled, demo, caps=caps, walk_strides=10, simulate=True,
                            pelvis_offset_m=float(walking.get("pelvis_offset_m", 0.0)))
         except PipelineError as e:
             print(f"bench_fit: {name}: {e.problem}", file=sys.stderr)
             continue
         t_fit = time.perf_counter() - t0
         t0 = time.perf_counter()
-        evaluate(robot, scaled, fit.size, pelvis_offset_m=float(walking.get("pelvis_offset_m", 0.0)))
+        evaluate(robot, scaled, fit.size, pelvis_offset_m=fit.pelvis_offset_m)
         t_one = time.perf_counter() - t0
         label = f"{name}: synthetic normal walk"
         rows.append(("fit", "evaluate: one passing test of the fitted gait (baseline)", label, t_one, "s", 1.0))
-        rows.append(("fit", f"fit_gait ({fit.tests} tests, stride ×{fit.fractions['stride']:.2f}; target ≤ 60 s)",
+        sim = "walks" if fit.passed else "fails"
+        rows.append(("fit", f"fit_gait ({fit.tests} tests, stride ×{fit.fractions['stride']:.2f}, PyBullet {sim}; "
+                            f"target ≤ 60 s)",
                      label, t_fit, "s", t_one / t_fit))

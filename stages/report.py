@@ -6,7 +6,7 @@ reports/gait_report.pdf.
 
 Sections: data summary, event detection accuracy, Tables 5-3/5-4 analogues, the curves of thesis
 Figs. 5.5-5.18, and, once built, the single demonstration (Fig. 6.5), the robot's plan, CoG and CoP, the IK
-errors and the feet relative to the pelvis (Fig. 6.6). Both files are written only once both are rendered; the same inputs give the same bytes.
+errors and the feet relative to the pelvis (Fig. 6.6), and the survey of real captures on robots. Both files are written only once both are rendered; the same inputs give the same bytes.
 """
 from __future__ import annotations
 
@@ -29,7 +29,8 @@ SUBTITLE = ("Human motion capture analysed as in chapter 5 of J. Rosado's thesis
 def main(args) -> int:
     ctx = ReportContext(paths={"trials": Path(args.trials), "events": Path(args.events),
                                "strides": Path(args.strides), "comparison": Path(args.comparison),
-                               "demo": Path(args.demo), "robot_dir": Path(args.robots_out) / args.robot})
+                               "demo": Path(args.demo), "robot_dir": Path(args.robots_out) / args.robot,
+                               "survey": Path(args.survey)})
     sections = build_sections(ctx)
     n_fig = sum(len(s.figures) for s in sections)
     log.info("report: %d sections, %d figures", len(sections), n_fig)
@@ -51,6 +52,8 @@ def cli(argv=None) -> int:
     p.add_argument("--demo", default="processed/demo.npz", help="single demonstration (demo), if built")
     p.add_argument("--robot", default="g1", help="robot whose transfer to show, if built (default g1)")
     p.add_argument("--robots-out", default="processed/robots", help="folder of per-robot artifacts")
+    p.add_argument("--survey", default="processed/survey/survey.json",
+                   help="the survey's table of real captures on robots (stages.survey), if built")
     p.add_argument("--out", default="reports", help="output folder (default: reports)")
     return run(main, p.parse_args(argv))
 

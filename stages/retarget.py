@@ -34,6 +34,27 @@ def _stage(name: str, argv: list[str], quiet: bool) -> int:
     return subprocess.run(cmd, check=False).returncode
 
 
+def walk_figures(folder: Path) -> dict:
+    """The figures a robot walk is judged on, from its folder: the fit's kept fractions of the scaled stride,
+    clearance, cadence and step width, the replay's least multibody ZMP margin per gait [m], PyBullet's fall and
+    distance ratio, the walking speed [m/s], and the scaled demonstration's speed [m/s] (its stride × cadence
+    by the scaling rule, before the fit)."""
+    plan = read_json(folder / "plan.json")
+    fit = plan.get("fit") or {}
+    scaled = {a["parameter"]: a["scaled"] for a in fit.get("adaptations", [])}
+    out = {"fractions": fit.get("fractions"), "stride_m": plan.get("stride_length_m"),
+           "cycle_time_s": plan.get("cycle_time_s"), "step_width_m": plan.get("step_width_m"),
+           "scaled_speed_mps": scaled["stride"] * scaled["cadence"] / 120.0 if "stride" in scaled else None}
+    if (folder / "replay.json").exists():
+        gaits = read_json(folder / "replay.json").get("gaits") or {}
+        out["zmp_margin_min_m"] = {g: v.get("zmp_margin_min_m") for g, v in sorted(gaits.items())}
+    if (folder / "dynamics.json").exists():
+        d = read_json(folder / "dynamics.json")
+        out.update(fell=d.get("fell"), fall_time_s=d.get("fall_time_s"), distance_ratio=d.get("distance_ratio"),
+                   walking_speed_mps=d.get("walking_speed_mps"))
+    return out
+
+
 def main(args) -> int:
     src = Path(args.file)
     if not src.exists():
@@ -57,7 +78,8 @@ def main(args) -> int:
         ("events", [str(trial), "--method", args.method, "-o", str(events)]),
         ("demo", [str(trial), "--events-dir", str(events.parent), "-o", str(out / "demo.npz")]),
         # the DMPs learn from the plan's steady strides: it has make's 10 whatever the length of the walk
-        ("scale", [*robot_args, "--demo", str(out / "demo.npz"), "--rule", args.rule, "--strides", "10"]),
+        ("scale", [*robot_args, "--demo", str(out / "demo.npz"), "--rule", args.rule, "--strides", "10",
+                   "--sim-strides", str(args.strides)]),
         ("ik", robot_args),
         ("dmp", ["--robot", args.robot, "--out", str(robots)]),
         ("walk", [*robot_args, "--strides", str(args.strides)]),
@@ -79,7 +101,7 @@ def main(args) -> int:
     summary = {"schema": SCHEMA, "input": str(src), "robot": args.robot, "rule": args.rule,
                "adaptations": fit.get("adaptations", []), "fit_lines": fit.get("lines", []),
                "checks": [{"name": c.name, "ok": c.ok, "figure": c.figure} for c in checks],
-               "passed": all(c.ok for c in checks), "artifacts": str(folder)}
+               "passed": all(c.ok for c in checks), "figures": walk_figures(folder), "artifacts": str(folder)}
     write_json(out / "summary.json", summary)
     for line in fit.get("lines", []):
         print(f"  {line}")

@@ -2,11 +2,13 @@
 plan of N strides, and the CoG from the plan's CoP by the linear inverted pendulum (thesis ch. 6.1.1, eq. 6.2)
 → processed/robots/<robot>/plan.npz + plan.json.
 
-    python -m stages.scale [--robot g1] [--rule height|leg|froude] [--strides 10] [--no-fit]
+    python -m stages.scale [--robot g1] [--rule height|leg|froude] [--strides 10] [--no-fit] [--no-sim]
 
 The fit (pipeline/transfer/fit.py) finds the largest part of the scaled stride, clearance and cadence that the
 robot's kinematics, joint limits and balance allow; plan.json records each adaptation with the constraint that
-bound it (``fit.lines``). The robot config's ``[walking]`` caps and ``--max-stride`` / ``--max-clearance`` /
+bound it (``fit.lines``). The fit ends by walking the nominal walk the walk stage will generate in PyBullet,
+open loop as the dynamics stage does; where it falls, the step width narrows and the cadence falls
+(``fit.simulation`` records the last run; ``--no-sim`` skips it). The robot config's ``[walking]`` caps and ``--max-stride`` / ``--max-clearance`` /
 ``--pelvis-offset`` are user overrides: the fit never exceeds them.
 """
 from __future__ import annotations
@@ -50,12 +52,16 @@ def main(args) -> int:
     else:
         try:
             fit = fit_gait(robot, scaled, demo, dt=1.0 / args.rate, pelvis_offset_m=raise_m,
-                           caps={"stride_m": stride_cap, "clearance_m": cap})
+                           caps={"stride_m": stride_cap, "clearance_m": cap}, walk_strides=args.strides,
+                           simulate=not args.no_sim, sim_strides=args.sim_strides)
         except FitError as e:
             raise InputError(demo_path, f"{e.problem} (robot config {robot.config_path})") from None
         size = fit.size
+        raise_m = fit.pelvis_offset_m
         for line in fit.as_dict()["lines"]:
             log.info("  %s", line)
+        for note in fit.notes:
+            log.info("  (%s)", note)
     plan = make_plan(scaled, n_strides=args.strides, dt=1.0 / args.rate, max_clearance_m=cap, max_stride_m=stride_cap,
                      size=size, cop_box_m=cop_box(robot))
     # CoG from the desired CoP: the vertical motion is the pelvis' sine fitted over the steady strides
@@ -101,6 +107,11 @@ def cli(argv=None) -> int:
                         "(default: the robot config's [walking] pelvis_offset_m, else 0)")
     p.add_argument("--no-fit", action="store_true",
                    help="plan the scaled demonstration as it is (within the caps), without fitting it to the robot")
+    p.add_argument("--no-sim", action="store_true",
+                   help="fit without walking the nominal walk in PyBullet (faster; the dynamics stage may then "
+                        "find a fall the fit would have narrowed and slowed the gait for)")
+    p.add_argument("--sim-strides", type=int,
+                   help="strides of the fit's PyBullet walk: the walk stage's --strides (default: --strides)")
     p.add_argument("--demo", default="processed/demo.npz")
     return run(main, p.parse_args(argv))
 

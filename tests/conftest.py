@@ -42,8 +42,9 @@ def build_default_feet(folder: Path) -> tuple[Path, Path]:
     assert demo_stage.cli(["-q", "--condition", "robot-like", "--trials", str(trials), "--events-dir", str(events),
                            "-o", str(folder / "demo.npz")]) == 0
     robots = ["--robot", "g1", "--robots", str(ROOT / "robots"), "--out", str(folder / "robots")]
+    # --no-sim: the default walks whole, so the fit's PyBullet walk changes no array of the plan, only its record
     assert scale_stage.cli(["-q", *robots, "--demo", str(folder / "demo.npz"), "--rule", "height",
-                            "--strides", "10"]) == 0
+                            "--strides", "10", "--no-sim"]) == 0
     assert ik_stage.cli(["-q", *robots]) == 0
     return folder / "robots" / "g1" / "feet.npz", folder / "robots" / "g1" / "plan.json"
 

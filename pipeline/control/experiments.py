@@ -662,14 +662,17 @@ def push(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
     cyc = lab.start_cycle + 2
     t_off, t_strike = lab.time_of(cyc + phi_off / (2 * math.pi)), lab.time_of(cyc + 1)
     instants = list(np.round(np.arange(t_off, t_strike - 1e-9, 0.05), 3))
+    directions = (1.0, -1.0)
     if short:
-        # one instant, 50 ms after foot-off: where the full run measured the clearest gain on the default robot
+        # one instant, 50 ms after foot-off: where the full run measured the clearest gain on the default robot;
+        # forward only, the direction of the thesis' claim (7.5.2)
         instants = instants[1:2]
+        directions = (1.0,)
     mass = lab.robot.mass
     hi = 10.0 * mass                                   # 10 N/kg
     iters = 4 if short else 6                          # resolution hi / 2^iters: 0.6 and 0.16 N/kg
     after = 2.5 if short else 3.0
-    cases = [(t, s, r, 0.0) for s in (1.0, -1.0) for t in instants for r in (False, True)]
+    cases = [(t, s, r, 0.0) for s in directions for t in instants for r in (False, True)]
     found = _bisect_many(lab, cases, hi, iters, jobs, after)
     table = []
     for (t, s, r, _), f in zip(cases, found):
@@ -678,7 +681,7 @@ def push(lab: Lab, short: bool = False, jobs: int = 2) -> dict:
                       "max_force_n": f["max_force_n"], "max_force_n_per_kg": f["max_force_n"] / mass,
                       "bounded": f["bounded"], "early_contacts": f["early_contacts"]})
     gains = []
-    for d in ("forward", "backward"):
+    for d in ("forward", "backward")[:len(directions)]:
         for t in instants:
             a = next(x for x in table if x["t_push_s"] == t and x["direction"] == d and not x["phase_reset"])
             b = next(x for x in table if x["t_push_s"] == t and x["direction"] == d and x["phase_reset"])

@@ -22,13 +22,15 @@ The search (:func:`fit_gait`), each fraction relative to the scaled value:
 
 - the scaled gait as it is, if it passes;
 - else a *uniform* bisection on ``s`` ∈ [``floor``, 1]: stride, clearance and the pelvis' vertical oscillation
-  all × s, which keeps the demonstration's proportions (the spirit of ch. 6.1.1's uniform scaling);
+  all × s, which keeps the demonstration's proportions (the spirit of ch. 6.1.1's uniform scaling), at each
+  hip height of :data:`HEIGHT_STEPS` (the robot's nominal posture plus ``pelvis_offset_m``, the user's setting,
+  plus a few hundredths of the leg length either way: a lower pelvis reaches further, a higher one leaves an
+  ankle or knee more room); the height that keeps the largest ``s`` wins, the user's on a tie;
 - then each parameter alone, by bisection in [s, 1] with the others held: the stride first (it sets the
   speed), then the clearance;
 - the cadence throughout: where a joint would exceed its velocity limit, the cadence is lowered by that
   ratio (joint speeds scale with it for the same path, ch. 4.4.2) and the test repeated, down to
   ``min_cadence`` of the scaled one;
-- the hip height: the robot's nominal posture plus ``pelvis_offset_m`` (a user setting, default 0);
 - the step width: the scaled one, widened only where the soles would come closer than
   :data:`FOOT_GAP_M`.
 
@@ -37,7 +39,15 @@ plan's IK gives the feet, gait DMPs are fitted to them, and the walk stage's two
 :data:`MODULATION`) are generated from them (:func:`pipeline.validate.generate.generate_walk`, 2 strides) and
 replayed: every sample's multibody ZMP inside the support polygon. The DMP walk starts and stops by ramps the
 plan does not have, and the modulated gait asks for more; where either fails, stride and clearance shrink
-together by :data:`VERIFY_SHRINK` until both pass (at most :data:`VERIFY_ROUNDS` rounds).
+together by :data:`VERIFY_SHRINK` until both pass (at most :data:`VERIFY_ROUNDS` rounds); where a leg of the DMP
+walk is out of reach (its weight shift stretches the far leg further than the plan did), the pelvis is lowered
+by :data:`REACH_LOWER` of the leg instead (at most :data:`REACH_ROUNDS` times). With ``simulate``
+(the scale stage's default), the nominal walk of the stage's length is then walked in PyBullet, open loop, as
+the dynamics stage will walk it; where it falls, the step width narrows and the cadence falls
+(:data:`SIM_WIDTH`, :data:`SIM_CADENCE`, at most :data:`SIM_ROUNDS` rounds). The multibody ZMP of the
+kinematic replay is necessary, not sufficient: the servos track the joints with an error and an ankle's torque
+saturates (G1's at 35 N m), which a wide, fast gait's lateral sway turns into a roll about the stance sole's
+outer edge (measured: docs/decisions.md).
 
 Every adaptation is recorded with its size and the constraint that bound it (joint, limit, cycle phase), as
 :class:`Adaptation`; the search is deterministic (same inputs, same result).
@@ -70,6 +80,12 @@ LIMIT_MARGIN_RAD = 0.05  # a leg joint closer than this to a position limit bind
 MODULATION = {"step_length": 1.2, "foot_clearance": 0.8}  # the walk stage's default modulated gait (factors)
 VERIFY_SHRINK = 0.93    # stride and clearance factor per failed verification round
 VERIFY_ROUNDS = 6
+HEIGHT_STEPS = (0.0, -0.02, 0.02, -0.04, 0.04)  # hip heights searched, relative to the user's, × leg length
+REACH_LOWER = 0.01      # pelvis lowering per DMP walk out of reach, × leg length
+REACH_ROUNDS = 3
+SIM_ROUNDS = 3          # PyBullet rounds after the first (fit_gait's ``simulate``)
+SIM_WIDTH = 0.75        # step-width factor per fallen PyBullet walk (measured: a fall of a 0.21 m gait on G1
+SIM_CADENCE = 0.85      # became a walk at 0.6 × the width and 0.8 × the cadence, neither alone sufficed)
 FILTER_PASSES = 3       # dynamics-filter passes of the test (the walk stage runs 3)
 
 
@@ -114,6 +130,7 @@ class Evaluation:
     kind: str | None = None          # "reach", "position", "velocity", "balance"
     zmp_margin_m: float = float("nan")
     velocity_ratio: float = float("nan")
+    simulation: dict | None = None   # the PyBullet walk of :func:`verify_walks`: fell, fall time, distance ratio
 
 
 @dataclass
@@ -128,11 +145,15 @@ class GaitFit:
     evaluation: Evaluation
     tests: int
     notes: list = field(default_factory=list)
+    simulation: dict | None = None   # the last PyBullet walk of the verification (``simulate``)
+    passed: bool = True              # the last verification passed
+    pelvis_offset_m: float = 0.0     # the hip height to walk at, from the nominal posture's [m]
 
     def as_dict(self) -> dict:
         return {"fractions": dict(self.fractions), "adaptations": [a.as_dict() for a in self.adaptations],
                 "tests": self.tests, "zmp_margin_min_m": self.evaluation.zmp_margin_m,
                 "velocity_ratio": self.evaluation.velocity_ratio, "notes": list(self.notes),
+                "verified": self.passed, "simulation": self.simulation, "pelvis_offset_m": self.pelvis_offset_m,
                 "lines": [a.line() for a in self.adaptations]}
 
 
@@ -238,13 +259,21 @@ def evaluate(robot: Robot, scaled: Demonstration, size: GaitSize, *, strides: in
 def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strides: int = 2, dt: float = 0.01,
              pelvis_offset_m: float = 0.0, zmp_margin_m: float = 0.0, headroom: float = 1.2,
              floor: float = 0.1, min_cadence: float = 0.5, steps: int = 6,
-             caps: dict | None = None) -> GaitFit:
+             caps: dict | None = None, walk_strides: int = 4, simulate: bool = False,
+             sim_strides: int | None = None, search_height: bool = True) -> GaitFit:
     """The largest part of the scaled gait ``scaled`` that ``robot`` walks (module docstring).
 
     ``human`` is the demonstration before scaling (for the record). ``caps``: user overrides,
     ``{"stride_m", "clearance_m"}`` upper bounds that the search never exceeds. ``steps``: bisection steps per
     search (resolution 2^-steps of the searched range). Raises :class:`FitError` if the gait at ``floor`` × the
-    scaled stride and clearance, at ``min_cadence`` × its cadence, still fails."""
+    scaled stride and clearance, at ``min_cadence`` × its cadence, still fails.
+
+    ``walk_strides``: strides of the plan the DMP walks are fitted to (the scale stage's, so that they are the
+    walks the walk stage will generate). ``simulate``: the nominal walk of ``sim_strides`` strides (default
+    ``walk_strides``; the walk stage's ``--strides``) must also
+    walk in PyBullet (:func:`verify_walks`); where it falls, the step width narrows by :data:`SIM_WIDTH`
+    (down to the soles' least gap) and the cadence falls by :data:`SIM_CADENCE` (down to ``min_cadence``),
+    at most :data:`SIM_ROUNDS` times: a narrower, slower gait asks less of the open-loop lateral balance."""
     caps = {k: v for k, v in (caps or {}).items() if v is not None}
     full = GaitSize.of(scaled)
     if not (np.isfinite(full.stride_m) and full.stride_m > 0 and full.cycle_time_s > 0):
@@ -262,6 +291,7 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
     cap_c = min(1.0, caps.get("clearance_m", math.inf) / full.clearance_m) if full.clearance_m > 0 else 1.0
     n_tests = 0
     cache: dict = {}
+    offset = pelvis_offset_m   # the hip height the tests run at (searched in step 2)
 
     def size_of(fs, fc, cad):
         return GaitSize(stride_m=full.stride_m * fs, clearance_m=full.clearance_m * fc, step_width_m=width,
@@ -271,14 +301,14 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
         """Evaluate at stride / clearance fractions (fs, fc), lowering the cadence from ``cad`` where a joint
         speed binds; returns (Evaluation, cadence fraction)."""
         nonlocal n_tests
-        key = (round(fs, 9), round(fc, 9), round(cad, 9))
+        key = (round(fs, 9), round(fc, 9), round(cad, 9), round(offset, 9))
         if key in cache:
             return cache[key]
         ev = None
         for _ in range(4):
             n_tests += 1
             ev = evaluate(robot, scaled, size_of(fs, fc, cad), strides=strides, dt=dt,
-                          pelvis_offset_m=pelvis_offset_m, zmp_margin_m=zmp_margin_m, headroom=headroom)
+                          pelvis_offset_m=offset, zmp_margin_m=zmp_margin_m, headroom=headroom)
             log.debug("fit test stride ×%.3f clearance ×%.3f cadence ×%.3f: %s", fs, fc, cad,
                       "passes" if ev.ok else ev.binding)
             if ev.kind != "velocity" or not np.isfinite(ev.velocity_ratio):
@@ -313,15 +343,35 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
     fs, fc = cap_s, cap_c
     ev, cad = test(fs, fc)
     binding = {"stride": None, "clearance": None}
+    height_binding = None
     if not ev.ok:
-        # 2. uniform: stride, clearance and the pelvis bob together
-        base = test(floor * cap_s, floor * cap_c)
-        if not base[0].ok:
+        # 2. uniform: stride, clearance and the pelvis bob together, at each candidate hip height; the height
+        # that keeps the most wins (the user's on a tie within the bisection's resolution)
+        leg = float(robot.leg_length_m)
+        results = {}
+        for f in (HEIGHT_STEPS if search_height else (0.0,)):
+            offset = pelvis_offset_m + f * leg
+            base = test(floor * cap_s, floor * cap_c)
+            if not base[0].ok:
+                results[offset] = (-1.0, base, base)
+                continue
+            x, r, fail = bisect(base, floor, 1.0, lambda v: test(v * cap_s, v * cap_c))
+            results[offset] = (x, r, fail)
+        best = max(results, key=lambda o: (results[o][0] - (0.0 if o == pelvis_offset_m else 1.5 * 2.0 ** -steps),
+                                           -abs(o - pelvis_offset_m)))
+        s_best, r, fail = results[best]
+        if s_best < 0:
             raise FitError(None, f"{robot.name} cannot walk even {100 * floor:.0f} % of the demonstration's "
                                  f"stride ({floor * cap_s * full.stride_m:.3f} m) and clearance "
-                                 f"({floor * cap_c * full.clearance_m:.3f} m): {base[0].binding}. Check the "
-                                 f"robot config's posture and feet, or lower --pelvis-offset")
-        s, (ev, cad), fail = bisect(base, floor, 1.0, lambda x: test(x * cap_s, x * cap_c))
+                                 f"({floor * cap_c * full.clearance_m:.3f} m) at any hip height within "
+                                 f"±{100 * max(HEIGHT_STEPS):.0f} % of the leg: {results[pelvis_offset_m][1][0].binding}. "
+                                 f"Check the robot config's posture and feet")
+        offset = best
+        if best != pelvis_offset_m:
+            s_user = results[pelvis_offset_m][0]
+            height_binding = (f"keeps {100 * s_best:.0f} % of the stride and clearance (uniformly) against "
+                              + (f"{100 * s_user:.0f} %" if s_user >= 0 else "none") + " at the nominal height")
+        s, (ev, cad) = s_best, r
         fs, fc = s * cap_s, s * cap_c
         uniform_fail = fail[0].binding if fail else None
         # 3. each alone: the stride, then the clearance
@@ -337,25 +387,52 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
         binding["stride"] = "the user's cap (stride_max_m / --max-stride)"
     if fc < 1.0 and binding["clearance"] is None and cap_c < 1.0:
         binding["clearance"] = "the user's cap (foot_clearance_max_m / --max-clearance)"
-    # the generation path: the DMP walks (nominal and modulated) of the fitted gait
-    rounds = 0
+    # the generation path: the DMP walks (nominal and modulated) of the fitted gait, and in PyBullet
+    rounds = sim_rounds = reach_rounds = 0
+    narrowest = robot.foot_width_m + FOOT_GAP_M
+    sim_binding = None
     while True:
-        check = verify_walks(robot, scaled, size_of(fs, fc, cad), dt=dt, pelvis_offset_m=pelvis_offset_m)
+        check = verify_walks(robot, scaled, size_of(fs, fc, cad), dt=dt, pelvis_offset_m=offset,
+                             plan_strides=walk_strides,
+                             simulate_strides=(sim_strides or walk_strides) if simulate else None)
         n_tests += 1
-        if check.ok or rounds >= VERIFY_ROUNDS:
+        log.debug("fit verification (stride ×%.3f, clearance ×%.3f, width %.3f m, cadence ×%.3f): %s", fs, fc,
+                  width, cad, "passes" if check.ok else check.binding)
+        if check.ok:
+            break
+        if check.kind == "dynamics":
+            new_width, new_cad = max(narrowest, width * SIM_WIDTH), max(min_cadence, cad * SIM_CADENCE)
+            if sim_rounds >= SIM_ROUNDS or (new_width >= width - 1e-9 and new_cad >= cad - 1e-9):
+                break
+            sim_rounds += 1
+            width, cad, sim_binding = new_width, new_cad, check.binding
+            continue
+        if check.kind == "reach" and reach_rounds < REACH_ROUNDS:
+            # a leg a fraction of a millimetre short (the DMP walk's weight shift stretches the far leg further
+            # than the plan did): a lower pelvis, not a shorter stride
+            reach_rounds += 1
+            offset -= REACH_LOWER * float(robot.leg_length_m)
+            height_binding = f"{check.binding}; lowered ({reach_rounds} rounds)"
+            continue
+        if rounds >= VERIFY_ROUNDS:
             break
         rounds += 1
         fs, fc = fs * VERIFY_SHRINK, fc * VERIFY_SHRINK
         binding["stride"] = binding["clearance"] = check.binding
     if not check.ok:
-        notes.append(f"the DMP walks still fail after {rounds} rounds: {check.binding}")
+        notes.append(f"the walks still fail after {rounds + sim_rounds + reach_rounds} rounds: {check.binding}")
     elif rounds:
         notes.append(f"stride and clearance × {VERIFY_SHRINK ** rounds:.3f} for the DMP walks ({rounds} rounds)")
+    if sim_binding:
+        width_binding = f"{sim_binding}; narrowed ({sim_rounds} rounds, with the cadence)"
     cadence_binding = None
-    if cad < 1.0:
+    if sim_binding:
+        cadence_binding = f"{sim_binding}; lowered ({sim_rounds} rounds, with the step width)"
+    elif cad < 1.0:
         cadence_binding = "joint velocity limits (lowered until every joint speed is within its URDF limit)"
     size = size_of(fs, fc, cad)
     human_cad = 120.0 / human.cycle_time_s
+    pelvis0 = float(robot.frame_placement(robot.q_nominal, robot.root_frame_id).translation[2])
     adaptations = [
         Adaptation("stride", "m", float(human.stride_length_m), full.stride_m, size.stride_m, binding["stride"]),
         Adaptation("clearance", "m", demo_clearance(human), full.clearance_m, size.clearance_m,
@@ -364,6 +441,8 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
                    width_binding),
         Adaptation("cadence", "steps/min", human_cad, 120.0 / full.cycle_time_s, 120.0 / size.cycle_time_s,
                    cadence_binding),
+        Adaptation("hip height", "m", float(np.mean(human.pelvis_height)), pelvis0 + pelvis_offset_m, pelvis0 + offset,
+                   height_binding),
         Adaptation("hip height oscillation", "m", float(np.ptp(human.pelvis_height)), float(np.ptp(scaled.pelvis_height)),
                    float(np.ptp(scaled.pelvis_height)) * size.bob,
                    "follows the stride" if size.bob < 1.0 else None),
@@ -371,24 +450,31 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
     if headroom != 1.0:
         notes.append(f"tested at {headroom:g} × the kept stride (room for the walk stage's modulated gait)")
     if pelvis_offset_m:
-        notes.append(f"pelvis {1e3 * pelvis_offset_m:+.0f} mm from the nominal posture")
+        notes.append(f"pelvis {1e3 * pelvis_offset_m:+.0f} mm from the nominal posture (the user's setting)")
     fractions = {"stride": fs, "clearance": fc, "cadence": cad, "step_width": size.step_width_m / full.step_width_m,
                  "hip_height_oscillation": size.bob}
     return GaitFit(size=size, scaled=full, fractions=fractions, adaptations=adaptations, evaluation=ev,
-                   tests=n_tests, notes=notes)
+                   tests=n_tests, notes=notes, simulation=check.simulation, passed=bool(check.ok),
+                   pelvis_offset_m=offset)
 
 
 def verify_walks(robot: Robot, scaled: Demonstration, size: GaitSize, *, dt: float = 0.01,
-                 pelvis_offset_m: float = 0.0, modulation: dict | None = None) -> Evaluation:
-    """Walk ``size`` through the generation path (module docstring): plan of 4 strides → IK → feet → gait
-    DMPs → the nominal and modulated walks of 2 strides → their multibody ZMP margins."""
+                 pelvis_offset_m: float = 0.0, modulation: dict | None = None, plan_strides: int = 4,
+                 simulate_strides: int | None = None) -> Evaluation:
+    """Walk ``size`` through the generation path (module docstring): plan of ``plan_strides`` strides → IK →
+    feet → gait DMPs → the nominal and modulated walks of 2 strides → their multibody ZMP margins; then, with
+    ``simulate_strides``, the nominal walk of that many strides in PyBullet, as the dynamics stage runs it
+    (:func:`pipeline.validate.pybullet_check.run_check` at its defaults: open loop, box soles): it must not fall
+    and must cover :data:`~pipeline.validate.checks.MIN_DISTANCE_RATIO` of its planned distance. With
+    ``plan_strides`` and ``dt`` those of the scale stage, the walk is the one the walk stage will generate."""
     from pipeline.dmp.gait_dmp import fit_from_feet
     from pipeline.transfer.robot import feet_relative_to_pelvis
+    from pipeline.validate.checks import MIN_DISTANCE_RATIO
     from pipeline.validate.generate import generate_walk
     from pipeline.validate.replay import replay_metrics
 
     modulation = MODULATION if modulation is None else modulation
-    plan = make_plan(scaled, n_strides=4, dt=dt, size=size, cop_box_m=cop_box(robot))
+    plan = make_plan(scaled, n_strides=plan_strides, dt=dt, size=size, cop_box_m=cop_box(robot))
     try:
         cog, _, _ = plan_cog(robot, plan, pelvis_offset_m)
         res = solve_ik(robot, plan_targets(plan, cog), time_scaling=False)
@@ -403,7 +489,8 @@ def verify_walks(robot: Robot, scaled: Demonstration, size: GaitSize, *, dt: flo
         try:
             w = generate_walk(robot, gait, strides=2, dt=dt, task=task)
         except (IKError, ValueError) as e:
-            return Evaluation(False, f"the {name} walk cannot be generated ({getattr(e, 'problem', e)})", "position")
+            return Evaluation(False, f"the {name} walk cannot be generated ({getattr(e, 'problem', e)})",
+                              "reach" if isinstance(e, UnreachableError) else "position")
         m = replay_metrics(robot, w.t, w.q, support=w.support)
         margin = float(m["zmp_margin_min_m"])
         if not margin > 0:
@@ -412,4 +499,22 @@ def verify_walks(robot: Robot, scaled: Demonstration, size: GaitSize, *, dt: flo
                                      f"polygon's edge ({w.support[k]} support) at t = {w.t[k]:.2f} s", "balance",
                               margin)
         worst.zmp_margin_m = min(worst.zmp_margin_m, margin)
+    if simulate_strides:
+        from pipeline.validate.pybullet_check import run_check
+
+        try:
+            w = generate_walk(robot, gait, strides=simulate_strides, dt=dt)
+        except (IKError, ValueError) as e:
+            return Evaluation(False, f"the nominal walk cannot be generated ({getattr(e, 'problem', e)})", "position")
+        sim = run_check(robot, w.t, w.q, support=w.support, cop_ref=w.cop)
+        worst.simulation = {k: sim[k] for k in ("fell", "fall_time_s", "fall_reason", "distance_ratio")}
+        ratio = sim["distance_ratio"]
+        if sim["fell"]:
+            return replace(worst, ok=False, kind="dynamics",
+                           binding=f"the nominal walk fell in PyBullet at {sim['fall_time_s']:.2f} s "
+                                   f"({sim['fall_reason']}) of {w.t[-1]:.1f} s")
+        if ratio is None or ratio < MIN_DISTANCE_RATIO:
+            return replace(worst, ok=False, kind="dynamics",
+                           binding=f"the nominal walk covered {ratio or 0:.3f} of its planned distance in PyBullet "
+                                   f"(≥ {MIN_DISTANCE_RATIO:g} needed)")
     return worst

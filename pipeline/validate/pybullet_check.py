@@ -9,7 +9,11 @@ Modelling choices
 - **URDF copy.** The robot's URDF is rewritten into a temporary folder before loading: mesh file names
   (``package://<pkg>/...`` or relative) become absolute paths, links without ``<inertial>`` or with zero mass
   get a tiny mass (:data:`TINY_MASS_KG`, inertia :data:`TINY_INERTIA`) — PyBullet would otherwise give them
-  1 kg each (the default robot has 6 such sensor frames: 6 kg of invented mass) — and, with ``box_soles``, the
+  1 kg each (the default robot has 6 such sensor frames: 6 kg of invented mass) —, a link whose inertia tensor
+  is not physical (not positive definite, or its principal moments break the triangle inequality: iCub's
+  example-robot-data URDF has 0 for its right leg, wrists and neck) gets that of a solid sphere of its mass at
+  the density of water (:func:`sphere_inertia`; PyBullet integrated the zeros into a robot that flew off the
+  floor in 50 ms, before a step), and, with ``box_soles``, the
   collision geometry of each foot (the link ``[feet].<side>.frame`` of the robot file and every link welded to it
   by fixed joints, e.g. an ankle link carrying the foot mesh) is replaced by one box: the robot file's
   ``[feet] contact_size_m`` (default its support rectangle ``length_m × width_m``; or ``sole_size``),
@@ -75,14 +79,32 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import logging
+
 import numpy as np
 import pinocchio as pin
 
 from pipeline.filters import lowpass_runs
 from pipeline.runs import run_list
 
+log = logging.getLogger(__name__)
 TINY_MASS_KG = 1e-3          # mass given to URDF links without inertia (PyBullet would give them 1 kg)
 TINY_INERTIA = 1e-7          # [kg m²] their principal moments
+SPHERE_DENSITY = 1000.0      # [kg/m³] of the sphere whose inertia replaces a link's unphysical one
+
+
+def sphere_inertia(mass_kg: float) -> float:
+    """Principal moment [kg m²] of a solid sphere of ``mass_kg`` at :data:`SPHERE_DENSITY`: 2/5 m r²."""
+    r = (3.0 * mass_kg / (4.0 * math.pi * SPHERE_DENSITY)) ** (1.0 / 3.0)
+    return 0.4 * mass_kg * r * r
+
+
+def _physical(inertia: ET.Element) -> bool:
+    """Whether a URDF ``<inertia>`` is positive definite with principal moments that can form a body."""
+    g = lambda k: float(inertia.attrib.get(k, 0.0))
+    I = np.array([[g("ixx"), g("ixy"), g("ixz")], [g("ixy"), g("iyy"), g("iyz")], [g("ixz"), g("iyz"), g("izz")]])
+    ev = np.linalg.eigvalsh(I)
+    return bool(ev[0] > 1e-12 and ev[0] + ev[1] >= ev[2] * (1.0 - 1e-6))
 SOLE_THICKNESS_M = 0.02      # box sole thickness (its bottom face on the sole plane)
 AFTER_FALL_S = 0.2           # how long the simulation goes on after a fall is detected
 FALL_HEIGHT_RATIO = 0.5
@@ -143,12 +165,13 @@ def write_sim_urdf(robot, folder: Path, *, box_soles: bool = True,
                    sole_size: tuple[float, float] | None = None) -> tuple[Path, list[str]]:
     """Write the simulation copy of ``robot.urdf_path`` into ``folder`` (module docstring). Returns its path and
     the names of the links that were given :data:`TINY_MASS_KG`."""
-    path, tiny, _ = _write_sim_urdf(robot, folder, box_soles=box_soles, sole_size=sole_size)
+    path, tiny, _, _ = _write_sim_urdf(robot, folder, box_soles=box_soles, sole_size=sole_size)
     return path, tiny
 
 
-def _write_sim_urdf(robot, folder: Path, *, box_soles: bool, sole_size) -> tuple[Path, list[str], dict]:
-    """:func:`write_sim_urdf`, plus each side's foot links (the sole link and the links welded to it)."""
+def _write_sim_urdf(robot, folder: Path, *, box_soles: bool, sole_size) -> tuple[Path, list[str], dict, list[str]]:
+    """:func:`write_sim_urdf`, plus each side's foot links (the sole link and the links welded to it) and the
+    links given a sphere's inertia."""
     urdf = Path(robot.urdf_path)
     tree = ET.parse(urdf)
     root = tree.getroot()
@@ -156,7 +179,7 @@ def _write_sim_urdf(robot, folder: Path, *, box_soles: bool, sole_size) -> tuple
         if "filename" in mesh.attrib:
             mesh.attrib["filename"] = _resolve_mesh(mesh.attrib["filename"], urdf.parent)
     links = {ln.attrib["name"]: ln for ln in root.findall("link")}
-    tiny = []
+    tiny, reshaped = [], []
     for name, ln in links.items():
         inert = ln.find("inertial")
         mass = inert.find("mass") if inert is not None else None
@@ -169,6 +192,16 @@ def _write_sim_urdf(robot, folder: Path, *, box_soles: bool, sole_size) -> tuple
                 ET.Element("inertia", ixx=f"{TINY_INERTIA:g}", ixy="0", ixz="0", iyy=f"{TINY_INERTIA:g}",
                            iyz="0", izz=f"{TINY_INERTIA:g}")])
             tiny.append(name)
+        elif inert.find("inertia") is None or not _physical(inert.find("inertia")):
+            i = sphere_inertia(float(mass.attrib["value"]))
+            old = inert.find("inertia")
+            if old is not None:
+                inert.remove(old)
+            ET.SubElement(inert, "inertia", ixx=f"{i:.9g}", ixy="0", ixz="0", iyy=f"{i:.9g}", iyz="0", izz=f"{i:.9g}")
+            reshaped.append(name)
+    if reshaped:
+        log.warning("%s: links %s have no physical inertia tensor; the simulation gives each that of a solid "
+                    "sphere of its mass", urdf.name, ", ".join(reshaped))
     # the foot is every link welded to the sole link by fixed joints (e.g. an ankle link carrying the foot mesh,
     # a sole frame link, force-sensor links): with box soles all their collision shapes give way to the box
     welded = _welded_links(root)
@@ -191,7 +224,7 @@ def _write_sim_urdf(robot, folder: Path, *, box_soles: bool, sole_size) -> tuple
             ET.SubElement(ET.SubElement(col, "geometry"), "box", size=_fmt([L, W, SOLE_THICKNESS_M]))
     out = Path(folder) / (urdf.stem + "_sim.urdf")
     tree.write(out, encoding="utf-8", xml_declaration=True)
-    return out, tiny, feet
+    return out, tiny, feet, reshaped
 
 
 # ----------------------------------------------------------------------------------------------- the world
@@ -210,6 +243,7 @@ class SimWorld:
     plane: int
     body: int
     tiny_links: list
+    sphere_links: list
     joints: dict
     effort: dict
     links: dict
@@ -249,7 +283,8 @@ def sim_world(robot, q0, *, dt: float = 1e-3, substeps: int = 1, solver_iteratio
                                     physicsClientId=cid)
         p.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=cid)
         plane = p.loadURDF("plane.urdf", physicsClientId=cid)
-        sim_urdf, tiny, feet = _write_sim_urdf(robot, Path(tmp.name), box_soles=box_soles, sole_size=sole_size)
+        sim_urdf, tiny, feet, sphere = _write_sim_urdf(robot, Path(tmp.name), box_soles=box_soles,
+                                                       sole_size=sole_size)
         M0 = pin.XYZQUATToSE3(np.asarray(q0, dtype=float)[:7])
         body = p.loadURDF(str(sim_urdf), M0.translation.tolist(), pin.Quaternion(M0.rotation).coeffs().tolist(),
                           flags=p.URDF_USE_INERTIA_FROM_FILE, physicsClientId=cid)
@@ -263,7 +298,8 @@ def sim_world(robot, q0, *, dt: float = 1e-3, substeps: int = 1, solver_iteratio
         foot_side = {links[n]: i for i, s in enumerate(SIDES) for n in sorted(feet[s]) if n in links}
         dyn = p.getDynamicsInfo(body, -1, physicsClientId=cid)
         mass = sum(p.getDynamicsInfo(body, j, physicsClientId=cid)[0] for j in range(-1, p.getNumJoints(body, physicsClientId=cid)))
-        world = SimWorld(p=p, cid=cid, plane=plane, body=body, tiny_links=tiny, joints=joints, effort=effort,
+        world = SimWorld(p=p, cid=cid, plane=plane, body=body, tiny_links=tiny, sphere_links=sphere,
+                         joints=joints, effort=effort,
                          links=links, foot_side=foot_side, base_inertial=_se3(dyn[3], dyn[4]),
                          root_local=robot.model.frames[robot.root_frame_id].placement, mass_kg=float(mass))
         world.place(M0)
@@ -389,7 +425,7 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
     wall0 = time.perf_counter()
     with sim_world(robot, q[0], dt=dt, substeps=substeps, solver_iterations=solver_iterations,
                    box_soles=box_soles, sole_size=sole_size) as world:
-        cid, plane, body, tiny = world.cid, world.plane, world.body, world.tiny_links
+        cid, plane, body, tiny, sphere = world.cid, world.plane, world.body, world.tiny_links, world.sphere_links
         missing = [n for n in joints if n not in world.joints]
         if missing:
             raise ValueError(f"run_check: joints {missing} of the model are not movable joints of the URDF")
@@ -568,6 +604,6 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
                      "kp": kp, "kd": kd, "friction": friction, "spinning_friction": float(spinning_friction),
                      "cop_window_s": cop_window_s, "cop_lowpass_hz": COP_LOWPASS_HZ, "box_soles": bool(box_soles),
                      "sole_size_m": list(sole_size) if sole_size is not None else list(robot.contact_size_m),
-                     "settle_s": settle_s, "tiny_mass_links": tiny,
+                     "settle_s": settle_s, "tiny_mass_links": tiny, "sphere_inertia_links": sphere,
                      "mass_kg": float(total_mass)},
     }

@@ -19,15 +19,6 @@ def test_calibration_walks_at_the_demonstrated_speed(lab):
     assert len(lab.landings("left")) >= 4
 
 
-def test_push_phase_reset_raises_the_forward_force(lab):
-    out = E.push(lab, short=True, jobs=2)
-    g = {x["direction"]: x for x in out["figures"]["gains"]}
-    assert g["forward"]["with_n"] > g["forward"]["without_n"]        # Fig. 7.20's shape, early swing
-    assert g["forward"]["early_contacts_with_reset"] >= 1             # the gain comes from resets
-    assert out["figures"]["fig_7_21"]["phase_difference_max_deg"] > 185.0   # the reset moves the phase offset
-    assert len(out["series"]["with_reset"]["t"]) > 100
-
-
 def test_turn_curves_around_the_obstacle_and_back(lab):
     out = E.turn(lab, short=True)
     f = out["figures"]

@@ -34,7 +34,8 @@ def built(tmp_path_factory):
                                                  "source": "label"} for e in t.events]})
     assert demo_stage.cli(["-q", "--trials", str(trials), "--events-dir", str(events),
                            "-o", str(root / "demo.npz")]) == 0
-    assert scale_stage.cli(["-q", "--robot", "g1", "--robots", str(ROOT / "robots"), "--strides", "3",
+    # --no-sim: the dynamics stage's own test walks it in PyBullet (the retarget tests run the fit's walk)
+    assert scale_stage.cli(["-q", "--robot", "g1", "--robots", str(ROOT / "robots"), "--strides", "3", "--no-sim",
                             "--demo", str(root / "demo.npz"), "--out", str(root / "robots")]) == 0
     assert ik_stage.cli(["-q", "--robot", "g1", "--robots", str(ROOT / "robots"), "--out", str(root / "robots")]) == 0
     return root
@@ -128,7 +129,7 @@ def test_every_robot_walks_the_default_demonstration(built, tmp_path, robot):
     from pipeline.transfer.robot import load_robot
 
     out = tmp_path / "robots"
-    assert scale_stage.cli(["-q", "--robot", robot, "--robots", str(ROOT / "robots"), "--strides", "3",
+    assert scale_stage.cli(["-q", "--robot", robot, "--robots", str(ROOT / "robots"), "--strides", "3", "--no-sim",
                             "--demo", str(built / "demo.npz"), "--out", str(out)]) == 0
     assert ik_stage.cli(["-q", "--robot", robot, "--robots", str(ROOT / "robots"), "--out", str(out)]) == 0
     ik = json.loads((out / robot / "ik.json").read_text())

@@ -183,3 +183,81 @@ def test_treadmill_stride_is_the_belt_travel(tmp_path):
     d = load_demo(tmp_path / "demo.npz")
     speed = d.stride_length_m / d.cycle_time_s
     assert 0.2 < speed < 0.8 and d.cycle_time_s > 1.5   # a very slow walk on the belt (~2 s strides)
+
+
+def _fake_fit_tests(monkeypatch, evaluate_ok, verify):
+    """fit_gait with its two tests replaced (analytic cases of the search itself, in milliseconds)."""
+    from pipeline.transfer import fit as fit_mod
+
+    def fake_evaluate(robot, scaled, size, *, pelvis_offset_m=0.0, **kw):
+        return fit_mod.Evaluation(True, zmp_margin_m=0.01) if evaluate_ok(size, pelvis_offset_m) else \
+            fit_mod.Evaluation(False, f"knee at its limit (offset {pelvis_offset_m:+.3f})", "position")
+
+    monkeypatch.setattr(fit_mod, "evaluate", fake_evaluate)
+    monkeypatch.setattr(fit_mod, "verify_walks", verify)
+
+
+def test_hip_height_search_lowers_the_pelvis_where_that_keeps_more(demos, g1, monkeypatch):
+    """Where a lower pelvis lets the robot keep more of the stride (here, by construction, 0.3 + 2 × the
+    lowering over the leg), the fit walks there, records the hip height it chose and why, and the user's
+    height wins a tie."""
+    from pipeline.transfer.fit import Evaluation, HEIGHT_STEPS
+
+    d = demos["robot-like"]
+    scaled = _scaled(d, g1)
+    full = GaitSize.of(scaled).stride_m
+    leg = g1.leg_length_m
+    _fake_fit_tests(monkeypatch, lambda size, off: size.stride_m * 1.2 <= full * (0.3 - 2 * off / leg) + 1e-12,
+                    lambda *a, **k: Evaluation(True, zmp_margin_m=0.01))
+    fit = fit_gait(g1, scaled, d)
+    assert fit.pelvis_offset_m == pytest.approx(min(HEIGHT_STEPS) * leg)
+    hip = {a.parameter: a for a in fit.adaptations}["hip height"]
+    assert hip.kept == pytest.approx(hip.scaled + min(HEIGHT_STEPS) * leg) and "at the nominal height" in hip.binding
+    assert fit.fractions["stride"] > 0.3 / 1.2
+    # a height that keeps no more than the user's: the user's stays
+    _fake_fit_tests(monkeypatch, lambda size, off: size.stride_m * 1.2 <= full * 0.3,
+                    lambda *a, **k: Evaluation(True, zmp_margin_m=0.01))
+    fit = fit_gait(g1, scaled, d)
+    assert fit.pelvis_offset_m == 0.0
+    assert {a.parameter: a for a in fit.adaptations}["hip height"].binding is None
+
+
+def test_a_fall_in_pybullet_narrows_and_slows_the_gait(demos, g1, monkeypatch):
+    """Where the nominal walk falls in PyBullet (here, by construction, while the step width is over 0.15 m or
+    the cadence above 0.8 of the scaled one), the fit narrows the step width and lowers the cadence until it
+    walks, and says so; a walk that always falls stops after SIM_ROUNDS rounds and is not marked verified."""
+    from pipeline.transfer.fit import SIM_ROUNDS, Evaluation
+
+    d = demos["robot-like"]
+    scaled = _scaled(d, g1)
+    full = GaitSize.of(scaled)
+    wide = replace_width(scaled, 0.2)
+    calls = []
+
+    def verify(robot, sc, size, **kw):
+        calls.append((size.step_width_m, size.cycle_time_s, kw.get("simulate_strides")))
+        if size.step_width_m > 0.15 or size.cycle_time_s < full.cycle_time_s / 0.8:
+            return Evaluation(False, "the nominal walk fell in PyBullet at 4.20 s (trunk tilt) of 15.0 s",
+                              "dynamics", 0.01)
+        return Evaluation(True, zmp_margin_m=0.01, simulation={"fell": False, "distance_ratio": 0.99})
+
+    _fake_fit_tests(monkeypatch, lambda size, off: True, verify)
+    fit = fit_gait(g1, wide, d, simulate=True, walk_strides=10)
+    assert all(c[2] == 10 for c in calls) and fit.passed and fit.simulation["fell"] is False
+    a = {x.parameter: x for x in fit.adaptations}
+    assert a["step width"].kept <= 0.15 < a["step width"].scaled and "PyBullet" in a["step width"].binding
+    assert a["cadence"].fraction <= 0.8 + 1e-9 and "PyBullet" in a["cadence"].binding
+    assert a["stride"].fraction == pytest.approx(1.0)      # a fall does not shorten the stride
+    calls.clear()
+    _fake_fit_tests(monkeypatch, lambda size, off: True,
+                    lambda *a, **k: Evaluation(False, "the nominal walk fell in PyBullet", "dynamics", 0.01))
+    fit = fit_gait(g1, wide, d, simulate=True, walk_strides=10)
+    assert not fit.passed and any("still fail" in n for n in fit.notes)
+    assert fit.tests <= SIM_ROUNDS + 2
+
+
+def replace_width(demo, width_m: float):
+    """``demo`` with its step width set to ``width_m`` [m]."""
+    from dataclasses import replace
+
+    return replace(demo, step_width_m=width_m)

@@ -113,3 +113,33 @@ def test_fall_is_a_result(robot):
     assert res["fell"] is True
     assert res["fall_time_s"] is not None and res["fall_time_s"] < 1.0
     assert res["fall_reason"] in ("pelvis height", "trunk tilt", "non-foot contact")
+
+
+def test_unphysical_inertia_becomes_a_sphere_and_icub_stands(tmp_path):
+    """iCub's URDF has zero inertia tensors (right leg, wrists, neck): the simulation copy gives each such link
+    the inertia of a solid sphere of its mass (2/5 m r², water's density), every other link keeps its own, and
+    the robot then stands still in PyBullet (with the zeros it flew off the floor within 50 ms)."""
+    from pipeline.validate.pybullet_check import sim_world, sphere_inertia
+
+    icub = load_robot("icub")
+    path, _ = write_sim_urdf(icub, tmp_path)
+    src = {ln.attrib["name"]: ln for ln in ET.parse(icub.urdf_path).getroot().findall("link")}
+    for ln in ET.parse(path).getroot().findall("link"):
+        i = ln.find("inertial")
+        m = float(i.find("mass").attrib["value"])
+        moments = [float(i.find("inertia").attrib[k]) for k in ("ixx", "iyy", "izz")]
+        assert min(moments) > 0 and sorted(moments)[0] + sorted(moments)[1] >= sorted(moments)[2] * (1 - 1e-6)
+        orig = src[ln.attrib["name"]].find("inertial")
+        zero = orig is not None and orig.find("inertia") is not None and \
+            max(abs(float(v)) for v in orig.find("inertia").attrib.values()) < 1e-12
+        if zero and m > 0.01:
+            assert moments == pytest.approx([sphere_inertia(m)] * 3, rel=1e-6)
+    assert sphere_inertia(1.0) == pytest.approx(0.4 * (3 / (4 * np.pi * 1000.0)) ** (2 / 3))
+    q = icub.q_nominal.copy()
+    q[2] -= min(icub.frame_placement(q, icub.model.getFrameId(icub.config["feet"][s]["frame"])).translation[2]
+                for s in ("left", "right"))           # soles on the floor
+    with sim_world(icub, q) as world:
+        z0 = world.root_pose().translation.copy()
+        for _ in range(300):
+            world.p.stepSimulation(physicsClientId=world.cid)
+        assert np.linalg.norm(world.root_pose().translation - z0) < 0.01   # [m] after 0.3 s

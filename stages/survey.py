@@ -1,0 +1,169 @@
+"""Stage `survey`: every capture of a folder retargeted onto each robot — the trial × robot table of issue 16.
+
+    python -m stages.survey ../shared/data [more files or folders] --robot g1 talos romeo icub \
+        --height 1.75 --mass 70 -o processed/survey [--jobs 2]
+
+Each ``.c3d`` / Nexus ``.csv`` file found (folders are searched recursively) goes through
+``python -m stages.retarget FILE --robot R -o OUT/R/<stem>/`` (the whole chain, each stage its own process;
+no second copy of the pipeline), ``--jobs`` at a time. ``OUT/survey.json`` (schema survey/1) and
+``OUT/survey.csv`` then hold one row per file and robot:
+
+- a file that does not give a demonstration (no walk, no complete stride, markers missing) is a row with its
+  one-line reason (``usable: false``), for every robot;
+- a usable one has the fit's kept fractions of the scaled stride, clearance and cadence, the step width, the
+  least multibody ZMP margin of each gait's replay, PyBullet's fall and distance ratio, the walking speed,
+  the scaled demonstration's speed, and the speed criterion: at least ``--min-speed`` of that robot, or 80 %
+  of the scaled demonstration's speed when that is lower (a slow, shuffling walk stays slow).
+
+The report shows the table (``make survey`` then ``make report``). Exit status 0 when every usable row passed
+every check and the speed criterion, else 1 (after writing the table); 2 for bad arguments.
+"""
+from __future__ import annotations
+
+import concurrent.futures
+import csv
+import io
+import logging
+import subprocess
+import sys
+from pathlib import Path
+
+from pipeline.errors import InputError
+from pipeline.io.artifacts import read_json, write_json, write_text
+from stages._cli import parser, run
+
+log = logging.getLogger("stages.survey")
+SCHEMA = "survey/1"
+SUFFIXES = (".c3d", ".csv")
+MIN_SPEED_MPS = {"g1": 0.25, "talos": 0.25, "romeo": 0.10, "icub": 0.10}  # issue 16's figures
+SPEED_SHARE = 0.8   # of the scaled demonstration's speed, where that is below the robot's minimum
+COLUMNS = ("file", "robot", "usable", "passed", "speed_ok", "stride_fraction", "clearance_fraction",
+           "cadence_fraction", "step_width_m", "zmp_margin_nominal_mm", "zmp_margin_modulated_mm", "fell",
+           "distance_ratio", "walking_speed_mps", "scaled_speed_mps", "problem")
+
+
+def captures(paths: list[str]) -> list[Path]:
+    """The capture files named or found (recursively, sorted) under ``paths``."""
+    out = []
+    for p in map(Path, paths):
+        if p.is_dir():
+            out += sorted(f for f in p.rglob("*") if f.is_file() and f.suffix.lower() in SUFFIXES)
+        elif p.is_file():
+            out.append(p)
+        else:
+            raise InputError(p, "no such file or folder")
+    return out
+
+
+def _last_error(text: str) -> str:
+    lines = [ln for ln in text.splitlines() if ln.startswith("error: ")]
+    return lines[-1][len("error: "):] if lines else (text.strip().splitlines() or ["failed"])[-1]
+
+
+def retarget_one(src: Path, robot: str, out: Path, common: list[str]) -> dict:
+    """One ``stages.retarget`` run; returns its row (module docstring)."""
+    folder = out / robot / src.stem
+    cmd = [sys.executable, "-m", "stages.retarget", str(src), "--robot", robot, "-o", str(folder), "-q", *common]
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    row = {"file": str(src), "robot": robot, "exit": proc.returncode}
+    summary = folder / "summary.json"
+    if proc.returncode == 2 or not summary.exists():
+        # a failure before the walk's checks: no demonstration from this file, or a robot stage that stopped
+        row.update(usable=(folder / "demo.npz").exists(), passed=False, problem=_last_error(proc.stderr))
+        return row
+    s = read_json(summary)
+    row.update(usable=True, passed=bool(s["passed"]), figures=s.get("figures") or {},
+               checks=s.get("checks", []), fit_lines=s.get("fit_lines", []), problem=None)
+    return row
+
+
+def judge_speed(row: dict, minimum: float) -> None:
+    """Set ``row["speed_ok"]`` and ``row["speed_needed_mps"]`` (module docstring)."""
+    f = row.get("figures") or {}
+    v, scaled = f.get("walking_speed_mps"), f.get("scaled_speed_mps")
+    if v is None:
+        row.update(speed_ok=False, speed_needed_mps=None)
+        return
+    needed = minimum if scaled is None or scaled >= minimum else SPEED_SHARE * scaled
+    row.update(speed_ok=bool(v >= needed), speed_needed_mps=needed)
+
+
+def _csv(rows: list[dict]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(COLUMNS)
+    for r in rows:
+        f = r.get("figures") or {}
+        fr = f.get("fractions") or {}
+        z = f.get("zmp_margin_min_m") or {}
+        mm = lambda v: "" if v is None else f"{1e3 * v:.1f}"
+        num = lambda v, fmt="{:.3f}": "" if v is None else fmt.format(v)
+        w.writerow([r["file"], r["robot"], r["usable"], r["passed"], r.get("speed_ok", ""),
+                    num(fr.get("stride")), num(fr.get("clearance")), num(fr.get("cadence")),
+                    num(f.get("step_width_m")), mm(z.get("nominal")), mm(z.get("modulated")),
+                    "" if f.get("fell") is None else f["fell"], num(f.get("distance_ratio")),
+                    num(f.get("walking_speed_mps")), num(f.get("scaled_speed_mps")), r.get("problem") or ""])
+    return buf.getvalue()
+
+
+def main(args) -> int:
+    files = captures(args.inputs)
+    if not files:
+        raise InputError(Path(args.inputs[0]), "no .c3d or .csv capture found")
+    out = Path(args.output)
+    for f in files:
+        if out.resolve() == f.resolve() or f.resolve() in out.resolve().parents:
+            raise InputError(out, f"the output folder must not be the input {f} or lie inside it")
+    minimum = dict(MIN_SPEED_MPS)
+    for item in args.min_speed or []:
+        name, _, value = item.partition("=")
+        try:
+            minimum[name] = float(value)
+        except ValueError:
+            raise InputError(Path(item), "--min-speed takes ROBOT=SPEED (m/s), e.g. g1=0.25") from None
+    common = [*(["--height", str(args.height)] if args.height is not None else []),
+              *(["--mass", str(args.mass)] if args.mass is not None else []),
+              "--robots", args.robots, "--rule", args.rule]
+    jobs = [(f, r) for f in files for r in args.robot]
+    rows: dict[tuple, dict] = {}
+    with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+        futures = {pool.submit(retarget_one, f, r, out, common): (f, r) for f, r in jobs}
+        for i, fut in enumerate(concurrent.futures.as_completed(futures), 1):
+            f, r = futures[fut]
+            row = fut.result()
+            judge_speed(row, minimum.get(r, min(MIN_SPEED_MPS.values())))
+            rows[f, r] = row
+            log.info("[%d/%d] %s on %s: %s", i, len(jobs), f.name, r,
+                     "PASS" if row["passed"] and row["speed_ok"] else
+                     ("FAIL" if row["usable"] else "not a usable demonstration") +
+                     (f" ({row['problem']})" if row.get("problem") else ""))
+    ordered = [rows[k] for k in jobs]   # input order, not finishing order: the same bytes every run
+    usable = [r for r in ordered if r["usable"]]
+    doc = {"schema": SCHEMA, "robots": list(args.robot), "min_speed_mps": {r: minimum.get(r) for r in args.robot},
+           "speed_share": SPEED_SHARE, "height_m": args.height, "mass_kg": args.mass, "rule": args.rule,
+           "rows": ordered,
+           "passed": sum(1 for r in usable if r["passed"] and r["speed_ok"]), "usable": len(usable)}
+    write_json(out / "survey.json", doc)
+    write_text(out / "survey.csv", _csv(ordered))
+    log.info("%d of %d usable trial × robot runs pass every check and the speed criterion → %s",
+             doc["passed"], len(usable), out / "survey.json")
+    return 0 if doc["passed"] == len(usable) else 1
+
+
+def cli(argv=None) -> int:
+    p = parser("survey", __doc__)
+    p.add_argument("inputs", nargs="+", help="capture files or folders (searched recursively)")
+    p.add_argument("-o", "--output", default="processed/survey", help="output folder (default processed/survey)")
+    p.add_argument("--robot", nargs="+", default=["g1"], help="robot configurations (default g1)")
+    p.add_argument("--robots", default="robots", help="folder of robot configurations (default robots)")
+    p.add_argument("--height", type=float, help="subject height [m] for every file (default: retarget's)")
+    p.add_argument("--mass", type=float, help="subject mass [kg] for every file (default: retarget's)")
+    p.add_argument("--rule", default="height", choices=["height", "leg", "froude"], help="scaling rule")
+    p.add_argument("--jobs", type=int, default=1, help="retargets at a time (default 1)")
+    p.add_argument("--min-speed", nargs="*", metavar="ROBOT=M/S",
+                   help="the least walking speed per robot (default g1=0.25 talos=0.25 romeo=0.10 icub=0.10)")
+    return run(main, p.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(cli())

@@ -15,7 +15,9 @@ no second copy of the pipeline), ``--jobs`` at a time. ``OUT/survey.json`` (sche
   the scaled demonstration's speed, and the speed criterion: at least ``--min-speed`` of that robot, or 80 %
   of the scaled demonstration's speed when that is lower (a slow, shuffling walk stays slow).
 
-The report shows the table (``make survey`` then ``make report``). Exit status 0 when every usable row passed
+Each run's row is also its folder's ``row.json``; ``--reuse`` keeps the runs already there (newer than their
+capture) and runs the rest, so a long survey can be stopped and resumed; ``--collect`` runs nothing and
+tables the runs already there. The report shows the table (``make survey`` then ``make report``). Exit status 0 when every usable row passed
 every check and the speed criterion, else 1 (after writing the table); 2 for bad arguments.
 """
 from __future__ import annotations
@@ -34,6 +36,7 @@ from stages._cli import parser, run
 
 log = logging.getLogger("stages.survey")
 SCHEMA = "survey/1"
+ROW_SCHEMA = "survey-row/1"
 SUFFIXES = (".c3d", ".csv")
 MIN_SPEED_MPS = {"g1": 0.25, "talos": 0.25, "romeo": 0.10, "icub": 0.10}  # issue 16's figures
 SPEED_SHARE = 0.8   # of the scaled demonstration's speed, where that is below the robot's minimum
@@ -55,25 +58,54 @@ def captures(paths: list[str]) -> list[Path]:
     return out
 
 
+def run_names(files: list[Path]) -> dict[Path, str]:
+    """A folder name per capture: its stem, or where two stems collide (two labs' ``walk01.c3d``) its path
+    below the files' common folder, joined by ``_``."""
+    import os
+
+    stems = [f.stem for f in files]
+    base = Path(os.path.commonpath([str(f.resolve().parent) for f in files])) if files else Path()
+    return {f: f.stem if stems.count(f.stem) == 1 else
+            "_".join(f.resolve().relative_to(base).with_suffix("").parts) for f in files}
+
+
 def _last_error(text: str) -> str:
     lines = [ln for ln in text.splitlines() if ln.startswith("error: ")]
     return lines[-1][len("error: "):] if lines else (text.strip().splitlines() or ["failed"])[-1]
 
 
-def retarget_one(src: Path, robot: str, out: Path, common: list[str]) -> dict:
-    """One ``stages.retarget`` run; returns its row (module docstring)."""
-    folder = out / robot / src.stem
+def _summary_row(src: Path, robot: str, folder: Path, exit_code: int) -> dict:
+    s = read_json(folder / "summary.json")
+    return {"schema": ROW_SCHEMA, "file": str(src), "robot": robot, "exit": exit_code, "usable": True, "passed": bool(s["passed"]),
+            "figures": s.get("figures") or {}, "checks": s.get("checks", []), "fit_lines": s.get("fit_lines", []),
+            "problem": None}
+
+
+def reused_row(src: Path, robot: str, out: Path, name: str) -> dict | None:
+    """The row of an earlier run of ``src`` on ``robot`` in ``out`` (``--reuse``), if it is newer than the
+    capture: its ``row.json``, or its ``summary.json``; None where there is none."""
+    folder = out / robot / name
+    for what in ("row.json", "summary.json"):
+        f = folder / what
+        if f.exists() and f.stat().st_mtime >= src.stat().st_mtime:
+            return read_json(f, ROW_SCHEMA) if what == "row.json" else _summary_row(src, robot, folder, 0)
+    return None
+
+
+def retarget_one(src: Path, robot: str, out: Path, name: str, common: list[str]) -> dict:
+    """One ``stages.retarget`` run into ``out/robot/name``; returns its row (module docstring), also written to
+    that folder's ``row.json``."""
+    folder = out / robot / name
     cmd = [sys.executable, "-m", "stages.retarget", str(src), "--robot", robot, "-o", str(folder), "-q", *common]
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
-    row = {"file": str(src), "robot": robot, "exit": proc.returncode}
-    summary = folder / "summary.json"
-    if proc.returncode == 2 or not summary.exists():
+    if proc.returncode == 2 or not (folder / "summary.json").exists():
         # a failure before the walk's checks: no demonstration from this file, or a robot stage that stopped
-        row.update(usable=(folder / "demo.npz").exists(), passed=False, problem=_last_error(proc.stderr))
-        return row
-    s = read_json(summary)
-    row.update(usable=True, passed=bool(s["passed"]), figures=s.get("figures") or {},
-               checks=s.get("checks", []), fit_lines=s.get("fit_lines", []), problem=None)
+        row = {"schema": ROW_SCHEMA, "file": str(src), "robot": robot, "exit": proc.returncode,
+               "usable": (folder / "demo.npz").exists(),
+               "passed": False, "problem": _last_error(proc.stderr)}
+    else:
+        row = _summary_row(src, robot, folder, proc.returncode)
+    write_json(folder / "row.json", row)
     return row
 
 
@@ -125,19 +157,32 @@ def main(args) -> int:
               *(["--mass", str(args.mass)] if args.mass is not None else []),
               "--robots", args.robots, "--rule", args.rule]
     jobs = [(f, r) for f in files for r in args.robot]
+    names = run_names(files)
     rows: dict[tuple, dict] = {}
     with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-        futures = {pool.submit(retarget_one, f, r, out, common): (f, r) for f, r in jobs}
+        todo = []
+        for f, r in jobs:
+            old = reused_row(f, r, out, names[f]) if args.reuse or args.collect else None
+            if old is not None:
+                rows[f, r] = old
+            elif not args.collect:
+                todo.append((f, r))
+        if len(todo) < len(jobs):
+            log.info("%d of %d runs reused from %s", len(jobs) - len(todo), len(jobs), out)
+        futures = {pool.submit(retarget_one, f, r, out, names[f], common): (f, r) for f, r in todo}
         for i, fut in enumerate(concurrent.futures.as_completed(futures), 1):
             f, r = futures[fut]
             row = fut.result()
             judge_speed(row, minimum.get(r, min(MIN_SPEED_MPS.values())))
             rows[f, r] = row
-            log.info("[%d/%d] %s on %s: %s", i, len(jobs), f.name, r,
+            log.info("[%d/%d] %s on %s: %s", i, len(todo), f.name, r,
                      "PASS" if row["passed"] and row["speed_ok"] else
                      ("FAIL" if row["usable"] else "not a usable demonstration") +
                      (f" ({row['problem']})" if row.get("problem") else ""))
-    ordered = [rows[k] for k in jobs]   # input order, not finishing order: the same bytes every run
+    for (f, r), row in rows.items():
+        if "speed_ok" not in row:
+            judge_speed(row, minimum.get(r, min(MIN_SPEED_MPS.values())))
+    ordered = [rows[k] for k in jobs if k in rows]   # input order, not finishing order: the same bytes every run
     usable = [r for r in ordered if r["usable"]]
     doc = {"schema": SCHEMA, "robots": list(args.robot), "min_speed_mps": {r: minimum.get(r) for r in args.robot},
            "speed_share": SPEED_SHARE, "height_m": args.height, "mass_kg": args.mass, "rule": args.rule,
@@ -160,6 +205,11 @@ def cli(argv=None) -> int:
     p.add_argument("--mass", type=float, help="subject mass [kg] for every file (default: retarget's)")
     p.add_argument("--rule", default="height", choices=["height", "leg", "froude"], help="scaling rule")
     p.add_argument("--jobs", type=int, default=1, help="retargets at a time (default 1)")
+    p.add_argument("--reuse", action="store_true",
+                   help="keep the runs already in the output folder that are newer than their capture (their "
+                        "row.json or summary.json) and run only the others")
+    p.add_argument("--collect", action="store_true",
+                   help="run nothing: the table of the runs already in the output folder (as --reuse finds them)")
     p.add_argument("--min-speed", nargs="*", metavar="ROBOT=M/S",
                    help="the least walking speed per robot (default g1=0.25 talos=0.25 romeo=0.10 icub=0.10)")
     return run(main, p.parse_args(argv))

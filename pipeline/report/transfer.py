@@ -134,8 +134,18 @@ def _fit_blocks(fit: dict | None) -> list:
              f"{100 * a['fraction']:.0f} %", a["binding"] or "—"] for a in fit.get("adaptations", [])]
     return [Table(["parameter", "demonstrated", "scaled (ch. 6.1.1)", "kept", "kept / scaled", "bound by"], rows,
                   caption=f"Fit of the demonstration to the robot ({fit.get('tests', 0)} tests of the transfer: IK, "
-                          f"joint limits, multibody ZMP of the plan and of the DMP walks)",
-                  notes=" ".join(fit.get("notes", [])))]
+                          f"joint limits, multibody ZMP of the plan and of the DMP walks"
+                          + (", the nominal walk in PyBullet" if fit.get("simulation") else "") + ")",
+                  notes=" ".join([*fit.get("notes", []), *_simulation_note(fit.get("simulation"))]))]
+
+
+def _simulation_note(sim: dict | None) -> list[str]:
+    """One sentence on the fit's PyBullet walk (plan.json ``fit.simulation``), if it ran."""
+    if not sim:
+        return []
+    if sim.get("fell"):
+        return [f"The fit's PyBullet walk fell at {sim.get('fall_time_s') or 0:.2f} s ({sim.get('fall_reason')})."]
+    return [f"The fit's PyBullet walk did not fall (distance ratio {sim.get('distance_ratio') or 0:.3f})."]
 
 
 @register

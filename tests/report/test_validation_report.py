@@ -276,5 +276,8 @@ def test_fit_table_shows_each_adaptation_and_its_binding():
     assert stride == ["stride [m]", "1.341", "1.012", "0.309", "30 %",
                       "left_knee_joint at its lower limit at 38 % of the cycle"]
     assert cadence == ["cadence [steps/min]", "110.5", "110.5", "110.5", "100 %", "—"]
-    assert "25 tests" in table.caption and "2 rounds" in table.notes
+    assert "25 tests" in table.caption and "2 rounds" in table.notes and "PyBullet" not in table.caption
+    fit["simulation"] = {"fell": False, "fall_time_s": None, "fall_reason": None, "distance_ratio": 0.9934}
+    (table,) = _fit_blocks(fit)
+    assert "PyBullet" in table.caption and "did not fall (distance ratio 0.993)" in table.notes
     assert _fit_blocks(None) == []

@@ -45,6 +45,12 @@ def test_retarget_one_capture(source, tmp_path, capsys):
     assert any(ln.strip().startswith("stride ") and "→ scaled" in ln for ln in lines)
     # the heel-toe demonstration walks: both gaits balanced, and PyBullet walks it without a fall (issue 16)
     assert summary["passed"], summary["checks"]
+    f = summary["figures"]
+    assert f["fell"] is False and f["distance_ratio"] >= 0.95 and min(f["zmp_margin_min_m"].values()) > 0
+    assert 0 < f["fractions"]["stride"] < 1 and f["walking_speed_mps"] > 0 and f["scaled_speed_mps"] > 0.5
+    # the fit walked the same walk in PyBullet before the stages did (its length the walk stage's 2 strides)
+    plan = json.loads((g1 / "plan.json").read_text())
+    assert plan["fit"]["simulation"]["fell"] is False and plan["fit"]["verified"]
 
 
 def test_retarget_refuses_what_it_cannot_read(tmp_path, capsys):

@@ -261,3 +261,25 @@ def replace_width(demo, width_m: float):
     from dataclasses import replace
 
     return replace(demo, step_width_m=width_m)
+
+
+def test_a_real_capture_fits_talos(tmp_path):
+    """A real lab's heel-toe walk (PiG_Motion3_FF, 1.34 m strides) on Talos with no config change: the fit
+    keeps a part whose plan passes and whose DMP walks (nominal and modulated) keep the multibody ZMP inside
+    the support polygon, and names what bound the stride. (The PyBullet walk of the same trial on G1 is in
+    tests/stages/test_retarget_check.py; the whole table is `make survey`'s.)"""
+    from stages import events as events_stage
+    from tests.conftest import shared_file
+
+    src = shared_file("btk/PiG_Motion3_FF.c3d")
+    t, e = tmp_path / "t" / "T.npz", tmp_path / "e" / "T.json"
+    assert ingest_stage.cli(["-q", str(src), "-o", str(t), "--condition", "normal", "--height", "1.75"]) == 0
+    assert events_stage.cli(["-q", str(t), "--method", "auto", "-o", str(e)]) == 0
+    assert demo_stage.cli(["-q", str(t), "--events-dir", str(e.parent), "-o", str(tmp_path / "demo.npz")]) == 0
+    d = load_demo(tmp_path / "demo.npz")
+    talos = load_robot("talos", robots_dir=ROOT / "robots")
+    fit = fit_gait(talos, _scaled(d, talos), d)
+    assert fit.passed and fit.evaluation.ok
+    stride = {a.parameter: a for a in fit.adaptations}["stride"]
+    assert 0.1 < stride.fraction < 1.0 and stride.binding
+    assert fit.size.stride_m > 0.3      # [m]: a real stride on a 1.75 m robot, not a shuffle

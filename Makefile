@@ -98,7 +98,10 @@ $(COMPARISON): $(STRIDES_STAMP) stages/compare.py
 
 report: $(REPORT) ## gait report → reports/gait_report.html + .pdf
 
-$(REPORT): $(COMPARISON) $(JOINTS_CSV) $(DMP_JSON) $(REPLAY_JSON) $(DYNAMICS_JSON) $(wildcard $(SURVEY_JSON)) $(sort $(wildcard pipeline/report/*.py)) stages/report.py $(SETTINGS)/ROBOT.var
+# the report reads every file it finds in the robot's folder (sweep and experiments too, when built) and the
+# survey: each is a prerequisite, so the report never depends on the build's history
+REPORT_INPUTS = $(sort $(wildcard processed/robots/$(ROBOT)/* processed/robots/$(ROBOT)/experiments/*) $(wildcard $(SURVEY_JSON)))
+$(REPORT): $(COMPARISON) $(JOINTS_CSV) $(DMP_JSON) $(REPLAY_JSON) $(DYNAMICS_JSON) $(REPORT_INPUTS) $(sort $(wildcard pipeline/report/*.py)) stages/report.py $(SETTINGS)/ROBOT.var
 	$(STAGE).report --robot $(ROBOT) $(Q)
 
 filter: $(JOINTS_STAMP) ## joint centres with constant segment lengths (eqs. 4.11-4.12) → processed/joints/

@@ -30,9 +30,12 @@ log = logging.getLogger("stages.dynamics")
 SCHEMA = "dynamics/2"
 
 
+WALL_CLOCK = ("realtime_factor", "wall_s")   # in the log, never in the artifact: the same walk, the same bytes
+
+
 def scalars(res: dict) -> dict:
-    """The JSON part of a :func:`run_check` result (everything but the time series)."""
-    return {k: v for k, v in res.items() if k != "series"}
+    """The JSON part of a :func:`run_check` result: everything but the time series and the wall-clock figures."""
+    return {k: v for k, v in res.items() if k != "series" and k not in WALL_CLOCK}
 
 
 def draw(series: dict, path: Path, title: str) -> None:

@@ -124,10 +124,10 @@ def main(args) -> int:
                "inputs": {"walk": str(folder / "walk_nominal.npz"), "perception_sigma_m": args.sigma,
                           "seed": args.seed, "settings": vars(lab.settings), "calibration": {
                               k: v for k, v in lab.calibration.items() if k != "landings"}},
-               "png": f"{name}.png", "wall_s": time.perf_counter() - t0, **res}
+               "png": f"{name}.png", **res}
         plot(name, doc, out_dir / f"{name}.png")
         write_json(out_dir / f"{name}.json", doc)
-        log.info("  %s: %s in %.0f s", name, res["outcome"], doc["wall_s"])
+        log.info("  %s: %s in %.0f s", name, res["outcome"], time.perf_counter() - t0)
     return 0
 
 

@@ -103,7 +103,7 @@ class SimResult:
         return {"fell": self.fell, "fall_time_s": self.fall_time_s, "fall_reason": self.fall_reason,
                 "touched": self.touched[:20], "touches": len(self.touched),
                 "final_root_m": [float(v) for v in s["root"][-1]],
-                "duration_s": float(s["t"][-1]), "wall_s": self.wall_s}
+                "duration_s": float(s["t"][-1])}   # wall_s stays out: artifacts hold no wall-clock figure
 
 
 @dataclass

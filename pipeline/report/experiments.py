@@ -2,7 +2,7 @@
 
 Inputs (``ctx.paths``): ``robots`` and/or ``robot_dir``, as :mod:`pipeline.report.validation`. In a robot folder,
 ``experiments/<name>.json`` (schema ``experiment/1``: ``robot``, ``name``, ``short``, ``inputs``, ``outcome``,
-``figures``, ``thesis``, ``boxes``, ``series``, ``png``, ``wall_s``) and its plot ``experiments/<name>.png``, for
+``figures``, ``thesis``, ``boxes``, ``series``, ``png``) and its plot ``experiments/<name>.png``, for
 the names of :data:`NAMES` (in that order). A missing file drops its part; another schema is skipped with a
 warning; no file at all, no section.
 
@@ -198,7 +198,6 @@ def experiments_section(folder: Path) -> list[Section]:
         return []
     robot = next((doc.get("robot") for doc in docs.values() if doc.get("robot")), folder.name)
     short = [n for n, doc in docs.items() if doc.get("short")]
-    wall = sum(doc["wall_s"] for doc in docs.values() if _num(doc.get("wall_s")))
     blocks = [
         Text(f"The online controller of thesis ch. 7 (pipeline.control) run on {robot} in PyBullet: coupled leg "
              f"oscillators (eq. 7.1) with phase reset on foot contact, the gait DMPs modulated by the directives "
@@ -206,8 +205,7 @@ def experiments_section(folder: Path) -> list[Section]:
              f"primitive, curvature), leg IK, joint position targets; no postural feedback. Terrain is perceived "
              f"with noise; block heights and push forces are bisected, obstacle heights run on a 1 cm grid. "
              + (f"Short version (fewer bisection steps and push instants) for: {', '.join(short)}. " if short
-                else "Full version (not the short one of the tests). ")
-             + (f"Total simulation wall time {wall:.0f} s." if wall else "")),
+                else "Full version (not the short one of the tests). ")),
         Table(["experiment", "outcome", "key figure", "ours", "thesis"],
               [_summary_row(n, doc) for n, doc in docs.items()], caption="Experiments of ch. 7", align="lllll"),
     ]

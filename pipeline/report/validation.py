@@ -382,7 +382,6 @@ def dynamics_section(folder: Path) -> list[Section]:
         ["tracking error RMS (all / legs) [rad]", f"{_num(d.get('tracking_rms_rad'), '.4f')} / "
                                                  f"{_num(d.get('tracking_leg_rms_rad'), '.4f')}"],
         ["effort saturation [% of joint samples]", _num(d.get("saturation_fraction"), ".2f", 100.0)],
-        ["real-time factor", _num(d.get("realtime_factor"), ".2f")],
     ]
     settings = d.get("settings") or {}
     srows = []

@@ -77,6 +77,7 @@ def test_experiments_stage_writes_json_and_png(lab, g1_walk_folder, tmp_path, ca
     assert stage.cli(["-q", "turn", "--short", "--out", str(out)]) == 0
     doc = json.loads((out / "g1" / "experiments" / "turn.json").read_text())
     assert doc["schema"] == "experiment/1" and doc["name"] == "turn" and doc["short"] is True
+    assert "wall_s" not in json.dumps(doc)               # same inputs, same bytes
     assert (out / "g1" / "experiments" / "turn.png").stat().st_size > 1000
     assert stage.cli(["-q", "jump", "--out", str(out)]) == 2
     assert "unknown experiment" in capsys.readouterr().err

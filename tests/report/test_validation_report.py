@@ -207,7 +207,7 @@ def test_dynamics_section(robots):
     assert m["CoP error RMS (raw / 10 Hz low-pass) [mm]"] == "21.3 / 8.7"
     assert m["steps / strides planned"] == "6 / 3"
     assert m["effort saturation [% of joint samples]"] == "1.43"
-    assert m["real-time factor"] == "1.80"
+    assert "real-time factor" not in m          # a wall-clock figure: in the log, not in the report
     s = dict((r[0], r[1]) for r in _table(dyn, "Simulation settings").rows)
     assert s["dt"] == "0.001" and s["box soles"] == "yes" and s["sole size m"] == "0.17, 0.05"
     assert s["spinning friction"] == "0" and s["tiny mass links"] == "imu_in_torso, d435_link"

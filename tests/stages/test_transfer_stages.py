@@ -175,6 +175,7 @@ def test_walk_replay_and_dynamics_stages(built, capsys):
     code = dynamics_stage.cli(robots)
     dyn = json.loads((g1 / "dynamics.json").read_text())
     assert code == (0 if not dyn["fell"] and dyn["distance_ratio"] >= 0.95 else 1)
+    assert not {"wall_s", "realtime_factor"} & set(dyn)   # same walk, same bytes: no wall-clock figure
     # (a DMP fitted on this fixture's 3-stride plan is not the default gait; whether it walks is
     # tests/validate/test_dynamic_walk.py's question, on the default data)
     assert dyn["schema"] == "dynamics/2" and isinstance(dyn["fell"], bool) and dyn["steps_planned"] >= 6

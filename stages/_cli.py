@@ -9,9 +9,10 @@ import argparse
 import contextlib
 import logging
 import sys
-from typing import Callable
+from pathlib import Path
+from typing import Callable, Iterable
 
-from pipeline.errors import PipelineError
+from pipeline.errors import InputError, PipelineError
 
 
 def parser(prog: str, description: str) -> argparse.ArgumentParser:
@@ -54,3 +55,21 @@ def about(path):
         if e.path is not None and str(e.path) != str(path):
             raise type(e)(path, f"{e.problem} (trial read from {e.path})") from None
         raise
+
+
+def output_file(arg, suffix: str, inputs: Iterable = (), companions: Iterable[str] = (".json",)) -> Path:
+    """The user's ``-o`` as a path, refused (:class:`~pipeline.errors.InputError`, naming the user's path) where
+    it would destroy an input or is not the artifact asked for: its suffix is not ``suffix``; it is a folder; it,
+    or a companion written beside it (``T.npz`` → ``T.json``), resolves to one of ``inputs``."""
+    out = Path(arg)
+    if out.suffix.lower() != suffix:
+        raise InputError(out, f"-o names the output {suffix} file; this name ends in {out.suffix or 'nothing'!r}")
+    if out.is_dir():
+        raise InputError(out, f"-o names the output {suffix} file; this is a folder")
+    written = [out, *(out.with_suffix(c) for c in companions if c != suffix)]
+    for f in inputs:
+        f = Path(f)
+        if f.exists() and any(w.exists() and w.resolve() == f.resolve() or
+                              w.resolve() == f.resolve() for w in written):
+            raise InputError(out, f"the output would overwrite the input {f}")
+    return out

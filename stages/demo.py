@@ -20,13 +20,13 @@ from pipeline.gait.strides import find_strides
 from pipeline.io.artifacts import load_trial, read_json
 from pipeline.io.demo_file import save_demo
 from pipeline.transfer.demo import extract_demonstration
-from stages._cli import parser, run
+from stages._cli import output_file, parser, run
 
 log = logging.getLogger("stages.demo")
 
 
 def main(args) -> int:
-    items, inputs = [], {}
+    items, inputs, used = [], {}, []
     named = [Path(f) for f in args.trial]
     for f in named or sorted(Path(args.trials).glob("*.npz")):
         if not f.exists():
@@ -40,13 +40,14 @@ def main(args) -> int:
         ev = read_json(ev_path, "events/1")
         strides = find_strides(ev["events"], t_first=float(t.times[0]), t_last=float(t.times[-1])).kept
         items.append((t, strides))
+        used += [f, f.with_suffix(".json"), ev_path]
         inputs[f.stem] = t.sha256
     if not items:
         raise InputError(args.trials, f"no trial of condition {args.condition!r} to make a demonstration from")
     condition = args.condition if not named else (sorted({t.condition for t, _ in items if t.condition}) or
                                                   [args.condition])[0]
     demo = extract_demonstration(items, condition)
-    save_demo(demo, Path(args.output), inputs)
+    save_demo(demo, output_file(args.output, ".npz", used), inputs)
     log.info("demonstration from %d strides of %d trials (%s): cycle %.3f s, stride %.3f m; CoP: %s", demo.n_strides,
              len(items), args.condition, demo.cycle_time_s, demo.stride_length_m, demo.cop_source)
     return 0

@@ -18,7 +18,7 @@ from pathlib import Path
 from pipeline.errors import InputError, PipelineError
 from pipeline.gait.events import DEFAULT_THRESHOLD_N, METHODS, events_document
 from pipeline.io.artifacts import load_trial, write_json
-from stages._cli import parser, run
+from stages._cli import output_file, parser, run
 
 log = logging.getLogger("stages.events")
 
@@ -58,7 +58,8 @@ def main(args) -> int:
         raise InputError("--threshold", f"the plate threshold must be > 0 N, got {args.threshold:g}")
     if args.file:
         path = Path(args.file)
-        out = Path(args.output) if args.output else Path(args.out) / (path.stem + ".json")
+        out = output_file(args.output, ".json", [path, path.with_suffix(".json")], companions=()) if args.output \
+            else Path(args.out) / (path.stem + ".json")
         write_json(out, document(path, args.method, args.threshold))
         return 0
     if args.output:

@@ -17,7 +17,7 @@ from pipeline.io.artifacts import save_trial
 from pipeline.io.manifest import TrialEntry, load_manifest
 from pipeline.io.readers import read_trial
 from pipeline.trial import Trial
-from stages._cli import parser, run
+from stages._cli import output_file, parser, run
 
 log = logging.getLogger("stages.ingest")
 
@@ -85,7 +85,8 @@ def main(args) -> int:
                                   plate_cutoff_hz=args.plate_cutoff, min_speed_m_s=args.min_speed)
     if args.file:
         path = Path(args.file)
-        out = Path(args.output) if args.output else Path("processed/trials") / (path.stem + ".npz")
+        out = output_file(args.output, ".npz", [path]) if args.output else \
+            Path("processed/trials") / (path.stem + ".npz")
         ingest_one(path, out, subject=args.subject, condition=args.condition,
                    height=1.75 if args.height is None else args.height, mass=75.0 if args.mass is None else args.mass,
                    settings=settings, cop_threshold_n=args.cop_threshold,

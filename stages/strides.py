@@ -22,7 +22,7 @@ from pipeline.gait.strides import find_strides
 from pipeline.io.artifacts import load_trial, read_json, write_json, write_npz
 from pipeline.io.landmarks import PELVIS, resolve
 from pipeline.kinematics.joint_centres import hip_joint_centres
-from stages._cli import about, parser, run
+from stages._cli import about, output_file, parser, run
 
 log = logging.getLogger("stages.strides")
 SCHEMA = "strides/1"
@@ -104,7 +104,9 @@ def main(args) -> int:
     if args.trial:
         if not args.events:
             raise InputError(args.trial, "give the events file too: python -m stages.strides T.npz E.json")
-        out = Path(args.output) if args.output else Path(args.out) / (Path(args.trial).stem + ".json")
+        trial = Path(args.trial)
+        out = output_file(args.output, ".json", [trial, trial.with_suffix(".json"), args.events],
+                          companions=(".npz",)) if args.output else Path(args.out) / (trial.stem + ".json")
         with about(args.trial):
             write(out, *analyse(Path(args.trial), Path(args.events), out))
         return 0

@@ -43,6 +43,51 @@ def _param(params, group: str, name: str, default=None):
         return default
 
 
+PROBE_TIMEOUT_S = 120.0
+
+
+def _probe_child(path: str) -> None:
+    import faulthandler
+    import os
+
+    import ezc3d
+
+    faulthandler.disable()          # a crash here is the answer, not news: nothing on the user's terminal
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 1)
+    os.dup2(devnull, 2)
+    try:
+        ezc3d.c3d(path)
+    except Exception:  # an error ezc3d reports: the parent reads the file again and words it
+        pass
+
+
+def _probe(path: Path) -> None:
+    """Read ``path`` once with ezc3d in a forked child first: a damaged parameter section can crash ezc3d
+    inside its constructor (SIGSEGV: one flipped bit in a parameter's dimension count is enough), which would
+    kill the stage, and ``make all`` with it, without a word. A child that dies by a signal, or does not finish
+    in :data:`PROBE_TIMEOUT_S`, becomes one :class:`InputError`. Where fork is not available the file is read
+    directly."""
+    import multiprocessing as mp
+
+    if "fork" not in mp.get_all_start_methods():
+        return
+    child = mp.get_context("fork").Process(target=_probe_child, args=(str(path),), daemon=True)
+    child.start()
+    child.join(PROBE_TIMEOUT_S)
+    if child.is_alive():
+        child.kill()
+        child.join()
+        raise InputError(path, f"unreadable C3D (the reader did not finish in {PROBE_TIMEOUT_S:.0f} s)")
+    if child.exitcode is not None and child.exitcode < 0:
+        import signal
+
+        sig = -child.exitcode
+        name = signal.Signals(sig).name if sig in signal.Signals._value2member_map_ else str(sig)
+        raise InputError(path, f"unreadable C3D (the C3D reader crashed on it, {name}: a damaged header or "
+                               f"parameter section)")
+
+
 def _open(path: Path):
     import ezc3d
 
@@ -58,7 +103,8 @@ def _open(path: Path):
     with open(path, "rb") as f:
         head = f.read(2)
     if head[1:2] != b"\x50":  # byte 2 of every C3D header is 0x50
-        raise InputError(path, "not a C3D file (bad header signature)")
+        raise InputError(path, "not a C3D file (no C3D signature in its header)")
+    _probe(path)
     try:
         c = ezc3d.c3d(str(path))
     except Exception as e:  # ezc3d raises RuntimeError/IOError with C++ messages

@@ -196,3 +196,42 @@ def test_truncated_real_file(tmp_path):
 def test_missing_file(tmp_path):
     with pytest.raises(InputError, match="not found"):
         read_c3d(tmp_path / "nope.c3d")
+
+
+@pytest.mark.parametrize("byte, bit", [(1011, 5), (1014, 3), (949, 2)])
+def test_a_file_that_crashes_the_reader_is_one_error(tmp_path, capsys, byte, bit):
+    """One flipped bit in the parameter section (found by flipping bits of a default C3D) makes ezc3d crash
+    inside its constructor (SIGSEGV) with this build: the stage still ends with exit 2 and one line, and writes
+    nothing. Whatever another ezc3d does with the file, the stage ends with 0 or 2, never a crash."""
+    import os
+    import signal
+
+    import ezc3d
+
+    from stages import ingest as ingest_stage
+
+    from tests.conftest import ROOT
+
+    data = bytearray((ROOT / "raw" / "S01_normal_01.c3d").read_bytes())
+    data[byte] ^= 1 << bit
+    bad = tmp_path / "flipped.c3d"
+    bad.write_bytes(bytes(data))
+    pid = os.fork()
+    if pid == 0:   # does this ezc3d crash on it?
+        import faulthandler
+
+        faulthandler.disable()
+        os.close(2)
+        try:
+            ezc3d.c3d(str(bad))
+        except Exception:
+            pass
+        os._exit(0)
+    _, status = os.waitpid(pid, 0)
+    crashes = os.WIFSIGNALED(status) and os.WTERMSIG(status) == signal.SIGSEGV
+    code = ingest_stage.cli(["-q", str(bad), "-o", str(tmp_path / "t.npz")])
+    err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert code in (0, 2)
+    if crashes:
+        assert code == 2 and len(err) == 1 and err[0].startswith(f"error: {bad}: unreadable C3D (the C3D reader crashed")
+        assert not (tmp_path / "t.npz").exists() and not list(tmp_path.glob(".*"))

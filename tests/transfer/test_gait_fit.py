@@ -120,9 +120,9 @@ def test_fit_of_a_heel_toe_demonstration_to_g1(demos, g1):
     line = stride.line()
     assert line.startswith("stride ") and "→ scaled" in line and "%" in line
     assert fit.evaluation.ok and fit.evaluation.zmp_margin_m > 0
-    assert evaluate(g1, scaled, fit.size).ok
+    assert evaluate(g1, scaled, fit.size, pelvis_offset_m=fit.pelvis_offset_m).ok   # at the hip height it chose
     # and its DMP walks, nominal and modulated, keep the multibody ZMP inside the support polygon
-    assert verify_walks(g1, scaled, fit.size).ok
+    assert verify_walks(g1, scaled, fit.size, pelvis_offset_m=fit.pelvis_offset_m).ok
     # the plan the stage makes from it walks (the IK reaches it) and the search is repeatable
     plan = make_plan(scaled, n_strides=2, size=fit.size, cop_box_m=cop_box(g1))
     assert plan.stride_length_m == pytest.approx(fit.size.stride_m)

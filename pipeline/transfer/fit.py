@@ -46,7 +46,7 @@ by :data:`REACH_LOWER` of the leg instead (at most :data:`REACH_ROUNDS` times). 
 the dynamics stage will walk it; where it falls, the step width narrows and the cadence falls
 (:data:`SIM_WIDTH`, :data:`SIM_CADENCE`, at most :data:`SIM_ROUNDS` rounds). The multibody ZMP of the
 kinematic replay is necessary, not sufficient: the servos track the joints with an error and an ankle's torque
-saturates (G1's at 35 N m), which a wide, fast gait's lateral sway turns into a roll about the stance sole's
+saturates (35 N m on the default robot), which a wide, fast gait's lateral sway turns into a roll about the stance sole's
 outer edge (measured: docs/decisions.md).
 
 Every adaptation is recorded with its size and the constraint that bound it (joint, limit, cycle phase), as
@@ -84,7 +84,7 @@ HEIGHT_STEPS = (0.0, -0.02, 0.02, -0.04, 0.04)  # hip heights searched, relative
 REACH_LOWER = 0.01      # pelvis lowering per DMP walk out of reach, × leg length
 REACH_ROUNDS = 3
 SIM_ROUNDS = 3          # PyBullet rounds after the first (fit_gait's ``simulate``)
-SIM_WIDTH = 0.75        # step-width factor per fallen PyBullet walk (measured: a fall of a 0.21 m gait on G1
+SIM_WIDTH = 0.75        # step-width factor per fallen PyBullet walk (measured: a fall of a 0.21 m gait, default robot
 SIM_CADENCE = 0.85      # became a walk at 0.6 × the width and 0.8 × the cadence, neither alone sufficed)
 FILTER_PASSES = 3       # dynamics-filter passes of the test (the walk stage runs 3)
 

@@ -10,7 +10,7 @@ Modelling choices
   (``package://<pkg>/...`` or relative) become absolute paths, links without ``<inertial>`` or with zero mass
   get a tiny mass (:data:`TINY_MASS_KG`, inertia :data:`TINY_INERTIA`) — PyBullet would otherwise give them
   1 kg each (the default robot has 6 such sensor frames: 6 kg of invented mass) —, a link whose inertia tensor
-  is not physical (not positive definite, or its principal moments break the triangle inequality: iCub's
+  is not physical (not positive definite, or its principal moments break the triangle inequality: one
   example-robot-data URDF has 0 for its right leg, wrists and neck) gets that of a solid sphere of its mass at
   the density of water (:func:`sphere_inertia`; PyBullet integrated the zeros into a robot that flew off the
   floor in 50 ms, before a step), and, with ``box_soles``, the

@@ -66,10 +66,8 @@ def output_file(arg, suffix: str, inputs: Iterable = (), companions: Iterable[st
         raise InputError(out, f"-o names the output {suffix} file; this name ends in {out.suffix or 'nothing'!r}")
     if out.is_dir():
         raise InputError(out, f"-o names the output {suffix} file; this is a folder")
-    written = [out, *(out.with_suffix(c) for c in companions if c != suffix)]
-    for f in inputs:
-        f = Path(f)
-        if f.exists() and any(w.exists() and w.resolve() == f.resolve() or
-                              w.resolve() == f.resolve() for w in written):
+    written = {w.resolve() for w in (out, *(out.with_suffix(c) for c in companions if c != suffix))}
+    for f in map(Path, inputs):
+        if f.exists() and f.resolve() in written:
             raise InputError(out, f"the output would overwrite the input {f}")
     return out

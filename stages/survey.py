@@ -164,6 +164,7 @@ def main(args) -> int:
         for f, r in jobs:
             old = reused_row(f, r, out, names[f]) if args.reuse or args.collect else None
             if old is not None:
+                judge_speed(old, minimum.get(r, min(MIN_SPEED_MPS.values())))
                 rows[f, r] = old
             elif not args.collect:
                 todo.append((f, r))
@@ -179,9 +180,6 @@ def main(args) -> int:
                      "PASS" if row["passed"] and row["speed_ok"] else
                      ("FAIL" if row["usable"] else "not a usable demonstration") +
                      (f" ({row['problem']})" if row.get("problem") else ""))
-    for (f, r), row in rows.items():
-        if "speed_ok" not in row:
-            judge_speed(row, minimum.get(r, min(MIN_SPEED_MPS.values())))
     ordered = [rows[k] for k in jobs if k in rows]   # input order, not finishing order: the same bytes every run
     usable = [r for r in ordered if r["usable"]]
     doc = {"schema": SCHEMA, "robots": list(args.robot), "min_speed_mps": {r: minimum.get(r) for r in args.robot},

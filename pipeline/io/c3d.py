@@ -82,8 +82,10 @@ def _probe(path: Path) -> None:
     if child.exitcode is not None and child.exitcode < 0:
         import signal
 
-        sig = -child.exitcode
-        name = signal.Signals(sig).name if sig in signal.Signals._value2member_map_ else str(sig)
+        try:
+            name = signal.Signals(-child.exitcode).name
+        except ValueError:
+            name = f"signal {-child.exitcode}"
         raise InputError(path, f"unreadable C3D (the C3D reader crashed on it, {name}: a damaged header or "
                                f"parameter section)")
 

@@ -169,18 +169,24 @@ def test_nothing_walkable_is_one_error(demos, g1):
     assert "cannot walk" in e.value.problem and "g1" in e.value.problem
 
 
-def test_treadmill_stride_is_the_belt_travel(tmp_path):
-    """On a treadmill the feet do not travel over the room: the stride is the stance foot's travel relative to
-    the pelvis (the belt's), not the ~0 m between two strikes of a foot in the room."""
+def _real_demo(rel: str, tmp_path):
+    """The demonstration of one real capture of ../shared/data (skipped without it), as stages.retarget makes it:
+    ingest → events (auto) → demo, subject 1.75 m."""
     from stages import events as events_stage
     from tests.conftest import shared_file
 
-    src = shared_file("gaitkit/fukuchi_WBDS19walkT01.c3d")
     t, e = tmp_path / "t" / "T.npz", tmp_path / "e" / "T.json"
-    assert ingest_stage.cli(["-q", str(src), "-o", str(t), "--condition", "normal", "--height", "1.75"]) == 0
+    assert ingest_stage.cli(["-q", str(shared_file(rel)), "-o", str(t), "--condition", "normal",
+                             "--height", "1.75"]) == 0
     assert events_stage.cli(["-q", str(t), "--method", "auto", "-o", str(e)]) == 0
     assert demo_stage.cli(["-q", str(t), "--events-dir", str(e.parent), "-o", str(tmp_path / "demo.npz")]) == 0
-    d = load_demo(tmp_path / "demo.npz")
+    return load_demo(tmp_path / "demo.npz")
+
+
+def test_treadmill_stride_is_the_belt_travel(tmp_path):
+    """On a treadmill the feet do not travel over the room: the stride is the stance foot's travel relative to
+    the pelvis (the belt's), not the ~0 m between two strikes of a foot in the room."""
+    d = _real_demo("gaitkit/fukuchi_WBDS19walkT01.c3d", tmp_path)
     speed = d.stride_length_m / d.cycle_time_s
     assert 0.2 < speed < 0.8 and d.cycle_time_s > 1.5   # a very slow walk on the belt (~2 s strides)
 
@@ -268,15 +274,7 @@ def test_a_real_capture_fits_talos(tmp_path):
     keeps a part whose plan passes and whose DMP walks (nominal and modulated) keep the multibody ZMP inside
     the support polygon, and names what bound the stride. (The PyBullet walk of the same trial on G1 is in
     tests/stages/test_retarget_check.py; the whole table is `make survey`'s.)"""
-    from stages import events as events_stage
-    from tests.conftest import shared_file
-
-    src = shared_file("btk/PiG_Motion3_FF.c3d")
-    t, e = tmp_path / "t" / "T.npz", tmp_path / "e" / "T.json"
-    assert ingest_stage.cli(["-q", str(src), "-o", str(t), "--condition", "normal", "--height", "1.75"]) == 0
-    assert events_stage.cli(["-q", str(t), "--method", "auto", "-o", str(e)]) == 0
-    assert demo_stage.cli(["-q", str(t), "--events-dir", str(e.parent), "-o", str(tmp_path / "demo.npz")]) == 0
-    d = load_demo(tmp_path / "demo.npz")
+    d = _real_demo("btk/PiG_Motion3_FF.c3d", tmp_path)
     talos = load_robot("talos", robots_dir=ROOT / "robots")
     fit = fit_gait(talos, _scaled(d, talos), d)
     assert fit.passed and fit.evaluation.ok

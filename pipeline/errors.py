@@ -33,6 +33,13 @@ class InputError(PipelineError):
     """An input file is unreadable, truncated, empty, or has content we cannot interpret."""
 
 
+class DataError(InputError, ValueError):
+    """An input's content cannot give what is asked of it: no complete stride to cut, a segment never seen, a
+    cut-off at or above the file's Nyquist frequency. The library raises it without a path (it holds arrays,
+    not files); the stage names the file (``stages._cli.about``). Also a ``ValueError``, for callers that test
+    arguments."""
+
+
 class UnitError(InputError):
     """A unit string is unknown, or the data contradict the declared unit."""
 

@@ -10,16 +10,17 @@ from __future__ import annotations
 import numpy as np
 from scipy.signal import butter, sosfiltfilt
 
+from pipeline.errors import DataError
 from pipeline.runs import runs
 
 
 def butterworth(cutoff_hz: float, rate_hz: float, order: int, what: str, correct: bool = True):
     """SOS of the single-pass Butterworth (order // 2) and the padding ``sosfiltfilt`` needs."""
     if not cutoff_hz > 0:
-        raise ValueError(f"{what} low-pass cut-off must be > 0 Hz, got {cutoff_hz}")
+        raise DataError(None, f"{what} low-pass cut-off must be > 0 Hz, got {cutoff_hz}")
     nyquist = rate_hz / 2.0
     if cutoff_hz >= nyquist:
-        raise ValueError(f"{what} low-pass cut-off {cutoff_hz:g} Hz is at or above the Nyquist frequency "
+        raise DataError(None, f"{what} low-pass cut-off {cutoff_hz:g} Hz is at or above the Nyquist frequency "
                          f"{nyquist:g} Hz of its {rate_hz:g} Hz sampling rate; choose a cut-off below {nyquist:g} Hz")
     # Winter's correction for the two passes: the design cut-off is raised so that the zero-lag response is
     # -3 dB at the requested cut-off (Winter, Biomechanics and Motor Control of Human Movement, 4th ed., §3.4.4)

@@ -52,7 +52,9 @@ def about(path):
     try:
         yield
     except PipelineError as e:
-        if e.path is not None and str(e.path) != str(path):
+        if e.path is None:
+            raise type(e)(path, e.problem) from None
+        if str(e.path) != str(path):
             raise type(e)(path, f"{e.problem} (trial read from {e.path})") from None
         raise
 

@@ -18,7 +18,7 @@ from pipeline.dmp import export
 from pipeline.dmp.gait_dmp import fit_from_feet
 from pipeline.errors import InputError
 from pipeline.io.artifacts import read_json, read_npz, sha256_file
-from stages._cli import parser, robot_options, run
+from stages._cli import about, parser, robot_options, run
 
 log = logging.getLogger("stages.dmp")
 
@@ -48,10 +48,8 @@ def main(args) -> int:
     t0 = float(np.asarray(feet["t"])[0])
     cycle *= scale
     strikes = t0 + scale * (strikes - t0)
-    try:
+    with about(feet_path):
         model, stride = fit_from_feet(feet, cycle, left_strikes=strikes if strikes.size else None)
-    except ValueError as e:
-        raise InputError(feet_path, f"cannot cut a steady stride ({e})") from None
     rms = model.fit_rms()
     source = {"robot": args.robot, "feet_npz": str(feet_path), "feet_npz_sha256": sha256_file(feet_path),
               "plan_json_sha256": sha256_file(plan_path), "cycle_time_s": cycle,

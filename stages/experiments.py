@@ -20,12 +20,12 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.control.experiments import EXPERIMENTS
-from pipeline.control.lab import make_lab
+from pipeline.control.lab import ControllerFell, make_lab
 from pipeline.errors import InputError
 from pipeline.io.artifacts import atomic_path, write_json
 from pipeline.transfer.robot import load_robot
 from pipeline.io.robot_files import load_demonstration_walk
-from stages._cli import parser, robot_options, run
+from stages._cli import about, parser, robot_options, run
 
 log = logging.getLogger("stages.experiments")
 SCHEMA = "experiment/1"
@@ -112,8 +112,19 @@ def main(args) -> int:
         raise InputError(Path("experiments"), f"unknown experiment(s) {bad}; known: {', '.join(EXPERIMENTS)}")
     robot = load_robot(args.robot, robots_dir=args.robots)
     folder = Path(args.out) / robot.name
-    lab = make_lab(robot, load_demonstration_walk(folder), sigma_m=args.sigma, seed=args.seed)
     out_dir = folder / "experiments"
+    try:
+        with about(folder / "walk_nominal.npz"):
+            lab = make_lab(robot, load_demonstration_walk(folder), sigma_m=args.sigma, seed=args.seed)
+    except ControllerFell as fell:   # a failed check, not bad input: reported, then a non-zero exit
+        out_dir.mkdir(parents=True, exist_ok=True)
+        write_json(out_dir / "calibration.json", {
+            "schema": "experiment-calibration/1", "robot": robot.name, "fell": True,
+            "fall_time_s": fell.result.fall_time_s, "fall_reason": fell.result.fall_reason, "outcome": str(fell),
+            "inputs": {"walk": str(folder / "walk_nominal.npz"), "perception_sigma_m": args.sigma,
+                       "seed": args.seed}})
+        log.error("FAIL: %s: %s; no experiment run (%s)", robot.name, fell, out_dir / "calibration.json")
+        return 1
     out_dir.mkdir(parents=True, exist_ok=True)
     for name in names:
         t0 = time.perf_counter()

@@ -28,10 +28,8 @@ def filter_trial(trial_path: Path, out: Path) -> dict:
     trial = load_trial(trial_path)
     jc = leg_joint_centres(trial)
     measured = np.stack([jc[p] for p in POINTS], axis=1)
-    try:
+    with about(trial_path):
         r = filter_poses(measured)
-    except ValueError as e:
-        raise InputError(trial_path, f"pose filter: {e}") from None
     err = r.length_error()
     doc = {"schema": SCHEMA, "trial": trial.meta.get("trial_id", trial_path.stem), "points": list(POINTS),
            "segments": [[a, b, d] for (a, b), d in r.lengths.items()], "ipopt_status": r.status,

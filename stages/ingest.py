@@ -17,7 +17,7 @@ from pipeline.io.artifacts import save_trial
 from pipeline.io.manifest import TrialEntry, load_manifest
 from pipeline.io.readers import read_trial
 from pipeline.trial import Trial
-from stages._cli import output_file, parser, run
+from stages._cli import about, output_file, parser, run
 
 log = logging.getLogger("stages.ingest")
 
@@ -55,7 +55,9 @@ def ingest_one(path: Path, out: Path, *, subject: str, condition: str, height: f
                settings: PreprocessSettings, entry: TrialEntry | None = None,
                cop_threshold_n: float = 20.0, defaults_used: bool = False) -> Trial:
     """Read, preprocess and save one trial (atomic npz + json); returns the preprocessed trial."""
-    trial = read_trial(path, cop_threshold_n=cop_threshold_n)
+    trial = read_trial(path, cop_threshold_n=cop_threshold_n, height_m=height)
+    for line in trial.log:  # every reader correction on the console too, not only in the JSON log
+        log.info("  %s: %s", path.name, line)
     trial.subject, trial.condition = subject, condition
     trial.subject_height_m, trial.subject_mass_kg = height, mass
     if entry is None and defaults_used:
@@ -69,10 +71,8 @@ def ingest_one(path: Path, out: Path, *, subject: str, condition: str, height: f
             trial.meta["export_of"] = entry.export_of
         if entry.frames:
             trial = _keep_frames(trial, entry.frames, path)
-    try:
+    with about(path):  # settings the file cannot take (a cut-off above its Nyquist frequency, …)
         trial = preprocess(trial, settings)
-    except ValueError as e:  # settings the file cannot take (a cut-off above its Nyquist frequency, …)
-        raise InputError(path, str(e)) from None
     trial.meta["preprocess"] = asdict(settings)
     save_trial(trial, out)
     log.info("%s → %s (%d frames, %d plates, %d events)", path.name, out, trial.n_frames, len(trial.plates),
@@ -83,6 +83,9 @@ def ingest_one(path: Path, out: Path, *, subject: str, condition: str, height: f
 def main(args) -> int:
     settings = PreprocessSettings(max_gap_s=args.max_gap, marker_cutoff_hz=args.marker_cutoff,
                                   plate_cutoff_hz=args.plate_cutoff, min_speed_m_s=args.min_speed)
+    if args.height is not None and not 0.5 <= args.height <= 2.5:
+        raise InputError("--height", f"{args.height:g} is not a stature in metres"
+                                     f"{' (centimetres?)' if args.height > 50 else ''}")
     if args.file:
         path = Path(args.file)
         out = output_file(args.output, ".npz", [path]) if args.output else \

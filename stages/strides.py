@@ -18,21 +18,14 @@ import numpy as np
 from pipeline.errors import InputError
 from pipeline.gait.cop import contacts, cop_in_foot_frame, foot_length, grf_curves, region_times
 from pipeline.gait.parameters import belt_speed, standing_hip_height, stride_curves, stride_parameters
-from pipeline.gait.strides import find_strides
+from pipeline.gait.strides import find_strides, landmark_gaps
 from pipeline.io.artifacts import load_trial, read_json, write_json, write_npz
-from pipeline.io.landmarks import PELVIS, resolve
+from pipeline.io.landmarks import resolve
 from pipeline.kinematics.joint_centres import hip_joint_centres
 from stages._cli import about, output_file, parser, run
 
 log = logging.getLogger("stages.strides")
 SCHEMA = "strides/1"
-NEEDED = PELVIS + ("LHEE", "RHEE", "LTOE", "RTOE")
-
-
-def _gaps(trial) -> list[tuple[float, float]]:
-    idx = resolve(trial.marker_names, trial.meta.get("landmarks", {}))
-    names = {trial.marker_names[i] for k, i in idx.items() if k in NEEDED}
-    return [(g["start_s"], g["end_s"]) for g in trial.meta.get("gaps", []) if not g["filled"] and g["marker"] in names]
 
 
 def analyse(trial_path: Path, events_path: Path, out: Path) -> tuple[dict, dict]:
@@ -46,7 +39,7 @@ def analyse(trial_path: Path, events_path: Path, out: Path) -> tuple[dict, dict]
     if sides != {"left", "right"}:
         raise InputError(events_path, f"events on one side only ({', '.join(sorted(sides)) or 'none'}): a stride "
                                       f"needs both feet's strikes and offs")
-    sset = find_strides(events, t_first=float(trial.times[0]), t_last=float(trial.times[-1]), gaps=_gaps(trial))
+    sset = find_strides(events, t_first=float(trial.times[0]), t_last=float(trial.times[-1]), gaps=landmark_gaps(trial))
     if not sset.kept:
         reasons = ", ".join(f"{k} ×{v}" for k, v in sset.reasons().items()) or "fewer than two strikes of a foot"
         raise InputError(trial_path, f"no usable stride ({reasons})")

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from pipeline.errors import DataError
 from pipeline.dmp.canonical import TWO_PI
 from pipeline.dmp.gait_dmp import GaitDMP, fit_from_feet
 from pipeline.transfer.robot import Robot, feet_relative_to_pelvis
@@ -36,7 +37,7 @@ def fit_control_gait(robot: Robot, walk: dict, *, samples: int = 200) -> tuple[G
     whole = np.floor(c[k] + 1e-9)
     steady = strikes[(whole >= 2) & (whole <= np.floor(c.max()) - 2)]
     if steady.size < 3:
-        raise ValueError(f"the walk has {steady.size} steady strides, at least 3 are needed")
+        raise DataError(None, f"the walk has {steady.size} steady strides, at least 3 are needed")
     return fit_from_feet({"t": t, "left": feet["left"], "right": feet["right"], "cop": feet["cop"][:, :2],
                           "support": np.asarray(walk["support"]).astype(str)}, cycle, left_strikes=steady,
                          samples=samples)

@@ -79,6 +79,16 @@ def landing_positions(res: SimResult) -> list[dict]:
     return out
 
 
+class ControllerFell(Exception):
+    """The calibration walk on flat ground fell: a result (the robot's, not the user's input), which the
+    experiments stage reports as a failed check; ``result`` is the run."""
+
+    def __init__(self, result):
+        self.result = result
+        super().__init__(f"the controller does not walk the demonstration on flat ground (fell at "
+                         f"{result.fall_time_s:.2f} s, {result.fall_reason})")
+
+
 def make_lab(robot: Robot, walk: dict, *, sigma_m: float = 0.002, seed: int = 0, settings=None,
              calibration_s: float = 6.0) -> Lab:
     """Fit the controller's demonstration on ``walk`` (arrays of ``walk_nominal.npz`` + ``cadence``), cut the
@@ -88,8 +98,7 @@ def make_lab(robot: Robot, walk: dict, *, sigma_m: float = 0.002, seed: int = 0,
     lab = Lab(robot, gait, lead_in(walk, LEAD_IN_CYCLES), settings, sigma_m, seed)
     res = lab.run(duration_s=calibration_s, phase_reset=False)
     if res.fell:
-        raise RuntimeError(f"the controller does not walk the demonstration on flat ground (fell at "
-                           f"{res.fall_time_s:.2f} s, {res.fall_reason})")
+        raise ControllerFell(res)
     lands = landing_positions(res)
     steady = [l["phase_rad"] for l in lands if l["t_s"] > 0.5]
     phi_c = float(np.mean(steady)) if steady else 0.0

@@ -45,6 +45,7 @@ import math
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from pipeline.errors import DataError
 from pipeline.dmp import fit as _fit
 from pipeline.dmp.canonical import TWO_PI
 from pipeline.dmp.oscillators import PhaseOscillators
@@ -84,7 +85,7 @@ def steady_stride(t, signals: dict, strikes, cycle_time: float, samples: int = 2
     strikes = np.asarray(strikes, float)
     starts = strikes[(strikes >= t[0]) & (strikes + cycle_time <= t[-1] + 1e-9)]
     if starts.size == 0:
-        raise ValueError("no complete stride in the signal")
+        raise DataError(None, "cannot cut a steady stride: no complete stride in the signal")
     k = min(trim, (starts.size - 1) // 2)
     used = starts[k:starts.size - k]
     grid = cycle_time * np.arange(samples + 1) / samples

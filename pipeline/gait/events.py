@@ -858,7 +858,27 @@ def detect_auto(trial: Trial, threshold_n: float = DEFAULT_THRESHOLD_N, window_s
                 return True
         return False
 
-    return sorted([d for d in kin if not covered(d)] + plates)
+    return _alternating(sorted([d for d in kin if not covered(d)] + plates))
+
+
+def _alternating(events: list[Detection]) -> list[Detection]:
+    """Per foot, strikes and offs alternate: where a plate event and a kinematic one of the same kind follow each
+    other with no event of the other kind between (one stance's off seen twice: the plate's at 2.078 s, the
+    foot velocity's at 2.202 s, beyond the ``window_s`` of :func:`detect_auto`), the plate's is kept."""
+    drop: set[int] = set()
+    for side in SIDES:
+        last = None                      # index of the foot's last kept event
+        for i in (i for i, d in enumerate(events) if d.side == side):
+            prev = events[last] if last is not None else None
+            if prev is not None and prev.kind == events[i].kind \
+                    and (prev.source == "plates") != (events[i].source == "plates"):
+                if events[i].source == "plates":
+                    drop.add(last)
+                else:
+                    drop.add(i)
+                    continue
+            last = i
+    return [d for i, d in enumerate(events) if i not in drop]
 
 
 DETECTORS = {"plates": detect_plates, "zeni": detect_zeni, "velocity": detect_velocity,

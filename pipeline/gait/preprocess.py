@@ -7,7 +7,10 @@ and cut-offs [Hz], forces [N], moments [N·m].
 
 The chain run by :func:`preprocess` is::
 
-    fill_gaps -> lowpass -> to_progression_frame -> cut_turns
+    remove_impossible_samples -> fill_gaps -> lowpass -> to_progression_frame -> cut_turns
+
+(:func:`pipeline.io.plausibility.remove_impossible_samples` makes gaps of the samples no body or lab
+produces, so that neither the spline fill nor the filter spreads them.)
 
 Conventions
 -----------
@@ -43,6 +46,7 @@ from scipy.signal import sosfiltfilt
 from pipeline.errors import InputError, MissingLandmarkError
 from pipeline.filters import butterworth, filtfilt_runs
 from pipeline.io.landmarks import pelvis_centre, resolve
+from pipeline.io.plausibility import remove_impossible_samples
 from pipeline.runs import runs as _runs
 from pipeline.trial import Trial
 
@@ -475,7 +479,8 @@ def to_progression_frame(trial: Trial, axes: dict | None = None) -> Trial:
                 f"heights; markers sit ~0.01-0.04 m above the floor)")
         if not -0.05 <= floor <= 0.10:
             line += "; the lab origin does not seem to be on the walking surface"
-            log.warning("%s: estimated floor height %+.3f m", out.source or "trial", floor)
+            log.warning("warning: %s: estimated floor height %+.3f m: the lab origin does not seem to be on the "
+                        "walking surface", out.source or "trial", floor)
         out.note(line)
     log.info("%s: %s", out.source or "trial", out.log[-1])
     return out
@@ -601,12 +606,13 @@ def cut_turns(trial: Trial, tolerance_deg: float = 30.0, min_straight_s: float =
 # -- whole chain --------------------------------------------------------------------------------------------
 
 def preprocess(trial: Trial, settings: PreprocessSettings | None = None) -> Trial:
-    """fill_gaps -> lowpass -> to_progression_frame -> cut_turns, with ``settings`` (defaults when None).
+    """remove_impossible_samples -> fill_gaps -> lowpass -> to_progression_frame -> cut_turns, with ``settings``
+    (defaults when None).
 
     Returns a new trial in the progression frame; ``meta["preprocess"]`` holds the settings used.
     """
     s = settings or PreprocessSettings()
-    out = fill_gaps(trial, s.max_gap_s)
+    out = fill_gaps(remove_impossible_samples(trial), s.max_gap_s)
     out = lowpass(out, s.marker_cutoff_hz, s.plate_cutoff_hz, s.filter_order)
     out = to_progression_frame(out)
     out = cut_turns(out, s.turn_tolerance_deg, s.min_straight_s, min_speed=s.min_speed_m_s)

@@ -11,6 +11,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pipeline.io.landmarks import resolve
+from pipeline.runs import run_list
+
 N_POINTS = 101  # samples of a time-normalised stride (0, 1, …, 100 %)
 OTHER = {"left": "right", "right": "left"}
 
@@ -55,12 +58,34 @@ def _between(t: np.ndarray, a: float, b: float) -> np.ndarray:
     return t[(t > a) & (t < b)]
 
 
-def find_strides(events: list[dict], *, t_first: float, t_last: float, gaps: list[tuple[float, float]] = (),
+FEET = ("LHEE", "RHEE", "LTOE", "RTOE")
+POSTERIOR = "SACR or LPSI/RPSI"
+
+
+def landmark_gaps(trial) -> list[tuple[float, float, str]]:
+    """The unfilled gaps ``(start_s, end_s, landmark)`` [s, capture time] of what the stride analysis needs:
+    each foot marker, each ASIS, and a posterior pelvis point (the mid-PSIS or the sacrum: either is enough,
+    as for the hip joint centres, :func:`pipeline.kinematics.joint_centres.pelvis_frame`). Landmarks the
+    file does not have at all are not gaps (their absence is reported where they are needed)."""
+    idx = resolve(trial.marker_names, trial.meta.get("landmarks", {}),
+                  np.isfinite(trial.markers).any(axis=(0, 2)) if trial.markers.size else None)
+    seen = {k: np.isfinite(trial.markers[:, i]).all(axis=1) for k, i in idx.items()}
+    need = {k: seen[k] for k in ("LASI", "RASI", *FEET) if k in seen}
+    if {"SACR", "LPSI", "RPSI"} & set(seen):
+        no = np.zeros(trial.n_frames, bool)
+        need[POSTERIOR] = seen.get("SACR", no) | (seen.get("LPSI", no) & seen.get("RPSI", no))
+    t, dt = trial.times, 1.0 / trial.point_rate
+    return sorted((float(t[a]), float(t[b - 1] + dt), name) for name, ok in need.items() for a, b in run_list(~ok))
+
+
+def find_strides(events: list[dict], *, t_first: float, t_last: float,
+                 gaps: list[tuple[float, float] | tuple[float, float, str]] = (),
                  max_duration_ratio: float = 1.5) -> StrideSet:
     """Strides of both feet from ``events`` (dicts with side, kind, time_s).
 
     ``t_first``/``t_last`` bound the recorded (kept) frames [s]; ``gaps`` are unfilled marker gaps
-    ``(start_s, end_s)`` of the landmarks the analysis needs.
+    ``(start_s, end_s[, landmark])`` of the landmarks the analysis needs (:func:`landmark_gaps`); a stride
+    that crosses one is dropped, the reason naming the landmark.
     """
     out = StrideSet()
     candidates = []
@@ -84,8 +109,10 @@ def find_strides(events: list[dict], *, t_first: float, t_last: float, gaps: lis
             out.dropped.append({"side": s.side, "start_s": s.start_s, "reason": "outside the recorded frames"})
         elif s.duration_s > max_duration_ratio * median:
             out.dropped.append({"side": s.side, "start_s": s.start_s, "reason": "too long (a strike was missed?)"})
-        elif any(g0 < s.end_s and g1 > s.start_s for g0, g1 in gaps):
-            out.dropped.append({"side": s.side, "start_s": s.start_s, "reason": "crosses a marker gap"})
+        elif crossed := sorted({g[2] if len(g) > 2 else "" for g in gaps if g[0] < s.end_s and g[1] > s.start_s}):
+            what = ", ".join(c for c in crossed if c)
+            out.dropped.append({"side": s.side, "start_s": s.start_s,
+                                "reason": f"crosses a gap in {what}" if what else "crosses a marker gap"})
         else:
             out.kept.append(s)
     out.kept.sort(key=lambda s: (s.start_s, s.side))

@@ -4,9 +4,10 @@ Reading (:func:`read_c3d`):
 
 - points: labels without ``Subject:`` prefixes, duplicates suffixed ``~2``; model outputs listed in
   ``POINT:ANGLES/FORCES/MOMENTS/POWERS/SCALARS/REACTIONS`` are not markers and are dropped; a residual < 0
-  (and an exact ``(0, 0, 0)``, how older systems write a gap) is a gap (NaN); ``POINT:UNITS`` converted to m.
-  A ``POINT:UNITS`` of ``"m"`` whose data are plainly millimetres (a 2-character parameter truncated to one,
-  a known writer bug) is read as mm and the log says so.
+  (and an exact ``(0, 0, 0)``, how older systems write a gap) is a gap (NaN); ``POINT:UNITS`` converted to m,
+  then checked against the subject's stature (:func:`pipeline.io.plausibility.check_length_unit`): a unit off
+  by a power of ten (``"m"`` on millimetres, a 2-character parameter truncated to one, is a known writer bug)
+  is corrected, for the markers and the plates alike, with a warning.
 - force plates: each declared platform is extracted by ezc3d on its own, so that one platform declared but not
   wired (channel index -1 or 0) is skipped with a log line instead of failing the file. Forces are ezc3d's
   global-frame forces, turned if needed so that the vertical component is positive under load (the reaction on
@@ -27,6 +28,7 @@ import numpy as np
 from pipeline.errors import InputError
 from pipeline.io.artifacts import atomic_path, sha256_file
 from pipeline.io.labels import parse_event_label, strip_prefix, unique_names
+from pipeline.io.plausibility import check_length_unit, unit_warning
 from pipeline.io.units import FORCE, LENGTH, factor
 from pipeline.trial import Event, ForcePlate, Trial
 
@@ -90,6 +92,97 @@ def _probe(path: Path) -> None:
                                f"parameter section)")
 
 
+_OTHER_FORMATS = {b"\x89PNG": "a PNG image", b"%PDF": "a PDF document", b"PK\x03\x04": "a ZIP archive",
+                  b"\xff\xd8\xff": "a JPEG image", b"GIF8": "a GIF image", b"\x1f\x8b": "a gzip archive"}
+_PROCESSORS = {84: "<", 85: "dec", 86: ">"}  # the parameter section's processor byte: Intel, DEC, MIPS
+
+
+def _float(raw: bytes, order: str) -> float:
+    """A 4-byte C3D float in the file's processor format (DEC: PDP-11 word order, exponent bias 2 higher)."""
+    import struct
+
+    if order == "dec":
+        return struct.unpack("<f", raw[2:4] + raw[0:2])[0] / 4.0
+    return struct.unpack(order + "f", raw)[0]
+
+
+def _check_header(path: Path, size: int) -> None:
+    """Refuse, in words, what is not a C3D file or whose header ezc3d would misread (a negative or NaN frame
+    rate makes it allocate a negative size and report ``vector::_M_default_append``).
+
+    C3D header (512 bytes, 16-bit words): byte 1 the parameter section's first block (1-based, 512 bytes
+    each), byte 2 the signature 0x50; words 11-12 the point frame rate, a float in the processor format that
+    byte 4 of the parameter section gives.
+    """
+    with open(path, "rb") as f:
+        head = f.read(512)
+        kind = next((what for magic, what in _OTHER_FORMATS.items() if head.startswith(magic)), None)
+        if kind:
+            raise InputError(path, f"not a C3D file ({kind})")
+        if head[1:2] != b"\x50":  # byte 2 of every C3D header is 0x50
+            raise InputError(path, "not a C3D file (no C3D signature in its header)")
+        block = head[0]
+        if block < 2 or block * 512 > size:
+            raise InputError(path, f"not a readable C3D file (its header puts the parameters at block {block}, "
+                                   f"{'inside the header' if block < 2 else 'beyond the end of the file'})")
+        f.seek((block - 1) * 512 + 3)
+        proc = f.read(1)
+    order = _PROCESSORS.get(proc[0] if proc else -1)
+    if order is None:
+        raise InputError(path, f"not a readable C3D file (unknown processor type {proc[0] if proc else None} in "
+                               "its parameter section; 84, 85 or 86 expected)")
+    rate = _float(head[20:24], order)
+    if not (np.isfinite(rate) and rate > 0):
+        raise InputError(path, f"POINT:RATE is {rate:g} in the file's header: not a frame rate (damaged header?)")
+    with open(path, "rb") as f:
+        f.seek((block - 1) * 512)
+        section = f.read(512 * 255)
+    for (group, name), value in _rates(section, order).items():
+        if not (np.isfinite(value) and (value > 0 or (group == "ANALOG" and value == 0))):  # 0: no analogs
+            raise InputError(path, f"{group}:{name} is {value:g} in the parameter section: not a rate (damaged "
+                                   "parameter section?)")
+
+
+def _rates(section: bytes, order: str) -> dict[tuple[str, str], float]:
+    """``POINT:RATE`` and ``ANALOG:RATE`` of a parameter section, where it holds them as floats: the two
+    numbers ezc3d sizes its arrays by, so a negative or NaN one must be worded before it reads the file.
+
+    Parameter records (C3D format, from byte 4): name length (int8, negative when locked), group id (int8,
+    negative for a group), the name, a 16-bit offset to the next record (0 ends the list); a parameter then has
+    its type (int8, 4 = float), number of dimensions, dimensions and data. A malformed list gives ``{}``: ezc3d,
+    run in the crash-guarded probe, judges it then.
+    """
+    import struct
+
+    e = "<" if order == "dec" else order
+    groups: dict[int, str] = {}
+    params: dict[tuple[int, str], bytes] = {}
+    try:
+        i = 4
+        while i + 2 < len(section):
+            n, gid = abs(struct.unpack("b", section[i:i + 1])[0]), struct.unpack("b", section[i + 1:i + 2])[0]
+            if n == 0:
+                break
+            name = section[i + 2:i + 2 + n].decode("ascii", "replace").strip().upper()
+            j = i + 2 + n
+            step = struct.unpack(e + "h", section[j:j + 2])[0]
+            if gid < 0:
+                groups[-gid] = name
+            elif section[j + 2:j + 3] == b"\x04" and section[j + 3] == 0:   # a float scalar
+                params[(gid, name)] = section[j + 4:j + 8]
+            if step <= 0:
+                break
+            i = j + step
+    except (struct.error, IndexError):
+        return {}
+    out = {}
+    for (gid, name), raw in params.items():
+        key = (groups.get(gid, ""), name)
+        if key in (("POINT", "RATE"), ("ANALOG", "RATE")) and len(raw) == 4:
+            out[key] = _float(raw, order)
+    return out
+
+
 def _open(path: Path):
     import ezc3d
 
@@ -102,10 +195,7 @@ def _open(path: Path):
         raise InputError(path, "empty file")
     if size < _MIN_BYTES:
         raise InputError(path, f"truncated C3D file ({size} bytes, shorter than its header)")
-    with open(path, "rb") as f:
-        head = f.read(2)
-    if head[1:2] != b"\x50":  # byte 2 of every C3D header is 0x50
-        raise InputError(path, "not a C3D file (no C3D signature in its header)")
+    _check_header(path, size)
     _probe(path)
     try:
         c = ezc3d.c3d(str(path))
@@ -145,15 +235,18 @@ def _check_complete(c, path: Path) -> None:
         raise InputError(path, f"truncated C3D file: {have} of the {declared} frames it declares")
 
 
-def _point_scale(c, points_raw: np.ndarray, path: Path, notes: list[str]) -> float:
+def _point_scale(c, points_raw: np.ndarray, path: Path, notes: list[str], height_m: float | None) -> float:
+    """The factor from the file's point values to metres: ``POINT:UNITS``, corrected where the data show that
+    unit to be off by a power of ten for a subject of stature ``height_m`` [m] (unchecked when ``None``)."""
     units = _param(c["parameters"], "POINT", "UNITS", ["mm"])
-    unit = (units[0] if units else "mm").strip() or "mm"
+    unit = (str(units[0]) if units else "mm").strip() or "mm"
     f = factor(unit, LENGTH, "POINT", path)
-    finite = points_raw[np.isfinite(points_raw)]
-    if unit.lower() == "m" and finite.size and np.nanpercentile(np.abs(finite), 90) > 50.0:
-        notes.append("POINT:UNITS says 'm' but coordinates reach "
-                     f"{np.nanpercentile(np.abs(finite), 90):.0f}: read as mm (truncated unit string)")
-        return 1e-3
+    k = check_length_unit(points_raw * f, height_m, unit, path) if height_m else 1.0
+    if k != 1.0:
+        line = unit_warning(unit, k, height_m)
+        log.warning("warning: %s: %s", path, line)
+        notes.append(line)
+        return f * k
     notes.append(f"POINT:UNITS {unit!r} → m (×{f:g})")
     return f
 
@@ -319,7 +412,7 @@ def _cop_on_surface(force: np.ndarray, moment: np.ndarray, centre: np.ndarray, n
         return centre + np.cross(n, moment) / (force @ n)[:, None]
 
 
-def read_c3d(path: str | Path, *, cop_threshold_n: float = 20.0) -> Trial:
+def read_c3d(path: str | Path, *, cop_threshold_n: float = 20.0, height_m: float | None = None) -> Trial:
     """Read a C3D file into a :class:`Trial` in the file's lab frame, SI units.
 
     Parameters
@@ -328,11 +421,13 @@ def read_c3d(path: str | Path, *, cop_threshold_n: float = 20.0) -> Trial:
         The ``.c3d`` file.
     cop_threshold_n
         Force along the plate normal [N] below which the CoP is masked (NaN).
+    height_m
+        The subject's stature [m], against which ``POINT:UNITS`` is checked (not checked when ``None``).
 
     Raises
     ------
     InputError
-        Unreadable, empty, truncated or non-C3D file; unknown point unit.
+        Unreadable, empty, truncated or non-C3D file; unknown point unit, or one no power of ten corrects.
     """
     path = Path(path)
     c = _open(path)
@@ -355,7 +450,7 @@ def read_c3d(path: str | Path, *, cop_threshold_n: float = 20.0) -> Trial:
     xyz = np.transpose(pts[:3][:, keep, :], (2, 1, 0)).copy()  # [T, M, 3]
     gap = (residuals[keep].T < 0) | np.all(xyz == 0.0, axis=2)
     xyz[gap] = np.nan
-    scale = _point_scale(c, xyz, path, notes)
+    scale = _point_scale(c, xyz, path, notes, height_m)
     xyz *= scale
     names, renames = unique_names([strip_prefix(labels_raw[i]) for i in keep])
     notes += renames

@@ -37,7 +37,8 @@ _PELVIS_ALIASES = {
 }
 
 
-_DAVIS = {"THI": "thigh", "KNE": "knee", "TIB": "tibia", "ANK": "ankle", "HEE": "heel", "TOE": "toe"}
+# Davis-style lower-case words; its toe marker sits on the metatarsal heads ("l met")
+_DAVIS = {"THI": ["thigh"], "KNE": ["knee"], "TIB": ["tibia"], "ANK": ["ankle"], "HEE": ["heel"], "TOE": ["toe", "met"]}
 
 
 def _build_aliases() -> dict[str, list[str]]:
@@ -45,7 +46,7 @@ def _build_aliases() -> dict[str, list[str]]:
     for s, side in (("L", "left"), ("R", "right")):
         for part, names in _SIDE_ALIASES.items():
             # Davis-style "l heel" / "r knee" after the lab's own spellings
-            out[s + part] = [n.format(s=s, side=side) for n in names] + [f"{s.lower()} {_DAVIS[part]}"]
+            out[s + part] = [n.format(s=s, side=side) for n in names] + [f"{s.lower()} {w}" for w in _DAVIS[part]]
         for p in ("ASI", "PSI"):
             out[s + p].append(f"{s.lower()} {'asis' if p == 'ASI' else 'psis'}")
     return out

@@ -42,12 +42,15 @@ import numpy as np
 from pipeline.errors import InputError, UnitError
 from pipeline.io.artifacts import atomic_path, sha256_file
 from pipeline.io.labels import parse_event_label, strip_prefix, unique_names
+from pipeline.io.plausibility import check_length_unit, unit_warning
 from pipeline.trial import Event, ForcePlate, Trial
 
 logger = logging.getLogger(__name__)
 
 _DATA_SECTIONS = ("Devices", "Trajectories")
 _SKIPPED_SECTIONS = ("Model Outputs", "Joints", "Segments")
+# per-frame bookkeeping columns a full Nexus export adds to a section ("Trajectory Count": markers seen)
+_NOT_GROUPS = ("trajectory count",)
 _TITLES = {t.lower(): t for t in (*_DATA_SECTIONS, "Events", *_SKIPPED_SECTIONS)}
 
 # unit tables: normalised unit string -> factor to SI
@@ -117,7 +120,7 @@ class _DataSection:
 # reading
 # ----------------------------------------------------------------------------------------------------------
 
-def read_vicon_csv(path, *, cop_threshold_n: float = 20.0) -> Trial:
+def read_vicon_csv(path, *, cop_threshold_n: float = 20.0, height_m: float | None = None) -> Trial:
     """Read a Vicon Nexus CSV export into a :class:`Trial` (SI units, lab frame of the export).
 
     Parameters
@@ -126,6 +129,10 @@ def read_vicon_csv(path, *, cop_threshold_n: float = 20.0) -> Trial:
         The ``.csv`` file (``,`` or ``;`` delimited).
     cop_threshold_n
         CoP samples are set to NaN where the plate's vertical force magnitude is below this [N].
+    height_m
+        The subject's stature [m], against which the Trajectories length unit is checked
+        (:func:`pipeline.io.plausibility.check_length_unit`; not checked when ``None``). A unit off by a power
+        of ten is corrected for the markers, with a warning; the Devices section keeps its own units.
 
     Returns
     -------
@@ -157,8 +164,8 @@ def read_vicon_csv(path, *, cop_threshold_n: float = 20.0) -> Trial:
     if delim != ",":
         note(f"delimiter {delim!r}")
     rows, lines = _parse_rows(path, text, delim)
-    _check_last_line(path, text, rows, lines)
     sections = _split_sections(path, rows, lines, note)
+    _check_last_line(path, text, rows, lines)
     titles = [s.title for s in sections]
     for t in set(titles):
         if t in ("Devices", "Trajectories", "Events") and titles.count(t) > 1:
@@ -174,6 +181,14 @@ def read_vicon_csv(path, *, cop_threshold_n: float = 20.0) -> Trial:
     decimal_comma = delim == ";"
     traj = _data_section(path, by_title["Trajectories"], note, required=True)
     markers, names, first_frame, n_frames = _read_trajectories(path, traj, note, decimal_comma)
+    if height_m:
+        declared = next((u for g in traj.groups for u in g.units if u), _DEFAULT_UNIT["length"])
+        k = check_length_unit(markers, height_m, declared, path)
+        if k != 1.0:
+            markers *= k
+            line = f"Trajectories: {unit_warning(declared, k, height_m)}"
+            logger.warning("warning: %s: %s", path, line)
+            note(line)
     point_rate = traj.rate
     start_time_s = (first_frame - 1) / point_rate
 
@@ -247,15 +262,18 @@ def _parse_rows(path: Path, text: str, delim: str) -> tuple[list[list[str]], lis
 
 
 def _check_last_line(path: Path, text: str, rows: list[list[str]], lines: list[int]) -> None:
-    """A file that stops inside a row (no line end, fewer cells than the row before) was cut short.
+    """A file that stops inside a row (no line end after its last row) was cut short.
 
-    Exports end every row with a line break and pad every row to the section's width, so a short unfinished
-    last row is a copy or download that did not complete, not a gap."""
-    if text.endswith(("\n", "\r")) or len(rows) < 2:
+    Exports end every row with a line break and pad every row to the section's width, so a last row without
+    its line break is a copy or download that did not complete: even with all its cells, its last number may
+    be cut (``1538.590865`` → ``153``), and the sections after it are lost."""
+    if text.endswith(("\n", "\r")) or not rows:
         return
-    if len(rows[-1]) < len(rows[-2]) and not _blank(rows[-2]):
+    if len(rows) >= 2 and len(rows[-1]) < len(rows[-2]) and not _blank(rows[-2]):
         raise InputError(path, f"truncated file: line {lines[-1]} stops after {len(rows[-1])} of its "
                                f"{len(rows[-2])} cells")
+    raise InputError(path, f"truncated file: it ends inside line {lines[-1]}, with no line break after it "
+                           "(Nexus ends every row with one; if the file is complete, add a line break at its end)")
 
 
 def _blank(row: list[str]) -> bool:
@@ -336,6 +354,9 @@ def _data_section(path: Path, sec: _Section, note, *, required: bool) -> _DataSe
     for i, s in enumerate(starts):
         end = starts[i + 1] if i + 1 < len(starts) else width
         cols = [c for c in range(s, end) if _cell(comps, c)]
+        if _cell(names, s).lower() in _NOT_GROUPS:
+            note(f"{t}: column {s + 1} {_cell(names, s)!r} is not a marker: ignored")
+            continue
         if not cols:
             raise InputError(path, f"line {sec.lines[3]}: {t} group {_cell(names, s)!r} (column {s + 1}) has no "
                                    "component labels (header truncated?)")

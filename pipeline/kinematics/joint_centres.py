@@ -24,7 +24,8 @@ def _seen(trial) -> np.ndarray:
 def pelvis_frame(trial) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Pelvis origin (mid-ASIS) [T, 3], rotation [T, 3, 3] (columns x, y, z), PW [T] and PD [T] in metres.
 
-    The posterior point is the mid-PSIS, or the sacral marker when the PSIS markers are absent.
+    The posterior point is the mid-PSIS, or the sacral marker in the frames where a PSIS marker is missing
+    (either is enough: a lab may place one, the other, or both and lose one).
     """
     idx = resolve(trial.marker_names, trial.meta.get("landmarks", {}), _seen(trial))
     src = trial.source or None
@@ -33,11 +34,11 @@ def pelvis_frame(trial) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
             raise MissingLandmarkError(src, f"landmark {need} not found: the hip joint centre needs both ASIS markers")
     m = trial.markers
     lasi, rasi = m[:, idx["LASI"]], m[:, idx["RASI"]]
-    if "LPSI" in idx and "RPSI" in idx:
-        back = 0.5 * (m[:, idx["LPSI"]] + m[:, idx["RPSI"]])
-    elif "SACR" in idx:
-        back = m[:, idx["SACR"]]
-    else:
+    nan = np.full((len(m), 3), np.nan)
+    psis = 0.5 * (m[:, idx["LPSI"]] + m[:, idx["RPSI"]]) if "LPSI" in idx and "RPSI" in idx else nan
+    sacr = m[:, idx["SACR"]] if "SACR" in idx else nan
+    back = np.where(np.isfinite(psis).all(axis=1)[:, None], psis, sacr)
+    if "SACR" not in idx and not ("LPSI" in idx and "RPSI" in idx):
         raise MissingLandmarkError(src, "landmark LPSI/RPSI (or SACR) not found: the hip joint centre needs a "
                                         "posterior pelvis marker")
     origin = 0.5 * (lasi + rasi)

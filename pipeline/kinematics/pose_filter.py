@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pipeline.errors import DataError
+
 log = logging.getLogger(__name__)
 
 POINTS = ("LHJC", "RHJC", "LKJC", "RKJC", "LAJC", "RAJC", "LHEE", "RHEE", "LTOE", "RTOE")
@@ -57,7 +59,7 @@ def reference_lengths(measured: np.ndarray, points=POINTS, segments=SEGMENTS) ->
         d = np.linalg.norm(measured[:, idx[a]] - measured[:, idx[b]], axis=1)
         d = d[np.isfinite(d)]
         if d.size == 0:
-            raise ValueError(f"segment {a}-{b} is never seen: no reference length")
+            raise DataError(None, f"pose filter: segment {a}-{b} is never seen, so it has no reference length")
         out[(a, b)] = float(np.median(d))
     return out
 
@@ -121,7 +123,7 @@ def filter_poses(measured: np.ndarray, lengths: dict[tuple[str, str], float] | N
     lengths = lengths or reference_lengths(measured, points, segments)
     guess = _interpolate(measured)
     if not np.isfinite(guess).all():
-        raise ValueError("a point is missing on every frame")
+        raise DataError(None, "pose filter: a joint centre is missing on every frame")
     weight = np.where(np.isfinite(measured).all(axis=2), 1.0, MISSING_WEIGHT)
     d2 = np.array([lengths[s] ** 2 for s in segments])
     n = min(batch, T)

@@ -492,3 +492,21 @@ def test_stage_bad_settings_and_batch_leaves_nothing(trial_files, synthetic, tmp
     assert not out.exists()
     code, err = _run(capsys, "--trials", tmp_path / "empty", "--out", out)
     assert code == 2 and "no trial artifacts" in err[0]
+
+
+def test_auto_keeps_one_foot_off_per_stance():
+    """A plate off (2.078 s) and a velocity off (2.202 s, outside the merge window) of one stance were both kept,
+    so the stride was 'incomplete'; the plate's stays, and a lone kinematic event is untouched."""
+    from pipeline.gait.events import Detection, _alternating
+
+    def d(t, kind, source, side="left"):
+        return Detection(t, side, kind, int(t * 100), source)
+
+    events = [d(1.0, "foot_strike", "plates"), d(2.078, "foot_off", "plates"), d(2.202, "foot_off", "velocity"),
+              d(2.5, "foot_strike", "velocity"), d(3.4, "foot_off", "velocity"), d(3.45, "foot_off", "velocity"),
+              d(1.6, "foot_off", "velocity", "right"), d(1.7, "foot_off", "plates", "right")]
+    kept = _alternating(sorted(events))
+    left = [(e.time_s, e.kind) for e in kept if e.side == "left"]
+    assert left == [(1.0, "foot_strike"), (2.078, "foot_off"), (2.5, "foot_strike"), (3.4, "foot_off"),
+                    (3.45, "foot_off")]   # two kinematic offs: not the merge's to judge
+    assert [(e.time_s, e.source) for e in kept if e.side == "right"] == [(1.7, "plates")]

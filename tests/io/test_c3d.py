@@ -185,6 +185,35 @@ def test_bad_files(tmp_path, content, problem):
     assert problem in str(e.value) and str(f) in str(e.value) and "\n" not in str(e.value)
 
 
+def _default_c3d() -> bytearray:
+    from tests.conftest import ROOT
+
+    return bytearray((ROOT / "raw" / "S01_normal_01.c3d").read_bytes())
+
+
+@pytest.mark.parametrize("rate, words", [(-100.0, "POINT:RATE is -100"), (float("nan"), "POINT:RATE is nan"),
+                                         (0.0, "POINT:RATE is 0")])
+def test_a_header_rate_that_is_no_rate_is_named(tmp_path, rate, words):
+    """ezc3d read a negative or NaN rate as a negative size: 'unreadable C3D (vector::_M_default_append)'."""
+    import struct
+
+    data = _default_c3d()
+    data[20:24] = struct.pack("<f", rate)   # header words 11-12 (the file is Intel)
+    f = tmp_path / "rate.c3d"
+    f.write_bytes(bytes(data))
+    with pytest.raises(InputError, match=words):
+        read_c3d(f)
+
+
+@pytest.mark.parametrize("magic, kind", [(b"\x89PNG\r\n\x1a\n", "a PNG image"), (b"%PDF-1.4\n", "a PDF document")])
+def test_another_format_is_named(tmp_path, magic, kind):
+    """A PNG's second byte is 'P' (0x50), the C3D signature: it was called a truncated C3D."""
+    f = tmp_path / "image.c3d"
+    f.write_bytes(magic + bytes(range(256)) * 8)
+    with pytest.raises(InputError, match=f"not a C3D file \\({kind}\\)"):
+        read_c3d(f)
+
+
 def test_truncated_real_file(tmp_path):
     src = shared_file("omcs/exampleOverground.c3d").read_bytes()
     f = tmp_path / "cut.c3d"

@@ -16,6 +16,7 @@ from pipeline.trial import Trial
     (["L.Heel", "L.MT2", "L.ASIS"], {"LHEE": 0, "LTOE": 1, "LASI": 2}),
     (["left heel", "left toe", "left asis"], {"LHEE": 0, "LTOE": 1, "LASI": 2}),
     (["l heel", "l toe", "l asis"], {"LHEE": 0, "LTOE": 1, "LASI": 2}),            # Davis
+    (["l heel", "l met", "r met", "r heel"], {"LHEE": 0, "LTOE": 1, "RTOE": 2, "RHEE": 3}),  # Davis toes
     (["R Heel", "R Knee", "R ASIS"], {"RHEE": 0, "RKNE": 1, "RASI": 2}),
     (["L_FCC", "L_FM1", "L_IAS"], {"LHEE": 0, "LTOE": 1, "LASI": 2}),
     (["LCAL", "LMT2", "LASI"], {"LHEE": 0, "LTOE": 1, "LASI": 2}),

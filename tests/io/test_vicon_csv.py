@@ -302,3 +302,48 @@ def test_trajectories_without_markers(tmp_path):
     with pytest.raises(InputError) as exc:
         read_vicon_csv(path)
     assert_one_line_error(exc, path, "no markers")
+
+
+def _full_export(trial, path):
+    """What Nexus writes when every output is ticked: Devices, Joints, Model Outputs, Segments and Trajectories,
+    the Trajectories section ending in a 'Trajectory Count' column (the markers seen in each frame)."""
+    write_vicon_csv(trial, path)
+    text = path.read_text()
+    head, traj = text.split("\n\nTrajectories", 1)
+    traj, events = traj.split("\n\nEvents", 1) if "\n\nEvents" in traj else (traj, None)
+    rows = ("Trajectories" + traj).splitlines()
+    seen = np.isfinite(trial.markers).all(axis=2).sum(axis=1)
+    rows[2] += ",Trajectory Count"
+    rows[3] += ","
+    rows[4] += ","
+    rows[5:] = [r + f",{n}" for r, n in zip(rows[5:], seen)]
+    n = trial.n_frames
+
+    def section(title, groups, comps, units):
+        lines = [title, f"{trial.point_rate:g}", ",," + ",".join(g + "," * (len(comps) - 1) for g in groups),
+                 "Frame,Sub Frame," + ",".join(comps * len(groups)), ",," + ",".join(units * len(groups))]
+        lines += [f"{k + 1},0," + ",".join("0.5" for _ in range(len(comps) * len(groups))) for k in range(n)]
+        return "\n".join(lines)
+
+    parts = [head,
+             section("Joints", ["Subject:LHip", "Subject:LKnee"], ["RX", "RY", "RZ", "TX", "TY", "TZ"],
+                     ["deg"] * 3 + ["mm"] * 3),
+             section("Model Outputs", ["Subject:LAnkleAngles", "Subject:LHipMoment"], ["X", "Y", "Z"],
+                     ["deg"] * 3),
+             section("Segments", ["Subject:LFemur"], ["RX", "RY", "RZ", "TX", "TY", "TZ"], ["deg"] * 3 + ["mm"] * 3),
+             "\n".join(rows)]
+    path.write_text("\n\n".join(parts) + ("\n\nEvents" + events if events else "\n"))
+    return path
+
+
+def test_a_full_nexus_export_is_read(tmp_path):
+    """A full export was refused at its Trajectories header ('Trajectory Count' has no X/Y/Z)."""
+    trial = synthetic_trial(2)
+    trial.start_time_s = 0.0
+    plain = tmp_path / "plain.csv"
+    write_vicon_csv(trial, plain)
+    full = read_vicon_csv(_full_export(trial, tmp_path / "full.csv"))
+    check_same(read_vicon_csv(plain), full)
+    assert any("'Trajectory Count' is not a marker" in line for line in full.log)
+    for title in ("Joints", "Model Outputs", "Segments"):
+        assert any(f"skipped the '{title}' section" in line for line in full.log)

@@ -238,3 +238,19 @@ def test_a_registered_section_appears_in_both_renderings():
     register(extra)
     assert len(REGISTRY) == n + 1 and REGISTRY[-1] is extra
     REGISTRY.remove(extra)
+
+
+def test_same_inputs_same_bytes_with_the_robot_sections(inputs, default_feet):
+    """The robot's sections too (the transfer of the default data to G1, as `make all` builds it)."""
+    root, p = inputs
+    built = default_feet[0].parents[2]          # …/robots/g1/feet.npz → the folder with demo.npz and robots/
+    outs = [root / "robot_reports1", root / "robot_reports2"]
+    for o in outs:
+        args = _args(p, o)
+        args[args.index("--demo") + 1] = str(built / "demo.npz")
+        args[args.index("--robots-out") + 1] = str(built / "robots")
+        assert cli(args) == 0
+    html = (outs[0] / "gait_report.html").read_text(encoding="utf-8")
+    assert "Transfer to the robot: g1</h2>" in html
+    for name in ("gait_report.html", "gait_report.pdf"):
+        assert (outs[0] / name).read_bytes() == (outs[1] / name).read_bytes(), name

@@ -12,6 +12,8 @@ Definitions (thesis ch. 5.1 and Table 5-3):
 - hip height [m] = mean height of the hip joint centres (Harrington) over the stride, and its % of the
   standing hip height (from the manifest's ``leg_length_m``, else 0.530 × stature, Drillis & Contini);
 - stance, swing and double support [% of T_c].
+
+The heel is the heel marker, else its stand-in, the ankle or the toe (:func:`pipeline.gait.feet.heel_point`).
 """
 from __future__ import annotations
 
@@ -19,8 +21,9 @@ import warnings
 
 import numpy as np
 
+from pipeline.gait.feet import heel_point
 from pipeline.gait.strides import Stride, normalise
-from pipeline.io.landmarks import landmark, resolve
+from pipeline.io.landmarks import resolve
 from pipeline.kinematics.joint_centres import hip_joint_centres, pelvis_frame
 
 STANDING_HIP_FRACTION = 0.530  # hip (greater trochanter) height / stature, Drillis & Contini
@@ -54,21 +57,13 @@ def _at(trial, x: np.ndarray, t: float) -> np.ndarray:
     return np.array([np.interp(t, trial.times, x[:, k]) for k in range(3)])
 
 
-def _heel(trial, side: str) -> np.ndarray:
-    s = "L" if side == "left" else "R"
-    for name in (s + "HEE", s + "ANK", s + "TOE"):
-        try:
-            return landmark(trial, name)
-        except Exception:
-            continue
-    return landmark(trial, s + "HEE")  # raises the missing-landmark error naming HEE
 
 
 def belt_speed(trial, strides: list[Stride]) -> float:
     """Treadmill belt speed [m/s]: median backward heel speed over the middle half of each stance."""
     speeds = []
     for s in strides:
-        heel = _heel(trial, s.side)[:, 0]
+        heel = heel_point(trial, s.side)[:, 0]
         a, b = s.start_s + 0.25 * (s.off_s - s.start_s), s.start_s + 0.75 * (s.off_s - s.start_s)
         m = (trial.times >= a) & (trial.times <= b)
         if m.sum() >= 3:
@@ -80,7 +75,7 @@ def stride_parameters(trial, stride: Stride, *, hjc: dict | None = None, standin
                       treadmill_speed: float | None = None) -> dict:
     """Parameters of one stride (see the module docstring), keyed as :data:`PARAMETERS`."""
     T = stride.duration_s
-    own, opp = _heel(trial, stride.side), _heel(trial, "left" if stride.side == "right" else "right")
+    own, opp = heel_point(trial, stride.side), heel_point(trial, "left" if stride.side == "right" else "right")
     h0, h1 = _at(trial, own, stride.start_s), _at(trial, own, stride.end_s)
     ho = _at(trial, opp, stride.opposite_strike_s)
     if treadmill_speed is not None:
@@ -138,7 +133,7 @@ def _angles_deg(trial) -> dict[str, np.ndarray]:
 def stride_curves(trial, stride: Stride, *, hjc: dict | None = None, standing_hip: float | None = None) -> dict:
     """Time-normalised curves [101] of one stride (Figs. 5.5-5.10), progression frame."""
     t = trial.times
-    heel = _heel(trial, stride.side)
+    heel = heel_point(trial, stride.side)
     hjc = hjc or hip_joint_centres(trial)
     mid = 0.5 * (hjc["left"] + hjc["right"])
     standing = standing_hip if standing_hip is not None else standing_hip_height(trial)

@@ -2,7 +2,8 @@
 
 For each parameter: both conditions' mean ± SD over strides, the difference of the means in % of condition
 ``a``, Welch's t-test p-value (unequal variances) and Hedges' g (bias-corrected standardised difference), with
-the thesis' value beside it. Normal-gait parameters are checked against the adult ranges of Tables 5-1/5-2.
+the thesis' value beside it (Tables 5-3 and 5-4, :mod:`pipeline.thesis_reference`). Normal-gait parameters are
+checked against the adult ranges of Tables 5-1/5-2.
 """
 from __future__ import annotations
 
@@ -13,23 +14,8 @@ import numpy as np
 from scipy import stats
 
 from pipeline.gait.parameters import PARAMETERS
+from pipeline.thesis_reference import TABLE_5_3, TABLE_5_4
 
-# Table 5-3 (subject 1.85 m, 76 kg): mean, SD per condition; hip height there is the pelvis section height
-THESIS_TABLE_5_3 = {
-    "cadence_steps_min": {"normal": (101.8, 9.2), "robot-like": (120.2, 7.8)},
-    "cycle_time_s": {"normal": (1.2, 0.1), "robot-like": (1.00, 0.06)},
-    "stride_length_m": {"normal": (1.187, 0.137), "robot-like": (0.503, 0.078)},
-    "foot_clearance_m": {"normal": (0.211, 0.069), "robot-like": (0.134, 0.047)},
-    "hip_height_m": {"normal": (1.055, 0.009), "robot-like": (0.957, 0.005)},
-    "hip_height_pct_standing": {"normal": (97.9, 0.8), "robot-like": (88.3, 0.5)},
-    "speed_m_s": {"normal": (1.0, 0.2), "robot-like": (0.50, 0.09)},
-    "step_width_m": {"normal": (0.0668, 0.020), "robot-like": (0.0729, 0.024)},
-    "double_support_pct": {"normal": (20.9, None), "robot-like": (20.4, None)},
-    "stance_pct": {"normal": (58.6, None), "robot-like": (62.1, None)},
-}
-# Table 5-4: % of stance with the CoP in each third of the foot
-THESIS_TABLE_5_4 = {"rear_pct": {"normal": 32.0, "robot-like": 38.2}, "mid_pct": {"normal": 24.0, "robot-like": 54.4},
-                    "fore_pct": {"normal": 44.0, "robot-like": 7.4}}
 REGIONS = {"rear_pct": ("%", "CoP in rear foot"), "mid_pct": ("%", "CoP in mid foot"), "fore_pct": ("%", "CoP in fore foot")}
 # Tables 5-1 (female) and 5-2 (male), ages 18-49 (Whittle 2007)
 ADULT_RANGES = {
@@ -75,7 +61,7 @@ def compare(values: dict[str, dict[str, list[float]]], a: str = "normal", b: str
         with np.errstate(all="ignore"), warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # near-constant synthetic values: p is still right
             p = float(stats.ttest_ind(xa, xb, equal_var=False).pvalue) if na > 1 and nb > 1 else float("nan")
-        thesis = THESIS_TABLE_5_3.get(name) or {k: (v, None) for k, v in THESIS_TABLE_5_4.get(name, {}).items()}
+        thesis = TABLE_5_3.get(name) or {k: (v, None) for k, v in TABLE_5_4.get(name, {}).items()}
         ta, tb = thesis.get(a, (None, None)), thesis.get(b, (None, None))
         flag = ""
         if a == "normal" and name in ADULT_RANGES["male"] and na:

@@ -9,7 +9,8 @@ be generated (IK reachable, LIPM defined) and the dynamic check neither falls no
 :data:`MIN_DISTANCE_RATIO` of the planned distance. Speed is step length × cadence / 60 at the maximum.
 
 Asti (the thesis' robot) is 1.28 m tall; its leg length is not given, so the per-leg-length columns use
-``ASTI_LEG_M`` = 0.53 × 1.28 m (the leg-to-stature ratio of Winter's anthropometry), an estimate.
+``ASTI_LEG_M`` = 0.53 × 1.28 m (the leg-to-stature ratio of Winter's anthropometry), an estimate. Table 6-1 and
+Asti's figures live in :mod:`pipeline.thesis_reference` (re-exported here).
 """
 from __future__ import annotations
 
@@ -17,32 +18,14 @@ import logging
 import math
 from dataclasses import dataclass
 
+from pipeline.thesis_reference import ASTI_HEIGHT_M, ASTI_LEG_M, TABLE_6_1  # noqa: F401 (re-exported)
 from pipeline.transfer.ik import IKError
 from pipeline.validate.generate import generate_walk
 from pipeline.validate.pybullet_check import run_check
 
 log = logging.getLogger(__name__)
-ASTI_HEIGHT_M = 1.28
-ASTI_LEG_M = 0.53 * ASTI_HEIGHT_M
 MIN_DISTANCE_RATIO = 0.9
 
-# the thesis' Table 6-1 (cadence in steps/min — the table's "steps/m" is a typo — lengths in m, speeds in m/s)
-TABLE_6_1 = [
-    {"row": "1", "fixed": {"cadence": 58.0, "foot_clearance": 0.035}, "varied": "step_length",
-     "thesis": {"step_length": 0.2068, "speed": 0.200}},
-    {"row": "2", "fixed": {"cadence": 58.0, "foot_clearance": 0.07}, "varied": "step_length",
-     "thesis": {"step_length": 0.2109, "speed": 0.204}},
-    {"row": "3", "fixed": {"step_length": 0.05, "foot_clearance": 0.035}, "varied": "cadence",
-     "thesis": {"speed": 0.065, "cadence": 78.5}},
-    {"row": "4", "fixed": {"step_length": 0.05, "lateral_sway": 0.7}, "varied": "cadence",
-     "thesis": {"speed": 0.081, "cadence": 97.08}},
-    # rows 1-2 again at the robot's own (demonstrated) cadence: measured on the default robot, 58 steps/min (scaled) falls even at
-    # the smallest step length — the open-loop single support of ~1 s lets the pendulum's error grow e^(ωt) ≈ 30×
-    {"row": "1*", "fixed": {"foot_clearance": 0.035}, "varied": "step_length",
-     "thesis": {"step_length": 0.2068, "speed": 0.200}},
-    {"row": "2*", "fixed": {"foot_clearance": 0.07}, "varied": "step_length",
-     "thesis": {"step_length": 0.2109, "speed": 0.204}},
-]
 UNITS = {"step_length": "m", "foot_clearance": "m", "cadence": "steps/min", "lateral_sway": "fraction"}
 
 
@@ -56,14 +39,17 @@ def scaled_fixed(fixed: dict, robot_leg_m: float) -> dict:
 
 
 @dataclass
-class Trial:
+class TriedValue:
+    """One value of the varied parameter tried in the dynamic check: whether the robot walked it, why not, and the
+    distance ratio of the run (None when the walk could not be generated)."""
+
     value: float
     walked: bool
     reason: str
     distance_ratio: float | None = None
 
 
-def try_value(robot, gait, fixed: dict, varied: str, value: float, strides: int, **check) -> Trial:
+def try_value(robot, gait, fixed: dict, varied: str, value: float, strides: int, **check) -> TriedValue:
     """Generate the walk with ``varied = value`` and the fixed parameters, run the dynamic check."""
     task = {k: v for k, v in fixed.items() if k != "lateral_sway"}
     task[varied] = value
@@ -71,14 +57,14 @@ def try_value(robot, gait, fixed: dict, varied: str, value: float, strides: int,
         w = generate_walk(robot, gait, strides=strides, task=task, lateral_sway=fixed.get("lateral_sway", 1.0),
                           velocity_limits="fail")
     except (IKError, ValueError) as e:
-        return Trial(value, False, f"not generated: {str(e).splitlines()[0][:120]}")
+        return TriedValue(value, False, f"not generated: {str(e).splitlines()[0][:120]}")
     r = run_check(robot, w.t, w.q, support=w.support, cop_ref=w.cop, **check)
     ratio = r["distance_ratio"]
     if r["fell"]:
-        return Trial(value, False, f"fell at {r['fall_time_s']:.2f} s ({r['fall_reason']})", ratio)
+        return TriedValue(value, False, f"fell at {r['fall_time_s']:.2f} s ({r['fall_reason']})", ratio)
     if ratio is None or ratio < MIN_DISTANCE_RATIO:
-        return Trial(value, False, f"distance ratio {ratio}", ratio)
-    return Trial(value, True, "walked", ratio)
+        return TriedValue(value, False, f"distance ratio {ratio}", ratio)
+    return TriedValue(value, True, "walked", ratio)
 
 
 def bisect(ok, lo: float, hi: float, iterations: int = 6) -> dict:

@@ -13,7 +13,7 @@ from pipeline.validate import sweep as S
 def test_bisection_finds_the_threshold(monkeypatch):
     limit = 0.137
     monkeypatch.setattr(S, "try_value", lambda robot, gait, fixed, varied, v, strides, **kw:
-                        S.Trial(v, v <= limit, "walked" if v <= limit else "fell"))
+                        S.TriedValue(v, v <= limit, "walked" if v <= limit else "fell"))
     res = S.bisect_max(None, None, {}, "step_length", 0.05, 0.5, iterations=6)
     assert res["bounded"] and limit - (0.5 - 0.05) / 2 ** 6 <= res["max"] <= limit
     assert len(res["trials"]) == 2 + 6

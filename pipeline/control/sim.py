@@ -10,9 +10,10 @@ steps, so that they are continuous, as in the replay check). The world is the on
 kinematic-replay check (:func:`pipeline.validate.pybullet_check.sim_world`: box soles, 1 ms step, 100 solver
 iterations, spinning friction of the loaded sole patch, servos ``kp`` 0.1 / ``kd`` 1.0 at the URDF effort).
 
-A fall (pelvis below half its standing height, trunk tilt over 45°, a link other than a foot on the floor or on a
-terrain box) ends the run :data:`AFTER_FALL_S` later; touching an obstacle box is recorded, not a fall. Frames:
-world (x forward, y left, z up, floor z = 0); SI units; the time is the controller's (settling excluded).
+A fall (:mod:`pipeline.validate.fall`: pelvis below half its standing height, trunk tilt over 45°, a link other
+than a foot on the floor or on a terrain box) ends the run :data:`AFTER_FALL_S` (0.3 s) later; touching an
+obstacle box is recorded, not a fall. Frames: world (x forward, y left, z up, floor z = 0); SI units; the time is
+the controller's (settling excluded).
 """
 from __future__ import annotations
 
@@ -25,13 +26,13 @@ import numpy as np
 import pinocchio as pin
 
 from pipeline.control.controller import GaitController
-from pipeline.validate.pybullet_check import _se3, _sole_local, patch_radius, sim_world
+from pipeline.validate.fall import CONTROLLER_AFTER_FALL_S, fall_reason, trunk_tilt_deg
+from pipeline.validate.pybullet_check.urdf import _sole_local
+from pipeline.validate.pybullet_check.world import _se3, patch_radius, sim_world
 
 log = logging.getLogger(__name__)
 SIDES = ("left", "right")
-AFTER_FALL_S = 0.3
-FALL_HEIGHT_RATIO = 0.5
-FALL_TILT_DEG = 45.0
+AFTER_FALL_S = CONTROLLER_AFTER_FALL_S   # the fall rule: pipeline.validate.fall
 
 
 @dataclass(frozen=True)
@@ -273,9 +274,7 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
             rec["phases"].append(controller.phases); rec["push"].append(push_now)
             rec["feet_cmd"].append(np.array([controller.out[s] for s in SIDES]))
             if not fell:
-                tilt = math.degrees(math.acos(float(np.clip(R[2, 2], -1.0, 1.0))))
-                why = ("pelvis height" if obs.root[2] < FALL_HEIGHT_RATIO * h0 else "trunk tilt" if tilt > FALL_TILT_DEG
-                       else "non-foot contact" if non_foot is not None else None)
+                why = fall_reason(obs.root[2], h0, trunk_tilt_deg(R), non_foot is not None)
                 if why:
                     fell, fall_t, reason = True, obs.t, why
                     end_t = min(duration_s, obs.t + AFTER_FALL_S) if stop_on_fall else duration_s

@@ -20,7 +20,7 @@ def test_calibration_walks_at_the_demonstrated_speed(lab):
 
 
 def test_turn_curves_around_the_obstacle_and_back(lab):
-    out = E.turn(lab, short=True)
+    out = E.turn.run(lab, short=True)
     f = out["figures"]
     assert out["outcome"] == "ok" and f["touched"] == 0
     assert f["max_heading_deg"] > 15.0 and abs(f["final_heading_deg"]) < 5.0
@@ -28,7 +28,7 @@ def test_turn_curves_around_the_obstacle_and_back(lab):
 
 
 def test_step_up_short_reports_each_strategy(lab):
-    out = E.step_up(lab, short=True)
+    out = E.step_up.run(lab, short=True)
     m = out["figures"]["max_height_m"]
     assert set(m) == set(E.STRATEGIES)                   # the literal variant runs in the full version only
     assert m["none"] is None or m["none"] < 0.01          # without modulation a centimetre is too much (7.3.1)
@@ -38,13 +38,13 @@ def test_step_up_short_reports_each_strategy(lab):
 
 
 def test_two_blocks_walked_over(lab):
-    out = E.two_blocks(lab, short=True)
+    out = E.two_blocks.run(lab, short=True)
     assert out["outcome"] == "ok", out["figures"]
     assert len(out["boxes"]) == 2 and out["thesis"] and out["series"]["t"]
 
 
 def test_narrow_path_side_steps_until_centred_and_through(lab):
-    out = E.narrow_path(lab, short=True)
+    out = E.narrow_path.run(lab, short=True)
     f = out["figures"]
     assert out["outcome"] == "ok" and f["through_opening"], f
     assert f["touched"] == 0 and f["side_steps"] >= 2
@@ -53,7 +53,7 @@ def test_narrow_path_side_steps_until_centred_and_through(lab):
 
 def test_stairs_completed_with_phase_reset(lab):
     """7.5.1: with the reset on early contacts the robot walks up and down the stairs and on past them."""
-    out = E.stairs(lab, short=True)
+    out = E.stairs.run(lab, short=True)
     w, wo = out["figures"]["with_reset"], out["figures"]["without_reset"]
     assert w["resets"] > 0 and wo["resets"] == 0 and w["early_contacts"] > 0
     assert out["outcome"] == "ok" and w["completed"] and not w["fell"], w
@@ -61,7 +61,7 @@ def test_stairs_completed_with_phase_reset(lab):
 
 
 def test_step_over_clears_five_centimetres(lab):
-    out = E.step_over(lab, short=True)
+    out = E.step_over.run(lab, short=True)
     f = out["figures"]
     assert out["outcome"] == "ok" and f["max_height_m"] >= 0.05, f["trials"]      # the thesis' 5 cm
     assert out["boxes"] and out["series"]["t"] and not out["series"]["fell"]

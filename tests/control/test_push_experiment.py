@@ -10,7 +10,7 @@ from pipeline.control import experiments as E  # noqa: E402
 
 
 def test_push_phase_reset_raises_the_forward_force(lab):
-    out = E.push(lab, short=True, jobs=2)
+    out = E.push.run(lab, short=True, jobs=2)
     g = {x["direction"]: x for x in out["figures"]["gains"]}
     assert g["forward"]["with_n"] > g["forward"]["without_n"]        # Fig. 7.20's shape, early swing
     assert g["forward"]["early_contacts_with_reset"] >= 1             # the gain comes from resets

@@ -1,0 +1,78 @@
+"""7.5.1, Fig. 7.19: two steps up and two down across the whole path, with and without phase reset."""
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+from pipeline.control.experiments.common import Experiment, fork_map, plot_walk, run_terrain, series
+from pipeline.control.experiments.planners import TerrainPlanner
+from pipeline.control.lab import Lab, landing_positions
+from pipeline.control.sim import block
+from pipeline.thesis_reference import CH7_STAIR_RISE_M
+
+STAIR_RISE_M = CH7_STAIR_RISE_M     # each step of the stairs (7.5.1: "each one with 2 cm high")
+
+
+def _stairs_scene(lab: Lab):
+    """The stairs' walk step, the landings of a flat run with it and the three treads (:func:`run`)."""
+    step = lab.robot.contact_size_m[0] + 0.06
+    flat = landing_positions(lab.run(duration_s=8.0, planner=TerrainPlanner(lab, [], "discrete", step_length=step)))
+    xs = [l["x_m"] for l in sorted(flat, key=lambda l: l["t_s"]) if l["t_s"] > 1.5]
+    edges = [0.5 * (xs[2 * i] + xs[2 * i + 1]) for i in range(4)]
+    heights = [STAIR_RISE_M, 2 * STAIR_RISE_M, STAIR_RISE_M]
+    boxes = [block(f"tread_{i}", edges[i], edges[i + 1] - edges[i], 0.0, 0.6, h) for i, h in enumerate(heights)]
+    return step, flat, boxes
+
+
+def _stairs_walk(lab: Lab, reset: bool, step, flat, boxes):
+    """One walk over the stairs of :func:`_stairs_scene`: the run, its planner and its outcome."""
+    res, planner, good = run_terrain(lab, boxes, "discrete", reset=reset, step_length=step, landings=flat)
+    return res, planner, {"completed": bool(good), "fell": res.fell, "fall_time_s": res.fall_time_s}
+
+
+def _stairs_trial(lab: Lab, seed: int, reset: bool, step, flat, boxes) -> dict:
+    """One stairs walk of ``lab`` with perception seed ``seed`` (with or without reset)."""
+    _, _, walked = _stairs_walk(replace(lab, seed=seed), reset, step, flat, boxes)
+    return {"seed": seed, "phase_reset": reset, **walked}
+
+
+def run(lab: Lab, *, short: bool = False, jobs: int = 2) -> dict:
+    """7.5.1, Fig. 7.19: two steps up and two down, 2 cm each, across the whole path, each tread one stride
+    deep (two footholds); clearance and step size from perception; with and without phase reset.
+
+    The step size for the stairs: the sole (0.20 m on the default robot) is longer than the demonstration's
+    step (0.18 m), so consecutive footprints overlap along x and any tread edge would lie under a foot; the
+    walk takes steps of the sole's length + 6 cm from the start (the thesis' "modify the basic gait pattern
+    (foot clearance and step size)"), the tread edges midway in the toe-to-heel gaps of a flat run with them.
+
+    The full run also walks the stairs with the perception noise of the next seven seeds (``perception_seeds``):
+    whether it completes depends on the draw, so one seed alone says little."""
+    step, flat, boxes = _stairs_scene(lab)
+    out = {"step_height_m": STAIR_RISE_M, "step_length_m": step}
+    keep = None
+    for reset in (True, False):
+        res, planner, walked = _stairs_walk(lab, reset, step, flat, boxes)
+        out["with_reset" if reset else "without_reset"] = {
+            **walked, "resets": sum(1 for c in res.contacts if c["reset"]),
+            "early_contacts": sum(1 for c in res.contacts if c["early"])}
+        if reset:
+            keep = (res, planner)
+    if not short:
+        seeds = [lab.seed + k for k in range(1, 8)]
+        trials = fork_map(lambda a: _stairs_trial(lab, *a), [(sd, r, step, flat, boxes) for sd in seeds
+                                                              for r in (True, False)], jobs)
+        for r, key in ((True, "with_reset"), (False, "without_reset")):
+            done = [out[key]["completed"]] + [t["completed"] for t in trials if t["phase_reset"] == r]
+            out[key]["seeds_completed"] = sum(done)
+        out["seeds"], out["perception_seeds"] = len(seeds) + 1, trials
+    return {"figures": out, "thesis": {"with_reset": {"completed": True}, "step_height_m": STAIR_RISE_M},
+            "outcome": "ok" if out["with_reset"]["completed"] else "failed",
+            "series": series(*keep), "boxes": [b.as_dict() for b in boxes]}
+
+
+def plot(doc: dict, path: Path) -> None:
+    """The walk over the stairs with phase reset, side view."""
+    plot_walk(doc, path)
+
+
+EXPERIMENT = Experiment("stairs", run, plot)

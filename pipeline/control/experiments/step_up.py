@@ -1,0 +1,81 @@
+"""7.3.1-7.3.2, Figs. 7.5-7.7: a block under one nominal left landing; the largest height walked over per
+strategy (none, rhythmic, discrete; the literal rhythmic variant beside them) and the smallest footprint with the
+discrete strategy. Heights and footprints are bisected (:func:`pipeline.validate.sweep.bisect`)."""
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+from pipeline.control.experiments.common import Experiment, block_on_landing, fork_map, plot_walk, run_terrain, series
+from pipeline.control.lab import Lab
+from pipeline.thesis_reference import ASTI_FOOT_M, CH7_STEP_UP_FOOTPRINT_M, CH7_STEP_UP_MAX_HEIGHT_M
+from pipeline.validate.sweep import bisect
+
+log = logging.getLogger(__name__)
+STRATEGIES = ("none", "rhythmic", "discrete")      # ranked as in the thesis (7.3.1-7.3.2)
+VARIANTS = ("rhythmic_flat",)                       # measured beside them (TerrainPlanner)
+
+
+def _search(lab: Lab, kind: str, strategy: str | None, iters: int) -> dict:
+    """One bisection of :func:`run`: the largest block height a strategy walks over (``kind="height"``) or the
+    smallest footprint of the discrete one on a 2 cm block (``kind="footprint"``, ``strategy`` None)."""
+    trials = []
+    if kind == "height":
+        # the bisection range of each strategy: 4 × the thesis' figure on Asti (0.5, 2.5, 5 cm), 2 mm up
+        ranges = {"none": 0.02, "rhythmic": 0.10, "rhythmic_flat": 0.10, "discrete": 0.20}
+
+        def ok(h):
+            res, _, good = run_terrain(lab, [block_on_landing(lab, "left", 2, h)], strategy, reset=False)
+            trials.append({"height_m": h, "ok": good, "fell": res.fell, "fall_time_s": res.fall_time_s})
+            log.info("step_up %s: %.1f cm %s", strategy, 100 * h, "ok" if good else "failed")
+            return good
+
+        b = bisect(ok, 0.002, ranges[strategy], iters)
+        return {"max_height_m": b["last_ok"], "bounded": b["bounded"], "trials": trials}
+
+    def ok_fp(s):
+        # scale of the foot's support rectangle, no margin
+        res, _, good = run_terrain(lab, [block_on_landing(lab, "left", 2, 0.02, scale=s, margin=0.0)],
+                                    "discrete", reset=False)
+        trials.append({"scale": s, "ok": good})
+        return good
+
+    b = bisect(ok_fp, 1.0, 0.1, iters)
+    s = b["last_ok"]
+    return {"height_m": 0.02, "scale": s, "trials": trials,
+            "size_m": None if s is None else [s * v for v in lab.robot.contact_size_m]}
+
+
+def run(lab: Lab, *, short: bool = False, jobs: int = 2) -> dict:
+    """7.3.1-7.3.2: a block under one nominal left landing; the largest height walked over per strategy, and
+    the smallest footprint with the discrete strategy. The searches are independent: they run on ``jobs``
+    processes."""
+    strategies = STRATEGIES + (() if short else VARIANTS)
+    tasks = [("height", st, 3 if short else 6) for st in strategies] + [("footprint", None, 1 if short else 5)]
+    found = fork_map(lambda task: _search(lab, *task), tasks, jobs)
+    out = {"strategies": dict(zip(strategies, found[:-1])), "footprint": found[-1]}
+    s = out["footprint"]["scale"]
+    # series of the discrete strategy at its largest height (Fig. 7.5)
+    hmax = out["strategies"]["discrete"]["max_height_m"] or 0.0
+    top = block_on_landing(lab, "left", 2, hmax)
+    res, planner, good = run_terrain(lab, [top], "discrete", reset=False)
+    m = {k: v["max_height_m"] for k, v in out["strategies"].items()}
+    order = all(m[a] is not None and m[b_] is not None and m[a] < m[b_]
+                for a, b_ in (("none", "rhythmic"), ("rhythmic", "discrete")))
+    fp = out["footprint"]["size_m"]
+    return {"figures": {"max_height_m": m, "ordered": bool(order), "footprint_m": fp,
+                        "footprint_foot_ratio": s},
+            "thesis": {"max_height_m": dict(CH7_STEP_UP_MAX_HEIGHT_M),
+                       "footprint_m": list(CH7_STEP_UP_FOOTPRINT_M),
+                       "footprint_foot_ratio": [CH7_STEP_UP_FOOTPRINT_M[0] / ASTI_FOOT_M[0],
+                                                CH7_STEP_UP_FOOTPRINT_M[1] / ASTI_FOOT_M[1]]},
+            "outcome": "ok" if order and (m["discrete"] or 0) >= CH7_STEP_UP_MAX_HEIGHT_M["discrete"] else "failed",
+            "detail": out, "series": series(res, planner), "boxes": [top.as_dict()]}
+
+
+def plot(doc: dict, path: Path) -> None:
+    """The discrete strategy's walk over its largest block (Fig. 7.5), side view."""
+    plot_walk(doc, path)
+
+
+EXPERIMENT = Experiment("step_up", run, plot)

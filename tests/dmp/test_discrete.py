@@ -84,13 +84,6 @@ def cube_errors(n_basis=30):
 
 def test_cube_generalisation_table_41():
     res = cube_errors()
-    thesis = {"X-axis": (28.1, 27.9, 0.20, 0.15), "Y-axis": (33.9, 25.8, 0.18, 0.15),
-              "Z-axis": (72.0, 64.8, 0.17, 0.14), "Diagonal": (16.2, 11.7, 0.34, 0.25)}
-    print("\nTable 4-1 (MSE x 10^3 +- std): ours [m^2] | thesis")
-    for k, (em, es, wm, ws) in res.items():
-        te = thesis[k]
-        print(f"  {k:9s} elbow {em:8.4f}+-{es:7.4f} wrist {wm:.2e}+-{ws:.2e} | "
-              f"elbow {te[0]}+-{te[1]} wrist {te[2]}+-{te[3]}")
     for k, (em, es, wm, ws) in res.items():
         assert wm < 1e-2                        # the wrist (the task) is reproduced: < 0.01e-3 m^2 (3 mm rms)
         assert em > 10 * wm                     # the elbow is not (its path is not a scaled copy): as in the thesis
@@ -110,7 +103,6 @@ def test_reproduction_and_goal():
     d = DiscreteDMP().fit(t, y)
     tt, yy, yd, ydd = d.rollout(0.01)
     mse = np.mean((yy - y) ** 2)
-    print(f"discrete reproduction MSE {mse:.2e} m^2")
     assert mse < 1e-5
     _, y_end, *_ = d.rollout(0.01, 2.0)
     assert np.allclose(y_end[-1], y[-1], atol=1e-4)
@@ -124,7 +116,6 @@ def test_default_n_basis_by_fit_error():
     for n in ns:
         d = DiscreteDMP(n).fit(t, y)
         mse.append(np.mean((d.rollout(0.01)[1] - y) ** 2))
-    print("discrete N sweep:", ", ".join(f"{n}: {m:.1e}" for n, m in zip(ns, mse)))
     assert next(n for n, m in zip(ns, mse) if m <= 1e-5 / 3) == DiscreteDMP().n_basis
 
 

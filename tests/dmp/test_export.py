@@ -83,7 +83,6 @@ def test_malformed_json_one_clear_error(saved, tmp_path, case):
     with pytest.raises(InputError) as e:
         export.load(path)
     msg = str(e.value)
-    print(case, "->", msg)
     assert str(path) in msg and "\n" not in msg
     if case == "future":
         assert "newer" in msg

@@ -59,7 +59,6 @@ def gait(request):
 def test_fit_rms_per_axis(gait):
     src, m, stride = gait
     rms = m.fit_rms()
-    print(src, {k: f"{1e3 * v:.3f} mm" for k, v in rms.items()})
     assert max(rms.values()) <= RMS_MAX
     # the right foot (mirrored, half a cycle later) against the demonstrated right foot
     p = stride["t"].size
@@ -67,7 +66,6 @@ def test_fit_rms_per_axis(gait):
     res = m.run(3 * m.period, m.period / p)
     ref = np.vstack([stride["right"]] * 3 + [stride["right"][:1]])
     rms_r = np.sqrt(np.mean((res["right"] - ref) ** 2, axis=0))
-    print(src, "right foot RMS [mm]", 1e3 * rms_r)
     assert rms_r.max() <= RMS_MAX
 
 
@@ -96,7 +94,6 @@ def test_modulation(gait, param, scale):
     res = m.run(3 * t_new, dt)
     got = measure(res, start=res["t"][0] + t_new, cycles=None if param == "cadence" else 1)  # after one cycle
     rel = (got[param] - target) / (target - base[param])
-    print(f"{src} {param} x{scale}: commanded {target:.5g}, measured {got[param]:.5g}, error {100 * rel:.3f} % of the change")
     assert abs(rel) <= MOD_TOL
     for other in TASK_PARAMETERS:                       # the others stay
         if other != param:
@@ -142,13 +139,11 @@ def test_switch_rhythmic_discrete_rhythmic(gait):
         jumps, typical = _jumps(r)
         for ax, mode, dp, dv in jumps:
             i = "xyz".index(ax)
-            print(f"{src} -> {mode} {ax}: position defect {1e3 * dp:.5f} mm, dv {dv:.5f} m/s (max elsewhere {typical[i]:.5f})")
             assert dp <= JUMP_MAX
             assert dv <= 1.5 * typical[i] + 1e-9        # velocity continuous: no step beyond a normal one
     # in phase: the discrete output stays with the rhythmic one (same signal); at the hand-back instants
     sync = max(abs(off["left"][k - 1, "xyz".index(ax)] - off["rhythmic_left"][k - 1, "xyz".index(ax)])
                for k, _, ax, mode in off["switches"])
-    print(f"{src}: discrete vs rhythmic at the hand-back: {1e3 * sync:.4f} mm")
     assert sync <= JUMP_MAX
 
 

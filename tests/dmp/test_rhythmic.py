@@ -24,7 +24,6 @@ def test_fig41_reproduced(rate):
     d = RhythmicDMP().fit(t, fig41(t, period), period)
     tt, yy, *_ = d.rollout(dt, 4 * period)               # from the first sample on: no transient to hide
     mse = np.mean((yy - fig41(tt, period)) ** 2)
-    print(f"Fig. 4.1 at {rate:.0f} Hz: MSE = {mse:.2e} (N = {d.n_basis})")
     assert mse <= MSE_MAX
 
 
@@ -33,7 +32,6 @@ def test_default_n_basis_is_smallest_with_margin(fig41_demo):
     t, y, period, dt = fig41_demo
     ns = [10, 20, 30, 40, 50, 60, 80]
     mse = [_reproduction_mse(n, t, y, period, dt) for n in ns]
-    print("N sweep:", ", ".join(f"{n}: {m:.1e}" for n, m in zip(ns, mse)))
     assert all(b < a for a, b in zip(mse, mse[1:]))
     chosen = next(n for n, m in zip(ns, mse) if m <= MSE_MAX / 3)
     assert chosen == RhythmicDMP().n_basis
@@ -89,8 +87,6 @@ def test_fig43_invariance():
         base_m = 0.5 * (y[m].max() + y[m].min())
         ref = base + amp / amp0 * fig41(ph[m] / (2 * np.pi), 1.0)     # the original shape at the same phase
         corr = np.corrcoef(y[m], ref)[0, 1]
-        print(f"Fig. 4.3 [{a}, {b}) s: period {period:.4f} (exp. {per}), amplitude {amp_m:.4f} "
-              f"(exp. {amp:.4f}), baseline {base_m:.4f} (exp. {base}), corr {corr:.6f}")
         assert abs(period - per) < 2e-3 * per
         assert abs(amp_m - amp) < 0.02 * amp
         assert abs(base_m - base) < 0.02
@@ -133,8 +129,6 @@ def test_fig44_perturbation_returns_within_two_periods(fig41_demo):
     during = err[(t_all > 2.1) & (t_all < 5.0)].max()
     after = err[t_all >= 5.0 + 2 * period].max()
     one = err[(t_all >= 5.0 + period) & (t_all < 5.0 + 2 * period)].max()
-    print(f"Fig. 4.4: max error while held {during:.3f}, in 2nd period after release {one:.2e}, "
-          f"after 2 periods {after:.2e}")
     assert during > 0.5
     assert after < 1e-6 and one < 1e-4
 

@@ -38,13 +38,12 @@ LABELLED = ("omcs/exampleOverground.c3d", "c3dorg/gait-pig.c3d", "gaitalytics/te
 #: 3.14 / 3.66). The project's reader decodes the pairs, so the file is *not* excluded here; the external
 #: scorer still reshapes 2 x N and cannot score it.
 SCORER_MISREADS = {"btk/PiG_Motion-FlatFoot-Full.c3d"}
-#: files whose labels are not contact times, left out of the pooled kinematic targets (reason); still printed
+#: files whose labels are not contact times, left out of the pooled kinematic targets (reason)
 POOL_EXCLUDED = {
     "gaitkit/figshare_pd_SUB07_off_walk_7.c3d":
         "its labels are not contact times: where its own force plates saw the contact, the strikes are labelled "
         "7-58 ms (median 42 ms) after the plate loads and the offs 5-38 ms (median 23 ms) after it unloads, so "
-        "they cannot score a detector to 20 ms (checked in test_real_files_plates_within_one_frame_of_labels; "
-        "the file's kinematic row is printed all the same)",
+        "they cannot score a detector to 20 ms (checked in test_real_files_plates_within_one_frame_of_labels)",
 }
 #: labels that do not mark a plate contact, left out of the plates-within-one-frame check (reason)
 PLATE_LABEL_EXCEPTIONS = {
@@ -281,15 +280,6 @@ def test_missing_heel_falls_back_and_no_foot_marker_raises(synthetic, caplog):
 
 # -- real labelled recordings ---------------------------------------------------------------------------------
 
-def _row(rel, method, acc, scorer_line=""):
-    cell = []
-    for kind in E.EVENT_KINDS:
-        r = acc[kind]
-        mae = "  -  " if r["mae_ms"] is None else f"{r['mae_ms']:5.1f}"
-        cell.append(f"{r['n']:3d} {mae} {r['at25']['f1']:5.3f} {r['at50']['f1']:5.3f}")
-    return f"{rel:42s} {method:9s} " + " | ".join(cell) + scorer_line
-
-
 def _pool(accs, kind):
     tp = fp = fn = 0
     err, n = 0.0, 0
@@ -302,43 +292,26 @@ def _pool(accs, kind):
     return err / n, 2 * p * rc / (p + rc)
 
 
-def test_real_files_kinematic_accuracy(real, capsys):
+def test_real_files_kinematic_accuracy(real):
     """Targets: pooled over the labelled files (POOL_EXCLUDED aside), kinematic foot strikes MAE <= 20 ms, foot
-    offs <= 30 ms, F1 at 50 ms >= 0.95 for each. Prints the per-file table (n, MAE [ms], F1@25, F1@50 for
-    strikes | offs) with the external scorer's numbers where it can read the file's labels, and the pool with
-    the excluded files too."""
+    offs <= 30 ms, F1 at 50 ms >= 0.95 for each; the external scorer, where it can read the file's labels, agrees
+    with :func:`accuracy` on every file."""
     scorer = _scorer()
-    accs, every, lines = [], [], []
+    accs = []
     for rel, trial in real.items():
         profile = E.gait_profile(trial)
         assert profile["lift"] == "rolling", (rel, profile)
         det = E.detect_kinematic(trial, profile)
         acc = E.accuracy(trial.events, det)
-        every.append(acc)
         if rel not in POOL_EXCLUDED:
             accs.append(acc)
-        extra = "   (not pooled)" if rel in POOL_EXCLUDED else ""
         if scorer is not None and rel not in SCORER_MISREADS:
             s = scorer.score(scorer.labels(str(SHARED_DATA / rel)), [(d.side, d.kind, d.time_s) for d in det], 0.05)
-            extra += "   scorer: " + ", ".join(f"{k[5:]} {s[k]['mae_ms']} ms F1 {s[k]['f1']}" for k in E.EVENT_KINDS)
             for kind in E.EVENT_KINDS:  # same rule; label counts may differ by a label the scorer cannot parse
                 if s[kind]["n"] == acc[kind]["n"]:
                     assert s[kind]["f1"] == pytest.approx(acc[kind]["at50"]["f1"], abs=2e-3), (rel, kind)
                     assert s[kind]["mae_ms"] == pytest.approx(acc[kind]["mae_ms"], abs=0.06), (rel, kind)
-        elif rel in SCORER_MISREADS:
-            extra += "   scorer: cannot read this file's flat EVENT:TIMES"
-        lines.append(_row(rel, "kinematic", acc, extra))
-        plates = E.accuracy(trial.events, E.detect_plates(trial))
-        lines.append(_row(rel, "plates", plates))
     (fs_mae, fs_f1), (fo_mae, fo_f1) = _pool(accs, "foot_strike"), _pool(accs, "foot_off")
-    (a_mae, a_f1), (b_mae, b_f1) = _pool(every, "foot_strike"), _pool(every, "foot_off")
-    with capsys.disabled():
-        print("\n" + " " * 53 + "foot strike: n MAE F1@25 F1@50 | foot off: n MAE F1@25 F1@50")
-        print("\n".join(lines))
-        print(f"pooled kinematic: foot strike MAE {fs_mae:.1f} ms F1@50 {fs_f1:.3f}; "
-              f"foot off MAE {fo_mae:.1f} ms F1@50 {fo_f1:.3f}")
-        print(f"pooled with {', '.join(POOL_EXCLUDED)}: foot strike MAE {a_mae:.1f} ms F1@50 {a_f1:.3f}; "
-              f"foot off MAE {b_mae:.1f} ms F1@50 {b_f1:.3f}")
     assert fs_mae <= 20.0 and fo_mae <= 30.0
     assert fs_f1 >= 0.95 and fo_f1 >= 0.95
 

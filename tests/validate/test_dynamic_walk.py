@@ -15,8 +15,6 @@ def test_g1_walks_a_few_strides_in_pybullet(g1_gait):
     robot = load_robot("g1")
     w = generate_walk(robot, g1_gait, strides=3)
     r = run_check(robot, w.t, w.q, support=w.support, cop_ref=w.cop)
-    print({k: r[k] for k in ("fell", "fall_time_s", "distance_m", "plan_distance_m", "slip_max_m", "cop_rms_m",
-                             "cop_rms_filtered_m", "tilt_max_deg", "realtime_factor")})
     assert not r["fell"], f"fell at {r['fall_time_s']} s ({r['fall_reason']})"
     assert 0.9 <= r["distance_ratio"] <= 1.1
     assert r["slip_max_m"] <= 0.01

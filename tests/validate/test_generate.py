@@ -55,14 +55,12 @@ def test_world_targets_invariants(walk):
 
 def test_dynamics_filter_reduces_zmp_error(walk):
     h = walk.zmp_err_rms_m
-    print("multibody ZMP − CoP RMS per pass [mm]:", [round(1e3 * x, 2) for x in h])
     assert h[-1] < 0.2 * h[0]
     assert h[-1] < 0.008
 
 
 def test_replay_acceptance(replay):
     m = replay
-    print({k: m[k] for k in ("foot_pos_err_m", "slip_m", "penetration_m", "zmp_margin_min_m", "zmp_outside_frames")})
     assert m["foot_pos_err_m"] <= 1e-3
     assert m["slip_m"] <= 1e-3
     assert m["penetration_m"] <= 1e-3

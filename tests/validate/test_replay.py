@@ -48,11 +48,6 @@ def _walk(slow: bool = False):
 # ------------------------------------------------------------------------------------------------ the walk
 def test_example_walk_replays_cleanly():
     r, tg, res, m = _walk()
-    print(f"\nG1 example walk ({m['n_frames']} frames): foot error {1e3 * m['foot_pos_err_m']:.4f} mm / "
-          f"{m['foot_ori_err_deg']:.4f}°, slip {1e3 * m['slip_m']:.4f} mm, lowest corner {1e3 * m['min_corner_z_m']:+.4f} mm, "
-          f"position margin {m['position_limit_margin_rad']:.4f} rad ({m['position_limit_joint']}), velocity margin "
-          f"{m['velocity_limit_margin_rad_s']:.2f} rad/s ({m['velocity_limit_joint']}), swing clearance "
-          f"{1e3 * m['swing_clearance_min_m']:.1f} mm, ZMP margin {1e3 * m['zmp_margin_min_m']:.2f} mm")
     assert m["foot_pos_err_m"] <= 1e-3
     assert m["slip_m"] <= 1e-4
     assert m["penetration_m"] <= 1e-3
@@ -67,8 +62,6 @@ def test_example_walk_replays_cleanly():
 
 def test_zmp_inside_support_polygon_for_slow_walk():
     r, tg, res, m = _walk(slow=True)
-    print(f"\nslow walk: ZMP margin min {1e3 * m['zmp_margin_min_m']:.2f} mm over {m['n_frames']} frames, "
-          f"median {1e3 * np.median(m['zmp_margin']):.2f} mm")
     assert m["zmp_outside_frames"] == 0
     assert m["zmp_margin_min_m"] > 0
 

@@ -94,6 +94,8 @@ def contacts(trial, strides: list[Stride], *, threshold_n: float = 20.0, cop_thr
 
 
 def _marker(trial, side: str, name: str = "HEE") -> np.ndarray | None:
+    """``[T, 3]`` of the foot landmark itself, None when the file lacks it: no stand-in (the footprint's heel→toe
+    axis and the other foot's heel over a plate need the heel, :mod:`pipeline.gait.feet`)."""
     try:
         return landmark(trial, ("L" if side == "left" else "R") + name)
     except Exception:

@@ -10,7 +10,6 @@ STAGE = $(PYTHON) -m stages
 
 RAW_FILES := $(sort $(wildcard raw/*.c3d raw/*.csv raw/*.json)) raw/trials.toml
 PIPELINE_SRC := $(sort $(wildcard pipeline/*.py pipeline/*/*.py))
-SYNTH_SRC := $(sort $(wildcard pipeline/synth/*.py)) stages/raw.py
 INGEST_STAMP := processed/trials/.stamp
 EVENTS_STAMP := processed/events/.stamp
 STRIDES_STAMP := processed/strides/.stamp

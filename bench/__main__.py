@@ -22,8 +22,10 @@ def bench_ingest(rows: list) -> None:
     from pipeline.io.c3d import read_c3d
     from pipeline.io.vicon_csv import read_vicon_csv
 
-    raw = ROOT / "raw"
-    c3d, csv = raw / "S01_robot_03.c3d", raw / "S01_robot_03.csv"
+    from pipeline.io import layout
+
+    files = layout.raw_trial(ROOT / layout.RAW, "S01_robot_03")
+    c3d, csv = files["c3d"], files["csv"]
     n = read_c3d(c3d).n_frames
     t_ez = best_of(lambda: ezc3d.c3d(str(c3d), extract_forceplat_data=True))
     t_ez_plain = best_of(lambda: ezc3d.c3d(str(c3d)))

@@ -19,14 +19,15 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def _normal_demo(folder: Path) -> Path:
+    from pipeline.io import layout
     from stages import demo, events, ingest
 
     trials, ev = folder / "trials", folder / "events"
-    assert ingest.cli(["-q", "--manifest", str(ROOT / "raw" / "trials.toml"), "--out", str(trials)]) == 0
+    assert ingest.cli(["-q", "--manifest", str(ROOT / layout.MANIFEST), "--out", str(trials)]) == 0
     assert events.cli(["-q", "--method", "auto", "--trials", str(trials), "--out", str(ev)]) == 0
     assert demo.cli(["-q", "--condition", "normal", "--trials", str(trials), "--events-dir", str(ev),
-                     "-o", str(folder / "demo.npz")]) == 0
-    return folder / "demo.npz"
+                     "-o", str(folder / layout.DEMO.name)]) == 0
+    return folder / layout.DEMO.name
 
 
 def bench_fit(rows: list) -> None:

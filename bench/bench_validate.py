@@ -57,6 +57,7 @@ def bench_validate(rows: list) -> None:
 
     from pipeline.transfer.robot import RobotConfigError, load_robot
     from pipeline.validate.generate import generate_walk
+    from pipeline.io.layout import ROBOTS, RobotFolder
     from pipeline.validate.replay import replay_metrics
 
     try:
@@ -64,7 +65,7 @@ def bench_validate(rows: list) -> None:
     except RobotConfigError as exc:
         print(f"bench_validate: skipped: {exc}", file=sys.stderr)
         return
-    dmp = ROOT / "processed" / "robots" / ROBOT / "dmp.json"
+    dmp = RobotFolder.of(ROOT / ROBOTS, ROBOT).dmp.path
     if not dmp.exists():
         print(f"bench_validate: skipped: no gait DMP for {ROBOT} ({dmp}; run `make dmp`)", file=sys.stderr)
         return

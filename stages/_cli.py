@@ -27,8 +27,16 @@ def robot_options(p: argparse.ArgumentParser, robots: bool = True) -> None:
     p.add_argument("--robot", default="g1", help="robot configuration in robots/ (default g1)")
     if robots:
         p.add_argument("--robots", default="robots", help="folder of robot configurations (default robots)")
-    p.add_argument("--out", default="processed/robots", help="folder of the robots' artifacts "
-                                                             "(default processed/robots)")
+    from pipeline.io.layout import ROBOTS
+
+    p.add_argument("--out", default=str(ROBOTS), help=f"folder of the robots' artifacts (default {ROBOTS})")
+
+
+def rule_option(p: argparse.ArgumentParser) -> None:
+    """``--rule``: the scaling rule, one of the library's registry (thesis ch. 6.1)."""
+    from pipeline.transfer.scaling import SCALING_RULES
+
+    p.add_argument("--rule", default="height", choices=list(SCALING_RULES), help="scaling rule (default height)")
 
 
 def run(main: Callable[[argparse.Namespace], int | None], args: argparse.Namespace) -> int:

@@ -11,8 +11,8 @@ Prints ``PASS|FAIL  <robot> <check>: <figure>`` on standard output, also under `
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
+from pipeline.io.layout import ROBOTS, RobotFolder
 from pipeline.validate.checks import folder_checks
 from stages._cli import parser, run
 
@@ -20,7 +20,7 @@ from stages._cli import parser, run
 def main(args) -> int:
     failed = 0
     for robot in args.robot:
-        for c in folder_checks(Path(args.out) / robot):
+        for c in folder_checks(RobotFolder.of(args.out, robot).path):
             print(c.line(robot))
             failed += not c.ok
     if failed:
@@ -31,7 +31,7 @@ def main(args) -> int:
 def cli(argv=None) -> int:
     p = parser("check", __doc__)
     p.add_argument("--robot", nargs="+", default=["g1"], help="robots to check (default g1)")
-    p.add_argument("--out", default="processed/robots", help="folder of the robots' artifacts")
+    p.add_argument("--out", default=str(ROBOTS), help="folder of the robots' artifacts")
     return run(main, p.parse_args(argv))
 
 

@@ -15,8 +15,9 @@ from pathlib import Path
 
 from pipeline.errors import InputError
 from pipeline.gait.compare import compare
+from pipeline.io import layout
 from pipeline.io.artifacts import read_json, write_json, write_text
-from stages._cli import parser, run
+from stages._cli import output_file, parser, run
 
 log = logging.getLogger("stages.compare")
 
@@ -25,7 +26,7 @@ def collect(folder: Path) -> tuple[dict, list[dict]]:
     """Per condition, per parameter: the per-stride (and per-contact) values of every trial in ``folder``."""
     values: dict = {}
     docs = []
-    for f in sorted(folder.glob("*.json")):
+    for f in layout.strides_artifacts(folder):
         d = read_json(f, "strides/1")
         docs.append(d)
         if d.get("export_of"):
@@ -47,6 +48,7 @@ def _fmt(v):
 
 
 def main(args) -> int:
+    out = output_file(args.output, ".csv", layout.strides_artifacts(Path(args.strides)))
     values, docs = collect(Path(args.strides))
     if not docs:
         raise InputError(args.strides, "no strides artifacts (run the strides stage first)")
@@ -61,9 +63,8 @@ def main(args) -> int:
     w.writerow([unit_cols[k] for k in header])
     for r in rows:
         w.writerow([_fmt(r[k]) for k in header])
-    out = Path(args.output)
     write_text(out, buf.getvalue())
-    write_json(out.with_suffix(".json"), {"schema": "comparison/1", "a": args.a, "b": args.b, "rows": rows,
+    write_json(layout.companion(out, ".json"), {"schema": "comparison/1", "a": args.a, "b": args.b, "rows": rows,
                                           "trials": [d["trial"] for d in docs]})
     log.info("%s: %d parameters, %s vs %s", out, len(rows), args.a, args.b)
     return 0
@@ -73,8 +74,8 @@ def cli(argv=None) -> int:
     p = parser("compare", __doc__)
     p.add_argument("--a", default="normal", help="first condition (default: normal)")
     p.add_argument("--b", default="robot-like", help="second condition (default: robot-like)")
-    p.add_argument("--strides", default="processed/strides", help="folder of strides artifacts")
-    p.add_argument("-o", "--output", default="processed/comparison.csv", help="output table")
+    p.add_argument("--strides", default=str(layout.STRIDES), help="folder of strides artifacts")
+    p.add_argument("-o", "--output", default=str(layout.COMPARISON), help="output table (.csv; a .json beside it)")
     return run(main, p.parse_args(argv))
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from pipeline.errors import InputError
 from pipeline.gait.strides import find_strides
+from pipeline.io import layout
 from pipeline.io.artifacts import load_trial, read_json
 from pipeline.io.demo_file import save_demo
 from pipeline.transfer.demo import extract_demonstration
@@ -28,19 +29,19 @@ log = logging.getLogger("stages.demo")
 def main(args) -> int:
     items, inputs, used = [], {}, []
     named = [Path(f) for f in args.trial]
-    for f in named or sorted(Path(args.trials).glob("*.npz")):
+    for f in named or layout.trial_artifacts(Path(args.trials)):
         if not f.exists():
             raise InputError(f, "trial missing (run the ingest stage on it first)")
         t = load_trial(f)
         if not named and (t.condition != args.condition or t.meta.get("export_of")):
             continue
-        ev_path = Path(args.events_dir) / f"{f.stem}.json"
+        ev_path = layout.events_json(Path(args.events_dir), f.stem)
         if not ev_path.exists():
             raise InputError(ev_path, f"events of {f.name} missing (run the events stage on it first)")
         ev = read_json(ev_path, "events/1")
         strides = find_strides(ev["events"], t_first=float(t.times[0]), t_last=float(t.times[-1])).kept
         items.append((t, strides))
-        used += [f, f.with_suffix(".json"), ev_path]
+        used += [f, layout.companion(f, ".json"), ev_path]
         inputs[f.stem] = t.sha256
     if not items:
         raise InputError(args.trials, f"no trial of condition {args.condition!r} to make a demonstration from")
@@ -57,9 +58,9 @@ def cli(argv=None) -> int:
     p = parser("demo", __doc__)
     p.add_argument("trial", nargs="*", help="trial .npz files to use (default: the --trials folder's, by condition)")
     p.add_argument("--condition", default="robot-like", help="condition of the demonstration (default robot-like)")
-    p.add_argument("--trials", default="processed/trials")
-    p.add_argument("--events-dir", default="processed/events")
-    p.add_argument("-o", "--output", default="processed/demo.npz")
+    p.add_argument("--trials", default=str(layout.TRIALS))
+    p.add_argument("--events-dir", default=str(layout.EVENTS))
+    p.add_argument("-o", "--output", default=str(layout.DEMO))
     return run(main, p.parse_args(argv))
 
 

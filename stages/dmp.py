@@ -15,25 +15,20 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.dmp import export
-from pipeline.dmp.gait_dmp import fit_from_feet
+from pipeline.dmp.gait_dmp import fit_from_feet, on_ik_clock
 from pipeline.errors import InputError
-from pipeline.io.artifacts import read_json, read_npz, sha256_file
+from pipeline.io.artifacts import read_json, sha256_file
+from pipeline.io.layout import RobotFolder, companion
 from stages._cli import about, parser, robot_options, run
 
 log = logging.getLogger("stages.dmp")
 
 
 def main(args) -> int:
-    folder = Path(args.out) / args.robot
-    feet_path, plan_path = folder / "feet.npz", folder / "plan.json"
-    for p, stage in ((feet_path, "ik"), (plan_path, "scale")):
-        if not p.exists():
-            raise InputError(p, f"missing (run the {stage} stage first)")
-    feet = read_npz(feet_path, "feet/1")
-    plan = read_json(plan_path, "plan/1")
-    for k in ("t", "left", "right", "cop", "support"):
-        if k not in feet:
-            raise InputError(feet_path, f"array {k!r} missing")
+    folder = RobotFolder.of(args.out, args.robot)
+    feet_path, plan_path = folder.feet.path, folder.plan_meta.path
+    feet = folder.feet.read_npz(required=("t", "left", "right", "cop", "support"))
+    plan = folder.plan_meta.read_json()
     try:
         cycle = float(plan["cycle_time_s"])
         strikes = np.array([f["strike_s"] for f in plan.get("footholds", []) if f.get("side") == "left"], float)
@@ -41,13 +36,8 @@ def main(args) -> int:
         raise InputError(plan_path, f"no usable cycle_time_s / footholds ({e})") from None
     if not cycle > 0:
         raise InputError(plan_path, f"cycle_time_s must be positive, is {cycle}")
-    # feet.npz is on the IK's clock, which stretches the plan's uniformly where a joint would exceed its
-    # velocity limit (ik.json time_scale, t = t0 + s (t_plan - t0)): the cycle and the strikes stretch with it
-    ik_path = folder / "ik.json"
-    scale = float(read_json(ik_path, "ik/1").get("time_scale", 1.0)) if ik_path.exists() else 1.0
-    t0 = float(np.asarray(feet["t"])[0])
-    cycle *= scale
-    strikes = t0 + scale * (strikes - t0)
+    scale = float(folder.ik.read_json().get("time_scale", 1.0)) if folder.ik.exists() else 1.0
+    cycle, strikes = on_ik_clock(cycle, strikes, float(np.asarray(feet["t"])[0]), scale)
     with about(feet_path):
         model, stride = fit_from_feet(feet, cycle, left_strikes=strikes if strikes.size else None)
     rms = model.fit_rms()
@@ -56,17 +46,18 @@ def main(args) -> int:
               "strides_used_start_s": stride["strides"].tolist(), "stride_spread_m": stride["spread"],
               "samples_per_cycle": int(stride["t"].size),
               "other_strike_phase_rad": stride["other_strike_phase"]}
+    # provenance: the demonstration the plan was scaled from (plan.json records it), and its human trials
     demo_path = Path((plan.get("inputs") or {}).get("demo", ""))
-    if demo_path.suffix and demo_path.with_suffix(".json").exists():
-        demo = read_json(demo_path.with_suffix(".json"), "demo/1")
+    if demo_path.suffix and companion(demo_path, ".json").exists():
+        demo = read_json(companion(demo_path, ".json"), "demo/1")
         # where the demonstration came from: the human trials and their condition
         source.update({"trials": demo.get("trials", []), "condition": demo.get("condition"),
                        "demo_sha256": sha256_file(demo_path)})
-    export.save(model, folder, source=source, fit_rms=rms)
+    export.save(model, folder.path, source=source, fit_rms=rms)
     log.info("%s: %d steady strides, period %.4f s; fit RMS per axis [mm]: %s", args.robot,
              len(stride["strides"]), cycle, ", ".join(f"{k} {1e3 * v:.3f}" for k, v in rms.items()))
     log.info("  nominal: %s", ", ".join(f"{k} {v:.4g}" for k, v in model.nominal.items()))
-    log.info("  wrote %s, %s", folder / "dmp.json", folder / "dmp.npz")
+    log.info("  wrote %s, %s", folder.dmp.path, folder.dmp_npz.path)
     return 0
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 
 from pipeline.errors import InputError, PipelineError
 from pipeline.gait.events import DEFAULT_THRESHOLD_N, METHODS, events_document
+from pipeline.io import layout
 from pipeline.io.artifacts import load_trial, write_json
 from stages._cli import output_file, parser, run
 
@@ -58,19 +59,19 @@ def main(args) -> int:
         raise InputError("--threshold", f"the plate threshold must be > 0 N, got {args.threshold:g}")
     if args.file:
         path = Path(args.file)
-        out = output_file(args.output, ".json", [path, path.with_suffix(".json")], companions=()) if args.output \
-            else Path(args.out) / (path.stem + ".json")
+        out = output_file(args.output, ".json", [path, layout.companion(path, ".json")], companions=()) \
+            if args.output else layout.events_json(Path(args.out), path.stem)
         write_json(out, document(path, args.method, args.threshold))
         return 0
     if args.output:
         raise InputError("-o", "-o names the output of one trial; give the trial's .npz too")
-    files = sorted(Path(args.trials).glob("*.npz"))
+    files = layout.trial_artifacts(Path(args.trials))
     if not files:
         raise InputError(args.trials, "no trial artifacts (*.npz) here; run `python -m stages.ingest` first")
     # every trial first, then the files: a bad trial leaves no artifact of this run behind
     docs = [(p, document(p, args.method, args.threshold)) for p in files]
     for p, doc in docs:
-        write_json(Path(args.out) / (p.stem + ".json"), doc)
+        write_json(layout.events_json(Path(args.out), p.stem), doc)
     log.info("%d event files written to %s", len(docs), args.out)
     return 0
 
@@ -82,8 +83,8 @@ def cli(argv=None) -> int:
     p.add_argument("--method", choices=METHODS, default="auto", help="event detector (default: auto)")
     p.add_argument("--threshold", type=float, default=DEFAULT_THRESHOLD_N,
                    help=f"force-plate threshold on the vertical force [N] (default {DEFAULT_THRESHOLD_N:g})")
-    p.add_argument("--trials", default="processed/trials", help="folder of trial artifacts (default: processed/trials)")
-    p.add_argument("--out", default="processed/events", help="output folder (default: processed/events)")
+    p.add_argument("--trials", default=str(layout.TRIALS), help=f"folder of trial artifacts (default: {layout.TRIALS})")
+    p.add_argument("--out", default=str(layout.EVENTS), help=f"output folder (default: {layout.EVENTS})")
     return run(main, p.parse_args(argv))
 
 

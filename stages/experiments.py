@@ -19,13 +19,12 @@ from pathlib import Path
 from pipeline.control.experiments import EXPERIMENTS
 from pipeline.control.lab import ControllerFell, make_lab
 from pipeline.errors import InputError
-from pipeline.io.artifacts import write_json
-from pipeline.transfer.robot import load_robot
+from pipeline.io.layout import RobotFolder
 from pipeline.io.robot_files import load_demonstration_walk
+from pipeline.transfer.robot import load_robot
 from stages._cli import about, parser, robot_options, run
 
 log = logging.getLogger("stages.experiments")
-SCHEMA = "experiment/1"
 
 
 def main(args) -> int:
@@ -34,33 +33,33 @@ def main(args) -> int:
     if bad:
         raise InputError(Path("experiments"), f"unknown experiment(s) {bad}; known: {', '.join(EXPERIMENTS)}")
     robot = load_robot(args.robot, robots_dir=args.robots)
-    folder = Path(args.out) / robot.name
-    out_dir = folder / "experiments"
+    rf = RobotFolder.of(args.out, robot.name)
+    walk = rf.walk("nominal").path
     try:
-        with about(folder / "walk_nominal.npz"):
-            lab = make_lab(robot, load_demonstration_walk(folder), sigma_m=args.sigma, seed=args.seed)
+        with about(walk):
+            lab = make_lab(robot, load_demonstration_walk(rf.path), sigma_m=args.sigma, seed=args.seed)
     except ControllerFell as fell:   # a failed check, not bad input: reported, then a non-zero exit
-        out_dir.mkdir(parents=True, exist_ok=True)
-        write_json(out_dir / "calibration.json", {
-            "schema": "experiment-calibration/1", "robot": robot.name, "fell": True,
+        rf.experiments.mkdir(parents=True, exist_ok=True)
+        rf.calibration.write_json({
+            "schema": rf.calibration.schema, "robot": robot.name, "fell": True,
             "fall_time_s": fell.result.fall_time_s, "fall_reason": fell.result.fall_reason, "outcome": str(fell),
-            "inputs": {"walk": str(folder / "walk_nominal.npz"), "perception_sigma_m": args.sigma,
-                       "seed": args.seed}})
-        log.error("FAIL: %s: %s; no experiment run (%s)", robot.name, fell, out_dir / "calibration.json")
+            "inputs": {"walk": str(walk), "perception_sigma_m": args.sigma, "seed": args.seed}})
+        log.error("FAIL: %s: %s; no experiment run (%s)", robot.name, fell, rf.calibration.path)
         return 1
-    out_dir.mkdir(parents=True, exist_ok=True)
+    rf.experiments.mkdir(parents=True, exist_ok=True)
     for name in names:
         t0 = time.perf_counter()
         log.info("%s: experiment %s%s", robot.name, name, " (short)" if args.short else "")
         experiment = EXPERIMENTS[name]
         res = experiment.run(lab, short=args.short, jobs=args.jobs)
-        doc = {"schema": SCHEMA, "robot": robot.name, "name": name, "short": bool(args.short),
-               "inputs": {"walk": str(folder / "walk_nominal.npz"), "perception_sigma_m": args.sigma,
+        art, png = rf.experiment(name), rf.experiment_png(name)
+        doc = {"schema": art.schema, "robot": robot.name, "name": name, "short": bool(args.short),
+               "inputs": {"walk": str(walk), "perception_sigma_m": args.sigma,
                           "seed": args.seed, "settings": vars(lab.settings), "calibration": {
                               k: v for k, v in lab.calibration.items() if k != "landings"}},
-               "png": f"{name}.png", **res}
-        experiment.plot(doc, out_dir / f"{name}.png")
-        write_json(out_dir / f"{name}.json", doc)
+               "png": png.name, **res}
+        experiment.plot(doc, png.path)
+        art.write_json(doc)
         log.info("  %s: %s in %.0f s", name, res["outcome"], time.perf_counter() - t0)
     return 0
 

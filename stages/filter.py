@@ -15,10 +15,11 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.errors import InputError
+from pipeline.io import layout
 from pipeline.io.artifacts import load_trial, write_json, write_npz
 from pipeline.kinematics.joint_centres import leg_joint_centres
 from pipeline.kinematics.pose_filter import POINTS, filter_poses
-from stages._cli import about, parser, run
+from stages._cli import about, output_file, parser, run
 
 log = logging.getLogger("stages.filter")
 SCHEMA = "joints/1"
@@ -38,7 +39,7 @@ def filter_trial(trial_path: Path, out: Path) -> dict:
            "point_rate_hz": trial.point_rate, "inputs": {"trial_sha256": trial.sha256}}
     write_npz(out, SCHEMA, {"points": np.asarray(POINTS, dtype=str), "filtered_m": r.filtered,
                             "measured_m": measured, "correction_m": r.correction})
-    write_json(out.with_suffix(".json"), doc)
+    write_json(layout.companion(out, ".json"), doc)
     log.info("%s: %d frames, IPOPT %s, max length error %.2e m, mean correction %.1f mm", doc["trial"],
              trial.n_frames, r.status, err.max(), 1e3 * doc["mean_correction_m"])
     return doc
@@ -46,17 +47,19 @@ def filter_trial(trial_path: Path, out: Path) -> dict:
 
 def main(args) -> int:
     if args.trial:
-        out = Path(args.output) if args.output else Path(args.out) / Path(args.trial).name
+        trial = Path(args.trial)
+        out = output_file(args.output, ".npz", [trial, layout.companion(trial, ".json")]) if args.output \
+            else layout.joints_npz(Path(args.out), trial.stem)
         with about(args.trial):
             filter_trial(Path(args.trial), out)
         return 0
-    trials = sorted(Path(args.trials).glob("*.npz"))
+    trials = layout.trial_artifacts(Path(args.trials))
     if not trials:
         raise InputError(args.trials, "no trial artifacts (run the ingest stage first)")
     for i, t in enumerate(trials, 1):
         log.info("[%d/%d] %s", i, len(trials), t.stem)
         with about(t):
-            filter_trial(t, Path(args.out) / t.name)
+            filter_trial(t, layout.joints_npz(Path(args.out), t.stem))
     return 0
 
 
@@ -64,8 +67,8 @@ def cli(argv=None) -> int:
     p = parser("filter", __doc__)
     p.add_argument("trial", nargs="?", help="one trial .npz")
     p.add_argument("-o", "--output", help="with TRIAL: the output .npz")
-    p.add_argument("--trials", default="processed/trials")
-    p.add_argument("--out", default="processed/joints")
+    p.add_argument("--trials", default=str(layout.TRIALS))
+    p.add_argument("--out", default=str(layout.JOINTS))
     return run(main, p.parse_args(argv))
 
 

@@ -14,38 +14,24 @@ import logging
 import sys
 from pathlib import Path
 
-import numpy as np
-import pinocchio as pin
 
 from pipeline.errors import InputError
-from pipeline.io.artifacts import read_json, read_npz, write_json, write_npz, write_text
-from pipeline.io.robot_files import joint_columns, joints_csv
+from pipeline.io.layout import Artifact, RobotFolder, companion
+from pipeline.io.robot_files import joint_columns, joints_csv, resample
 from pipeline.transfer.ik import IKError, IKTargets, UnreachableError, solve_ik
 from pipeline.transfer.robot import feet_relative_to_pelvis, load_robot
 from stages._cli import parser, robot_options, run
 
 log = logging.getLogger("stages.ik")
-SCHEMA = "ik/1"
 EXPORT_RATE = 30.0
-
-
-def resample(model, t: np.ndarray, q: np.ndarray, rate: float) -> tuple[np.ndarray, np.ndarray]:
-    """Configurations at ``rate`` [Hz], interpolated on the configuration manifold (quaternion slerp)."""
-    tn = np.arange(t[0], t[-1] + 1e-9, 1.0 / rate)
-    out = np.empty((len(tn), q.shape[1]))
-    for k, tt in enumerate(tn):
-        i = min(int(np.searchsorted(t, tt, side="right")) - 1, len(t) - 2)
-        a = (tt - t[i]) / (t[i + 1] - t[i])
-        out[k] = pin.interpolate(model, q[i], q[i + 1], float(np.clip(a, 0.0, 1.0)))
-    return tn, out
 
 
 def main(args) -> int:
     robot = load_robot(args.robot, robots_dir=args.robots)
-    plan_path = Path(args.plan) if args.plan else Path(args.out) / robot.name / "plan.npz"
-    if not plan_path.exists():
-        raise InputError(plan_path, "walking plan missing (run the scale stage first)")
-    p = read_npz(plan_path, "plan/1")
+    default = RobotFolder.of(args.out, robot.name)
+    plan = default.plan if not args.plan else Artifact(Path(args.plan), default.plan.schema, "scale")
+    plan_path = plan.path
+    p = plan.read_npz()
     targets = IKTargets(t=p["t"], left_foot=p["left"], right_foot=p["right"], left_yaw=p["left_yaw"],
                         right_yaw=p["right_yaw"], cog_xy=p["cog_xy"], cog_z=p["cog_z"], support=p["support"])
     try:
@@ -58,20 +44,20 @@ def main(args) -> int:
             fix = ("lower the stride or clearance, or move the pelvis (--max-stride / --max-clearance / "
                    "--pelvis-offset of the scale stage, without --no-fit its fit does this, or [walking] in")
         raise InputError(plan_path, f"{e.problem}; to change it, {fix} {robot.config_path})") from None
-    folder = plan_path.parent
+    folder = RobotFolder(plan_path.parent)
     cols = joint_columns(robot.model)
-    write_text(folder / "joints.csv", joints_csv(res.t, res.q, cols))
+    folder.joints.write_text(joints_csv(res.t, res.q, cols))
     t30, q30 = resample(robot.model, res.t, res.q, EXPORT_RATE)
-    write_text(folder / "joints_30hz.csv", joints_csv(t30, q30, cols))
+    folder.joints_30hz.write_text(joints_csv(t30, q30, cols))
     feet = feet_relative_to_pelvis(robot, res.q, p["cop"])
-    write_npz(folder / "feet.npz", "feet/1", {"t": res.t, "left": feet["left"], "right": feet["right"],
-                                             "cop": feet["cop"], "support": p["support"].astype(str)})
+    folder.feet.write_npz({"t": res.t, "left": feet["left"], "right": feet["right"], "cop": feet["cop"],
+                           "support": p["support"].astype(str)})
     summary = res.summary()
-    write_json(folder / "ik.json", {"schema": SCHEMA, "robot": robot.name, "method": res.method, **summary,
-                                    "frames": int(len(res.t)), "notes": res.notes, "limiting_joint": res.limiting_joint,
-                                    "columns": cols, "export_rate_hz": EXPORT_RATE,
-                                    "inputs": {"plan": str(plan_path), "plan_meta": read_json(plan_path.with_suffix(".json"),
-                                                                                              "plan/1").get("rule")}})
+    meta = Artifact(companion(plan_path, ".json"), plan.schema, "scale")
+    folder.ik.write_json({"schema": folder.ik.schema, "robot": robot.name, "method": res.method, **summary,
+                          "frames": int(len(res.t)), "notes": res.notes, "limiting_joint": res.limiting_joint,
+                          "columns": cols, "export_rate_hz": EXPORT_RATE,
+                          "inputs": {"plan": str(plan_path), "plan_meta": meta.read_json().get("rule")}})
     log.info("%s: %d frames, foot error %.3f mm / %.3f°, CoG error %.3f mm, drift %.3f mm, time scale %.2f",
              robot.name, len(res.t), 1e3 * summary["foot_pos_err_m"], summary["foot_ori_err_deg"],
              1e3 * summary["cog_err_m"], 1e3 * summary["stance_drift_m"], summary["time_scale"])

@@ -13,6 +13,7 @@ from pathlib import Path
 
 from pipeline.errors import InputError
 from pipeline.gait.preprocess import PreprocessSettings, preprocess
+from pipeline.io import layout
 from pipeline.io.artifacts import save_trial
 from pipeline.io.manifest import TrialEntry, load_manifest
 from pipeline.io.readers import read_trial
@@ -89,7 +90,7 @@ def main(args) -> int:
     if args.file:
         path = Path(args.file)
         out = output_file(args.output, ".npz", [path]) if args.output else \
-            Path("processed/trials") / (path.stem + ".npz")
+            layout.trial_npz(layout.TRIALS, path.stem)
         ingest_one(path, out, subject=args.subject, condition=args.condition,
                    height=1.75 if args.height is None else args.height, mass=75.0 if args.mass is None else args.mass,
                    settings=settings, cop_threshold_n=args.cop_threshold,
@@ -101,7 +102,7 @@ def main(args) -> int:
     out_dir = Path(args.out)
     for i, entry in enumerate(manifest.trials, start=1):
         log.info("[%d/%d] %s", i, len(manifest.trials), entry.id)
-        ingest_one(entry.path, out_dir / f"{entry.id}.npz", subject=entry.subject.id, condition=entry.condition,
+        ingest_one(entry.path, layout.trial_npz(out_dir, entry.id), subject=entry.subject.id, condition=entry.condition,
                    height=entry.subject.height_m, mass=entry.subject.mass_kg, settings=settings, entry=entry,
                    cop_threshold_n=args.cop_threshold)
     return 0
@@ -111,8 +112,8 @@ def cli(argv=None) -> int:
     p = parser("ingest", __doc__)
     p.add_argument("file", nargs="?", help="one C3D or Nexus CSV file to ingest outside the manifest")
     p.add_argument("-o", "--output", help="with FILE: the output .npz (a .json is written beside it)")
-    p.add_argument("--manifest", default="raw/trials.toml", help="trials manifest (default: raw/trials.toml)")
-    p.add_argument("--out", default="processed/trials", help="output folder for the manifest's trials")
+    p.add_argument("--manifest", default=str(layout.MANIFEST), help=f"trials manifest (default: {layout.MANIFEST})")
+    p.add_argument("--out", default=str(layout.TRIALS), help="output folder for the manifest's trials")
     p.add_argument("--subject", default="", help="with FILE: subject id")
     p.add_argument("--condition", default="", help="with FILE: condition label (normal, robot-like, …)")
     p.add_argument("--height", type=float, help="with FILE: subject height [m] (default 1.75, logged as a default)")

@@ -13,67 +13,55 @@ from __future__ import annotations
 
 import logging
 import sys
-from pathlib import Path
 
 import numpy as np
 
 from pipeline.errors import InputError
-from pipeline.io.artifacts import read_json, write_json, write_npz
-from pipeline.transfer.ik import IKTargets
+from pipeline.io.layout import RobotFolder
 from pipeline.transfer.robot import load_robot
 from pipeline.validate.animation import draw_animation
 from pipeline.validate.checks import replay_checks
-from pipeline.validate.replay import draw_snapshots, replay_metrics, summary
+from pipeline.validate.replay import draw_snapshots, replay_metrics, summary, walk_targets
 from pipeline.io.robot_files import GAITS, load_walk
 from stages._cli import parser, robot_options, run
 
 log = logging.getLogger("stages.replay")
-SCHEMA = "replay/2"
 GIF_FPS = 10
-
-
-def walk_targets(w: dict) -> IKTargets:
-    """The walk's IK targets (world feet, flat soles heading +x, the filtered CoG, the support)."""
-    zero = np.zeros(len(w["t"]))
-    return IKTargets(t=w["t"], left_foot=w["left"], right_foot=w["right"], left_yaw=zero, right_yaw=zero,
-                     cog_xy=w["cog_xy"], cog_z=w["cog_z"], support=w["support"])
 
 
 def main(args) -> int:
     robot = load_robot(args.robot, robots_dir=args.robots)
-    folder = Path(args.out) / robot.name
+    rf = RobotFolder.of(args.out, robot.name)
     gaits = [g.strip() for g in args.gaits.split(",") if g.strip()]
     bad = [g for g in gaits if g not in GAITS]
     if bad:
         raise InputError("--gaits", f"unknown gait(s) {bad}; known: {', '.join(GAITS)}")
-    walks = {g: load_walk(folder, g) for g in gaits}
-    doc = {"schema": SCHEMA, "robot": robot.name, "gaits": {}}
+    walks = {g: load_walk(rf.path, g) for g in gaits}
+    doc = {"schema": rf.replay.schema, "robot": robot.name, "gaits": {}}
     for g, w in walks.items():
         t, q = w["t"], w["q"]
         if q.shape != (len(t), robot.model.nq):
-            raise InputError(folder / f"walk_{g}.npz", f"q has shape {q.shape}, the robot needs [N, {robot.model.nq}]")
+            raise InputError(rf.walk(g).path, f"q has shape {q.shape}, the robot needs [N, {robot.model.nq}]")
         m = replay_metrics(robot, t, q, targets=walk_targets(w), support=w["support"])
         picks = np.linspace(0, len(t) - 1, args.snapshots).round().astype(int)
-        png, gif = f"replay_{g}.png", f"replay_{g}.gif"
-        draw_snapshots(robot, q[picks], folder / png, times=t[picks],
+        png, gif = rf.replay_png(g).path, rf.replay_gif(g).path
+        draw_snapshots(robot, q[picks], png, times=t[picks],
                        title=f"{robot.display_name}: kinematic replay, {g} gait")
         frames = np.arange(0, len(t), max(int(round(1.0 / (GIF_FPS * (t[1] - t[0])))), 1))
-        draw_animation(robot, q[frames], folder / gif, times=t[frames], fps=GIF_FPS,
+        draw_animation(robot, q[frames], gif, times=t[frames], fps=GIF_FPS,
                        title=f"{robot.display_name}: {g} gait")
-        write_npz(folder / f"replay_{g}.npz", "replay-series/1",
-                  {"t": t, "zmp": m["zmp"], "cop": w["cop"], "zmp_margin": m["zmp_margin"],
+        rf.replay_series(g).write_npz({"t": t, "zmp": m["zmp"], "cop": w["cop"], "zmp_margin": m["zmp_margin"],
                    "support": np.asarray(m["support"]).astype(str), "com": m["com"]})
-        wj = folder / f"walk_{g}.json"
-        task = read_json(wj, "walk/1").get("task", {}) if wj.exists() else {}
+        task = rf.walk_meta(g).read_json().get("task", {}) if rf.walk_meta(g).exists() else {}
         doc["gaits"][g] = {**summary(m), "task": task, "contacts": m.get("contacts", []),
-                           "swing_clearance": m.get("swing_clearance", []), "png": png, "gif": gif,
-                           "inputs": {"walk": str(folder / f"walk_{g}.npz")}}
+                           "swing_clearance": m.get("swing_clearance", []), "png": png.name,
+                           "gif": gif.name, "inputs": {"walk": str(rf.walk(g).path)}}
         d = doc["gaits"][g]
         log.info("%s %s: foot error %.3f mm, slip %.3f mm, penetration %.2f mm, ZMP margin min %.1f mm (%d frames "
                  "outside), %d position / %d velocity limit violations", robot.name, g, 1e3 * d["foot_pos_err_m"],
                  1e3 * d["slip_m"], 1e3 * d["penetration_m"], 1e3 * d["zmp_margin_min_m"], d["zmp_outside_frames"],
                  d["position_limit_violations"], d["velocity_limit_violations"])
-    write_json(folder / "replay.json", doc)
+    rf.replay.write_json(doc)
     failed = [c for c in replay_checks(doc) if not c.ok]
     for c in failed:
         log.error("%s", c.line(robot.name))

@@ -14,7 +14,9 @@ import logging
 import sys
 from pathlib import Path
 
+from pipeline.io import layout
 from pipeline.io.artifacts import write_bytes, write_text
+from pipeline.io.layout import RobotFolder
 from pipeline.report.html import render_html
 from pipeline.report.pdf import render_pdf
 from pipeline.report.sections import ReportContext, build_sections
@@ -29,32 +31,33 @@ SUBTITLE = ("Human motion capture analysed as in chapter 5 of J. Rosado's thesis
 def main(args) -> int:
     ctx = ReportContext(paths={"trials": Path(args.trials), "events": Path(args.events),
                                "strides": Path(args.strides), "comparison": Path(args.comparison),
-                               "demo": Path(args.demo), "robot_dir": Path(args.robots_out) / args.robot,
+                               "demo": Path(args.demo), "robot_dir": RobotFolder.of(args.robots_out, args.robot).path,
                                "survey": Path(args.survey)})
     sections = build_sections(ctx)
     n_fig = sum(len(s.figures) for s in sections)
     log.info("report: %d sections, %d figures", len(sections), n_fig)
     html = render_html(sections, title=TITLE, subtitle=SUBTITLE)
     pdf = render_pdf(sections, title=TITLE, subtitle=SUBTITLE)
-    out = Path(args.out)
-    write_text(out / "gait_report.html", html)
-    write_bytes(out / "gait_report.pdf", pdf)
-    log.info("%s, %s", out / "gait_report.html", out / "gait_report.pdf")
+    html_path, pdf_path = layout.report_files(Path(args.out))
+    write_text(html_path, html)
+    write_bytes(pdf_path, pdf)
+    log.info("%s, %s", html_path, pdf_path)
     return 0
 
 
 def cli(argv=None) -> int:
     p = parser("report", __doc__)
-    p.add_argument("--trials", default="processed/trials", help="folder of trial artifacts (ingest)")
-    p.add_argument("--events", default="processed/events", help="folder of events artifacts (events)")
-    p.add_argument("--strides", default="processed/strides", help="folder of strides artifacts (strides)")
-    p.add_argument("--comparison", default="processed/comparison.json", help="comparison JSON (compare)")
-    p.add_argument("--demo", default="processed/demo.npz", help="single demonstration (demo), if built")
+    p.add_argument("--trials", default=str(layout.TRIALS), help="folder of trial artifacts (ingest)")
+    p.add_argument("--events", default=str(layout.EVENTS), help="folder of events artifacts (events)")
+    p.add_argument("--strides", default=str(layout.STRIDES), help="folder of strides artifacts (strides)")
+    p.add_argument("--comparison", default=str(layout.companion(layout.COMPARISON, ".json")),
+                   help="comparison JSON (compare)")
+    p.add_argument("--demo", default=str(layout.DEMO), help="single demonstration (demo), if built")
     p.add_argument("--robot", default="g1", help="robot whose transfer to show, if built (default g1)")
-    p.add_argument("--robots-out", default="processed/robots", help="folder of per-robot artifacts")
-    p.add_argument("--survey", default="processed/survey/survey.json",
+    p.add_argument("--robots-out", default=str(layout.ROBOTS), help="folder of per-robot artifacts")
+    p.add_argument("--survey", default=str(layout.survey_files(layout.SURVEY)[0].path),
                    help="the survey's table of real captures on robots (stages.survey), if built")
-    p.add_argument("--out", default="reports", help="output folder (default: reports)")
+    p.add_argument("--out", default=str(layout.REPORTS), help=f"output folder (default: {layout.REPORTS})")
     return run(main, p.parse_args(argv))
 
 

@@ -18,12 +18,11 @@ import sys
 from pathlib import Path
 
 from pipeline.errors import InputError
-from pipeline.io.artifacts import read_json, write_json
-from pipeline.validate.checks import folder_checks
-from stages._cli import parser, run
+from pipeline.io.layout import RobotFolder, RunFolder, events_json, trial_npz
+from pipeline.validate.checks import folder_checks, walk_figures
+from stages._cli import parser, rule_option, run
 
 log = logging.getLogger("stages.retarget")
-SCHEMA = "retarget/1"
 SUFFIXES = (".c3d", ".csv")
 
 
@@ -32,27 +31,6 @@ def _stage(name: str, argv: list[str], quiet: bool) -> int:
     cmd = [sys.executable, "-m", f"stages.{name}", *(["-q"] if quiet else []), *argv]
     log.info("» %s", " ".join(["python -m stages." + name, *argv]))
     return subprocess.run(cmd, check=False).returncode
-
-
-def walk_figures(folder: Path) -> dict:
-    """The figures a robot walk is judged on, from its folder: the fit's kept fractions of the scaled stride,
-    clearance, cadence and step width, the replay's least multibody ZMP margin per gait [m], PyBullet's fall and
-    distance ratio, the walking speed [m/s], and the scaled demonstration's speed [m/s] (its stride × cadence
-    by the scaling rule, before the fit)."""
-    plan = read_json(folder / "plan.json")
-    fit = plan.get("fit") or {}
-    scaled = {a["parameter"]: a["scaled"] for a in fit.get("adaptations", [])}
-    out = {"fractions": fit.get("fractions"), "stride_m": plan.get("stride_length_m"),
-           "cycle_time_s": plan.get("cycle_time_s"), "step_width_m": plan.get("step_width_m"),
-           "scaled_speed_mps": scaled["stride"] * scaled["cadence"] / 120.0 if "stride" in scaled else None}
-    if (folder / "replay.json").exists():
-        gaits = read_json(folder / "replay.json").get("gaits") or {}
-        out["zmp_margin_min_m"] = {g: v.get("zmp_margin_min_m") for g, v in sorted(gaits.items())}
-    if (folder / "dynamics.json").exists():
-        d = read_json(folder / "dynamics.json")
-        out.update(fell=d.get("fell"), fall_time_s=d.get("fall_time_s"), distance_ratio=d.get("distance_ratio"),
-                   walking_speed_mps=d.get("walking_speed_mps"))
-    return out
 
 
 def main(args) -> int:
@@ -66,9 +44,9 @@ def main(args) -> int:
         raise InputError(out, f"the output folder must not be the input file {src} or lie inside it")
     if out.exists() and not out.is_dir():
         raise InputError(out, "exists and is not a folder (-o names the output folder)")
-    stem = src.stem
-    trial, events = out / "trials" / f"{stem}.npz", out / "events" / f"{stem}.json"
-    robots = out / "robots"
+    run_folder = RunFolder(out)
+    trial, events = trial_npz(run_folder.trials, src.stem), events_json(run_folder.events, src.stem)
+    robots, demo = run_folder.robots, run_folder.demo
     anthropometry = [*(["--height", str(args.height)] if args.height is not None else []),
                      *(["--mass", str(args.mass)] if args.mass is not None else [])]
     robot_args = ["--robot", args.robot, "--robots", args.robots, "--out", str(robots)]
@@ -76,9 +54,9 @@ def main(args) -> int:
         ("ingest", [str(src), "-o", str(trial), "--condition", args.condition, "--subject", args.subject,
                     *anthropometry]),
         ("events", [str(trial), "--method", args.method, "-o", str(events)]),
-        ("demo", [str(trial), "--events-dir", str(events.parent), "-o", str(out / "demo.npz")]),
+        ("demo", [str(trial), "--events-dir", str(events.parent), "-o", str(demo)]),
         # the DMPs learn from the plan's steady strides: it has make's 10 whatever the length of the walk
-        ("scale", [*robot_args, "--demo", str(out / "demo.npz"), "--rule", args.rule, "--strides", "10",
+        ("scale", [*robot_args, "--demo", str(demo), "--rule", args.rule, "--strides", "10",
                    "--sim-strides", str(args.strides)]),
         ("ik", robot_args),
         ("dmp", ["--robot", args.robot, "--out", str(robots)]),
@@ -94,15 +72,17 @@ def main(args) -> int:
             return 2 if rc == 2 else rc  # the stage printed its one-line error (or its traceback: a bug)
         if rc == 1 and name not in ("replay", "dynamics"):
             return 1
-    folder = robots / args.robot
-    plan = read_json(folder / "plan.json")
+    rf = RobotFolder.of(robots, args.robot)
+    folder = rf.path
+    plan = rf.plan_meta.read_json()
     checks = folder_checks(folder)
     fit = plan.get("fit") or {}
-    summary = {"schema": SCHEMA, "input": str(src), "robot": args.robot, "rule": args.rule,
+    figures = walk_figures(plan, rf.replay.read_optional(), rf.dynamics.read_optional())
+    summary = {"schema": run_folder.summary.schema, "input": str(src), "robot": args.robot, "rule": args.rule,
                "adaptations": fit.get("adaptations", []), "fit_lines": fit.get("lines", []),
                "checks": [{"name": c.name, "ok": c.ok, "figure": c.figure} for c in checks],
-               "passed": all(c.ok for c in checks), "figures": walk_figures(folder), "artifacts": str(folder)}
-    write_json(out / "summary.json", summary)
+               "passed": all(c.ok for c in checks), "figures": figures, "artifacts": str(folder)}
+    run_folder.summary.write_json(summary)
     for line in fit.get("lines", []):
         print(f"  {line}")
     for c in checks:
@@ -121,7 +101,7 @@ def cli(argv=None) -> int:
     p.add_argument("--subject", default="", help="subject id")
     p.add_argument("--condition", default="normal", help="condition label of the capture (default normal)")
     p.add_argument("--method", default="auto", help="event detection method (default auto)")
-    p.add_argument("--rule", default="height", choices=["height", "leg", "froude"], help="scaling rule")
+    rule_option(p)
     p.add_argument("--strides", type=int, default=10, help="strides of the robot walk (default 10)")
     return run(main, p.parse_args(argv))
 

@@ -20,15 +20,14 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.errors import InputError
-from pipeline.io.artifacts import write_json, write_npz
+from pipeline.io.layout import DEMO, RobotFolder
 from pipeline.transfer.fit import FitError, cop_box, fit_gait, plan_cog
 from pipeline.transfer.robot import load_robot
 from pipeline.transfer.scaling import GaitSize, make_plan, scale_demonstration, scale_factors
-from stages._cli import parser, robot_options, run
+from stages._cli import parser, robot_options, rule_option, run
 from pipeline.io.demo_file import load_demo
 
 log = logging.getLogger("stages.scale")
-SCHEMA = "plan/1"
 
 
 def main(args) -> int:
@@ -66,14 +65,13 @@ def main(args) -> int:
                      size=size, cop_box_m=cop_box(robot))
     # CoG from the desired CoP: the vertical motion is the pelvis' sine fitted over the steady strides
     cog, height_model, pelvis_z = plan_cog(robot, plan, raise_m)
-    out = Path(args.out) / robot.name / "plan.npz"
-    write_npz(out, SCHEMA, {"t": plan.t, "left": plan.left, "right": plan.right, "left_yaw": plan.left_yaw,
-                            "right_yaw": plan.right_yaw, "support": plan.support.astype(str), "cop": plan.cop,
-                            "pelvis_z": pelvis_z,
-                            "cog_xy": cog.pos, "cog_z": cog.height, "cog_vel": cog.vel, "cog_acc": cog.acc,
-                            "zmp": cog.zmp})
-    write_json(out.with_suffix(".json"), {
-        "schema": SCHEMA, "robot": robot.name, "rule": s.rule,
+    rf = RobotFolder.of(args.out, robot.name)
+    rf.plan.write_npz({"t": plan.t, "left": plan.left, "right": plan.right, "left_yaw": plan.left_yaw,
+                       "right_yaw": plan.right_yaw, "support": plan.support.astype(str), "cop": plan.cop,
+                       "pelvis_z": pelvis_z, "cog_xy": cog.pos, "cog_z": cog.height, "cog_vel": cog.vel,
+                       "cog_acc": cog.acc, "zmp": cog.zmp})
+    rf.plan_meta.write_json({
+        "schema": rf.plan_meta.schema, "robot": robot.name, "rule": s.rule,
         "scale": {"vertical": s.vertical, "lateral": s.lateral, "time": s.time},
         "human": {"height_m": height, "leg_length_m": leg, "hip_width_m": demo.hip_width_m},
         "robot_dims": {"height_m": robot.height_m, "leg_length_m": robot.leg_length_m, "hip_width_m": robot.hip_width_m},
@@ -94,7 +92,7 @@ def main(args) -> int:
 def cli(argv=None) -> int:
     p = parser("scale", __doc__)
     robot_options(p)
-    p.add_argument("--rule", default="height", choices=["height", "leg", "froude"], help="scaling rule")
+    rule_option(p)
     p.add_argument("--strides", type=int, default=10, help="strides in the plan (default 10)")
     p.add_argument("--rate", type=float, default=100.0, help="plan rate [Hz] (default 100)")
     p.add_argument("--max-clearance", type=float,
@@ -112,7 +110,7 @@ def cli(argv=None) -> int:
                         "find a fall the fit would have narrowed and slowed the gait for)")
     p.add_argument("--sim-strides", type=int,
                    help="strides of the fit's PyBullet walk: the walk stage's --strides (default: --strides)")
-    p.add_argument("--demo", default="processed/demo.npz")
+    p.add_argument("--demo", default=str(DEMO))
     return run(main, p.parse_args(argv))
 
 

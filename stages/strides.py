@@ -19,6 +19,7 @@ from pipeline.errors import InputError
 from pipeline.gait.cop import contacts, cop_in_foot_frame, foot_length, grf_curves, region_times
 from pipeline.gait.parameters import belt_speed, standing_hip_height, stride_curves, stride_parameters
 from pipeline.gait.strides import find_strides, landmark_gaps
+from pipeline.io import layout
 from pipeline.io.artifacts import load_trial, read_json, write_json, write_npz
 from pipeline.io.landmarks import resolve
 from pipeline.kinematics.joint_centres import hip_joint_centres
@@ -89,8 +90,8 @@ def analyse(trial_path: Path, events_path: Path, out: Path) -> tuple[dict, dict]
 
 
 def write(out: Path, doc: dict, arrays: dict) -> None:
-    write_npz(out.with_suffix(".npz"), SCHEMA, arrays)
-    write_json(out.with_suffix(".json"), doc)
+    write_npz(layout.companion(out, ".npz"), SCHEMA, arrays)
+    write_json(layout.companion(out, ".json"), doc)
 
 
 def main(args) -> int:
@@ -98,22 +99,23 @@ def main(args) -> int:
         if not args.events:
             raise InputError(args.trial, "give the events file too: python -m stages.strides T.npz E.json")
         trial = Path(args.trial)
-        out = output_file(args.output, ".json", [trial, trial.with_suffix(".json"), args.events],
-                          companions=(".npz",)) if args.output else Path(args.out) / (trial.stem + ".json")
+        out = output_file(args.output, ".json", [trial, layout.companion(trial, ".json"), args.events],
+                          companions=(".npz",)) if args.output else layout.strides_json(Path(args.out), trial.stem)
         with about(args.trial):
             write(out, *analyse(Path(args.trial), Path(args.events), out))
         return 0
-    trials = sorted(Path(args.trials).glob("*.npz"))
+    trials = layout.trial_artifacts(Path(args.trials))
     if not trials:
         raise InputError(args.trials, "no trial artifacts (run the ingest stage first)")
     results = []
     for i, t in enumerate(trials, 1):
         log.info("[%d/%d] %s", i, len(trials), t.stem)
-        ev = Path(args.events_dir) / f"{t.stem}.json"
+        ev = layout.events_json(Path(args.events_dir), t.stem)
         if not ev.exists():
             raise InputError(ev, "events file missing (run the events stage first)")
+        out = layout.strides_json(Path(args.out), t.stem)
         with about(t):
-            results.append((Path(args.out) / f"{t.stem}.json", *analyse(t, ev, Path(args.out) / f"{t.stem}.json")))
+            results.append((out, *analyse(t, ev, out)))
     for out, doc, arrays in results:  # every trial analysed before anything is written: no partial output
         write(out, doc, arrays)
     return 0
@@ -124,9 +126,9 @@ def cli(argv=None) -> int:
     p.add_argument("trial", nargs="?", help="one trial .npz (with its events .json)")
     p.add_argument("events", nargs="?", help="the events .json of that trial")
     p.add_argument("-o", "--output", help="with TRIAL: output .json (an .npz is written beside it)")
-    p.add_argument("--trials", default="processed/trials", help="folder of trial artifacts")
-    p.add_argument("--events-dir", default="processed/events", help="folder of events artifacts")
-    p.add_argument("--out", default="processed/strides", help="output folder")
+    p.add_argument("--trials", default=str(layout.TRIALS), help="folder of trial artifacts")
+    p.add_argument("--events-dir", default=str(layout.EVENTS), help="folder of events artifacts")
+    p.add_argument("--out", default=str(layout.STRIDES), help="output folder")
     return run(main, p.parse_args(argv))
 
 

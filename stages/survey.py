@@ -31,8 +31,9 @@ import sys
 from pathlib import Path
 
 from pipeline.errors import InputError
-from pipeline.io.artifacts import read_json, write_json, write_text
-from stages._cli import parser, run
+from pipeline.io.layout import SURVEY, RunFolder, survey_files
+from pipeline.io.artifacts import read_json
+from stages._cli import parser, rule_option, run
 
 log = logging.getLogger("stages.survey")
 SCHEMA = "survey/1"
@@ -75,7 +76,7 @@ def _last_error(text: str) -> str:
 
 
 def _summary_row(src: Path, robot: str, folder: Path, exit_code: int) -> dict:
-    s = read_json(folder / "summary.json")
+    s = read_json(RunFolder(folder).summary.path)
     return {"schema": ROW_SCHEMA, "file": str(src), "robot": robot, "exit": exit_code, "usable": True, "passed": bool(s["passed"]),
             "figures": s.get("figures") or {}, "checks": s.get("checks", []), "fit_lines": s.get("fit_lines", []),
             "problem": None}
@@ -84,28 +85,29 @@ def _summary_row(src: Path, robot: str, folder: Path, exit_code: int) -> dict:
 def reused_row(src: Path, robot: str, out: Path, name: str) -> dict | None:
     """The row of an earlier run of ``src`` on ``robot`` in ``out`` (``--reuse``), if it is newer than the
     capture: its ``row.json``, or its ``summary.json``; None where there is none."""
-    folder = out / robot / name
-    for what in ("row.json", "summary.json"):
-        f = folder / what
+    run = RunFolder(out / robot / name)
+    for art in (run.survey_row, run.summary):
+        f = art.path
         if f.exists() and f.stat().st_mtime >= src.stat().st_mtime:
-            return read_json(f, ROW_SCHEMA) if what == "row.json" else _summary_row(src, robot, folder, 0)
+            return art.read_json() if art == run.survey_row else _summary_row(src, robot, run.path, 0)
     return None
 
 
 def retarget_one(src: Path, robot: str, out: Path, name: str, common: list[str]) -> dict:
     """One ``stages.retarget`` run into ``out/robot/name``; returns its row (module docstring), also written to
     that folder's ``row.json``."""
-    folder = out / robot / name
+    run = RunFolder(out / robot / name)
+    folder = run.path
     cmd = [sys.executable, "-m", "stages.retarget", str(src), "--robot", robot, "-o", str(folder), "-q", *common]
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
-    if proc.returncode == 2 or not (folder / "summary.json").exists():
+    if proc.returncode == 2 or not run.summary.exists():
         # a failure before the walk's checks: no demonstration from this file, or a robot stage that stopped
         row = {"schema": ROW_SCHEMA, "file": str(src), "robot": robot, "exit": proc.returncode,
-               "usable": (folder / "demo.npz").exists(),
+               "usable": run.demo.exists(),
                "passed": False, "problem": _last_error(proc.stderr)}
     else:
         row = _summary_row(src, robot, folder, proc.returncode)
-    write_json(folder / "row.json", row)
+    run.survey_row.write_json(row)
     return row
 
 
@@ -186,22 +188,23 @@ def main(args) -> int:
            "speed_share": SPEED_SHARE, "height_m": args.height, "mass_kg": args.mass, "rule": args.rule,
            "rows": ordered,
            "passed": sum(1 for r in usable if r["passed"] and r["speed_ok"]), "usable": len(usable)}
-    write_json(out / "survey.json", doc)
-    write_text(out / "survey.csv", _csv(ordered))
+    table, table_csv = survey_files(out)
+    table.write_json(doc)
+    table_csv.write_text(_csv(ordered))
     log.info("%d of %d usable trial × robot runs pass every check and the speed criterion → %s",
-             doc["passed"], len(usable), out / "survey.json")
+             doc["passed"], len(usable), table.path)
     return 0 if doc["passed"] == len(usable) else 1
 
 
 def cli(argv=None) -> int:
     p = parser("survey", __doc__)
     p.add_argument("inputs", nargs="+", help="capture files or folders (searched recursively)")
-    p.add_argument("-o", "--output", default="processed/survey", help="output folder (default processed/survey)")
+    p.add_argument("-o", "--output", default=str(SURVEY), help=f"output folder (default {SURVEY})")
     p.add_argument("--robot", nargs="+", default=["g1"], help="robot configurations (default g1)")
     p.add_argument("--robots", default="robots", help="folder of robot configurations (default robots)")
     p.add_argument("--height", type=float, help="subject height [m] for every file (default: retarget's)")
     p.add_argument("--mass", type=float, help="subject mass [kg] for every file (default: retarget's)")
-    p.add_argument("--rule", default="height", choices=["height", "leg", "froude"], help="scaling rule")
+    rule_option(p)
     p.add_argument("--jobs", type=int, default=1, help="retargets at a time (default 1)")
     p.add_argument("--reuse", action="store_true",
                    help="keep the runs already in the output folder that are newer than their capture (their "

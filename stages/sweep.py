@@ -19,14 +19,13 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from pipeline.errors import InputError
-from pipeline.io.artifacts import write_json, write_text
+from pipeline.io.layout import RobotFolder
 from pipeline.transfer.robot import load_robot
 from pipeline.validate.sweep import ASTI_LEG_M, TABLE_6_1, bisect_max, scaled_fixed
 from pipeline.io.robot_files import load_gait
 from stages._cli import parser, robot_options, run
 
 log = logging.getLogger("stages.sweep")
-SCHEMA = "sweep/1"
 COLUMNS = ["row", "fixed", "varied", "max_step_length_m", "max_speed_mps", "max_cadence_steps_min",
            "step_length_per_leg", "speed_per_leg_1_s", "thesis_step_length_m", "thesis_speed_mps",
            "thesis_cadence_steps_min", "thesis_step_length_per_leg", "thesis_speed_per_leg_1_s", "evaluations"]
@@ -98,8 +97,9 @@ def main(args) -> int:
         results = [_row(j) for j in jobs]
     order = [r["row"] for r in TABLE_6_1]
     results.sort(key=lambda r: order.index(r["row"]))
-    write_text(folder / "sweep.csv", table_csv(results, robot.leg_length_m))
-    write_json(folder / "sweep.json", {"schema": SCHEMA, "robot": robot.name, "strides": args.strides,
+    rf = RobotFolder(folder)
+    rf.sweep_csv.write_text(table_csv(results, robot.leg_length_m))
+    rf.sweep.write_json({"schema": rf.sweep.schema, "robot": robot.name, "strides": args.strides,
                                        "iterations": args.iterations, "leg_length_m": robot.leg_length_m,
                                        "asti_leg_length_m_estimate": ASTI_LEG_M, "rows": results})
     for r in results:

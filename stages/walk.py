@@ -16,14 +16,12 @@ from __future__ import annotations
 
 import logging
 import sys
-from pathlib import Path
 
 
 from pipeline.dmp.gait_dmp import TASK_PARAMETERS
 from pipeline.errors import InputError
-from pipeline.io.artifacts import write_json, write_npz, write_text
-from pipeline.io.robot_files import GAITS, WALK_SCHEMA as SCHEMA, joint_columns, joints_csv, load_gait, \
-    walk_paths
+from pipeline.io.layout import GAITS, RobotFolder
+from pipeline.io.robot_files import joint_columns, joints_csv, load_gait
 from pipeline.transfer.ik import IKError
 from pipeline.transfer.robot import load_robot
 from pipeline.validate.generate import generate_walk
@@ -51,8 +49,8 @@ def parse_task(spec: str, nominal: dict, where: str = "--modulated") -> dict:
 
 def main(args) -> int:
     robot = load_robot(args.robot, robots_dir=args.robots)
-    folder = Path(args.out) / robot.name
-    dmp_path, gait = load_gait(folder)
+    rf = RobotFolder.of(args.out, robot.name)
+    dmp_path, gait = load_gait(rf.path)
     tasks = {"nominal": {}, "modulated": parse_task(args.modulated, gait.nominal)}
     cols = joint_columns(robot.model)
     for name in GAITS:
@@ -60,14 +58,14 @@ def main(args) -> int:
             w = generate_walk(robot, gait, strides=args.strides, task=tasks[name], dt=1.0 / args.rate)
         except (IKError, ValueError) as e:
             raise InputError(dmp_path, f"{name} gait cannot be generated for {robot.name}: {e}") from None
-        paths = walk_paths(folder, name)
-        write_npz(paths["npz"], SCHEMA, {
+        walk, meta = rf.walk(name), rf.walk_meta(name)
+        walk.write_npz({
             "t": w.t, "q": w.q, "support": w.support.astype(str), "cop": w.cop, "left": w.world.left,
             "right": w.world.right, "pelvis": w.world.pelvis, "cog_xy": w.targets.cog_xy, "cog_z": w.targets.cog_z,
             "cog_lipm": w.cog_lipm, "zmp": w.zmp, "phases": w.world.phases})
-        write_text(paths["csv"], joints_csv(w.t, w.q, cols))
+        rf.walk_csv(name).write_text(joints_csv(w.t, w.q, cols))
         summ = w.summary()
-        write_json(paths["json"], {"schema": SCHEMA, "robot": robot.name, "gait": name, **summ, "notes": w.notes,
+        meta.write_json({"schema": meta.schema, "robot": robot.name, "gait": name, **summ, "notes": w.notes,
                                    "inputs": {"dmp": str(dmp_path)}})
         log.info("%s %s: %d strides, %.2f m in %.1f s (%.3f m/s); multibody ZMP − CoP RMS %s mm over the "
                  "dynamics-filter passes", robot.name, name, args.strides, summ["distance_m"], summ["duration_s"],

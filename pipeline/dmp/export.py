@@ -21,7 +21,8 @@ import numpy as np
 from pipeline.dmp.gait_dmp import AXES, MIRROR, TASK_PARAMETERS, GaitDMP
 from pipeline.dmp.transformation import DiscreteDMP, RhythmicDMP
 from pipeline.errors import InputError
-from pipeline.io.artifacts import dumps_json, read_npz, write_json, write_npz
+from pipeline.io.artifacts import dumps_json, read_npz
+from pipeline.io.layout import RobotFolder
 
 SCHEMA_NAME = "gait-dmp"
 VERSION = 1
@@ -185,14 +186,14 @@ def _unflatten(obj, arrays):
 
 
 def save(model: GaitDMP, folder: str | Path, source: dict | None = None, fit_rms: dict | None = None) -> dict:
-    """Write ``folder/dmp.json`` and ``folder/dmp.npz`` (same content); returns the document."""
-    folder = Path(folder)
+    """Write the robot folder's dmp.json and dmp.npz (same content); returns the document."""
+    rf = RobotFolder(Path(folder))
     doc = to_dict(model, source, fit_rms)
-    write_json(folder / "dmp.json", doc)
+    rf.dmp.write_json(doc)
     arrays: dict = {}
     header = _flatten(doc, "", arrays)
     arrays["header"] = np.asarray(json.dumps(header, sort_keys=True))
-    write_npz(folder / "dmp.npz", SCHEMA, arrays)
+    rf.dmp_npz.write_npz(arrays)
     return doc
 
 

@@ -464,6 +464,13 @@ def measure(res: dict, start: float | None = None, cycles: float | None = None) 
             "cadence": 120.0 / period if np.isfinite(period) else np.nan, "period": period}
 
 
+def on_ik_clock(cycle_time: float, strikes: np.ndarray, t0: float, time_scale: float) -> tuple[float, np.ndarray]:
+    """The plan's cycle time [s] and strike times [s] on the IK's clock: the IK stretches the plan's time
+    uniformly where a joint would exceed its velocity limit (``ik.json`` time_scale ``s``,
+    ``t = t0 + s (t_plan - t0)``), and feet.npz is sampled on the stretched clock."""
+    return cycle_time * time_scale, t0 + time_scale * (np.asarray(strikes, float) - t0)
+
+
 def fit_from_feet(feet: dict, cycle_time: float, left_strikes=None, samples: int = 200, **kw) -> tuple:
     """Fit a :class:`GaitDMP` from a ``feet/1`` artifact's arrays; returns (model, stride)."""
     t = np.asarray(feet["t"], float)

@@ -120,6 +120,8 @@ def read_json(path: str | Path, schema: str | None = None) -> dict:
         raise InputError(path, "file not found") from None
     except (UnicodeDecodeError, json.JSONDecodeError) as e:
         raise InputError(path, f"not valid JSON ({e})") from None
+    if not isinstance(obj, dict):
+        raise InputError(path, f"not an artifact (a JSON object expected, found a {type(obj).__name__})")
     if schema is not None and obj.get("schema") != schema:
         raise InputError(path, f"schema is {obj.get('schema')!r}, expected {schema!r}")
     return obj

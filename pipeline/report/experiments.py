@@ -19,11 +19,11 @@ import math
 from pathlib import Path
 
 from pipeline.report.sections import Section, Table, Text, register
-from pipeline.report.validation import _image_figure, _read_json, robot_dirs
+from pipeline.io.layout import RobotFolder
+from pipeline.report.validation import _image_figure, robot_dirs
 
 log = logging.getLogger(__name__)
 
-SCHEMA = "experiment/1"
 NAMES = ("step_up", "two_blocks", "step_over", "narrow_path", "turn", "stairs", "push")
 TITLES = {"step_up": ("Stepping up on a block", "Figs. 7.3-7.7"),
           "two_blocks": ("Two blocks, one per foot", "Figs. 7.8-7.11"),
@@ -190,10 +190,11 @@ def _summary_row(name: str, doc: dict) -> list[str]:
 
 
 def experiments_section(folder: Path) -> list[Section]:
-    d = folder / "experiments"
+    rf = RobotFolder(folder)
+    d = rf.experiments
     if not d.is_dir():
         return []
-    docs = {n: doc for n in NAMES if (doc := _read_json(d / f"{n}.json", SCHEMA)) is not None}
+    docs = {n: doc for n in NAMES if (doc := rf.experiment(n).read_optional()) is not None}
     if not docs:
         return []
     robot = next((doc.get("robot") for doc in docs.values() if doc.get("robot")), folder.name)
@@ -213,7 +214,7 @@ def experiments_section(folder: Path) -> list[Section]:
         blocks.append(_comparison(n, doc))
         if n == "push":
             blocks.extend(_push_blocks(doc))
-        png = d / str(doc.get("png") or f"{n}.png")
+        png = d / str(doc["png"]) if doc.get("png") else rf.experiment_png(n).path
         if png.is_file():
             try:
                 blocks.append(_image_figure(png, f"{TITLES[n][0]} on {robot} (outcome: {doc.get('outcome', '—')}).",

@@ -19,6 +19,7 @@ import numpy as np
 
 from pipeline.errors import InputError
 from pipeline.gait.compare import REGIONS
+from pipeline.io import layout
 from pipeline.io.artifacts import read_json, read_npz, sha256_file
 from pipeline.report import figures as F
 from pipeline.report.sections import Figure, ReportContext, Section, Table, Text, register
@@ -85,17 +86,17 @@ def load_gait_data(trials: Path, events: Path, strides: Path, comparison: Path) 
     for key in ("a", "b", "rows"):
         if key not in comp:
             raise InputError(comparison, f"no {key!r} entry (written by an older compare stage?)")
-    if not strides.is_dir() or not any(strides.glob("*.json")):
+    if not strides.is_dir() or not layout.strides_artifacts(strides):
         raise InputError(strides, "no strides artifacts (run the strides stage first)")
-    stems = sorted({p.stem for p in trials.glob("*.json")} | {p.stem for p in strides.glob("*.json")})
+    stems = sorted({p.stem for p in layout.trial_artifacts(trials)} | {p.stem for p in layout.strides_artifacts(strides)})
     out = []
     for stem in stems:
-        tj = trials / f"{stem}.json"
+        tj = layout.companion(layout.trial_npz(trials, stem), ".json")
         t = read_json(tj, "trial/1") if tj.exists() else None
-        sj = strides / f"{stem}.json"
+        sj = layout.strides_json(strides, stem)
         s = read_json(sj, "strides/1") if sj.exists() else None
-        curves = read_npz(sj.with_suffix(".npz"), "strides/1") if s is not None else None
-        ej = events / f"{stem}.json"
+        curves = read_npz(layout.companion(sj, ".npz"), "strides/1") if s is not None else None
+        ej = layout.events_json(events, stem)
         e = read_json(ej, "events/1") if ej.exists() else None
         tid = (t or {}).get("meta", {}).get("trial_id") or (s or {}).get("trial") or stem
         out.append(TrialData(tid, t, s, curves, e))

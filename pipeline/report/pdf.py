@@ -258,22 +258,3 @@ def render_pdf(sections: Sequence[Section], *, title: str = "Report", subtitle: 
             for page in pages:
                 pdf.savefig(page, facecolor="white")
     return buf.getvalue()
-
-
-def preview_png(sections: Sequence[Section], folder, *, title: str = "Report", subtitle: str = "",
-                pages: Sequence[int] | None = None, dpi: int = 80) -> list:
-    """Write PNG images of the PDF's pages (1-based ``pages``, default all) to ``folder``; returns their paths.
-    For a quick look where no PDF rasteriser is installed."""
-    from pathlib import Path
-
-    folder = Path(folder)
-    folder.mkdir(parents=True, exist_ok=True)
-    out = []
-    with render_style():
-        figs = pdf_pages(sections, title=title, subtitle=subtitle)
-        for k, page in enumerate(figs, 1):
-            if pages is None or k in pages:
-                p = folder / f"page-{k:02d}.png"
-                page.savefig(p, dpi=dpi, facecolor="white", metadata={"Software": None})
-                out.append(p)
-    return out

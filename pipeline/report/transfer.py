@@ -6,12 +6,13 @@ plan.json, feet.npz, ik.json). Each part appears only when its files exist.
 """
 from __future__ import annotations
 
-import json
 
 import numpy as np
 from matplotlib.figure import Figure as MplFigure
 
-from pipeline.io.artifacts import read_npz
+from pipeline.io.artifacts import read_json, read_npz
+from pipeline.io.layout import RobotFolder, companion
+from pipeline.runs import double_support_spans
 from pipeline.report.sections import Figure, Section, Table, Text, register
 
 SHADE = "0.88"
@@ -19,11 +20,6 @@ SHADE = "0.88"
 
 def _fig(fig, size):
     return fig if fig is not None else MplFigure(figsize=size)
-
-
-def _shade_ds(ax, intervals, scale=100.0):
-    for a, b in intervals:
-        ax.axvspan(scale * a, scale * b, color=SHADE, lw=0, zorder=0)
 
 
 def draw_demo_cop(demo: dict, meta: dict):
@@ -54,10 +50,8 @@ def draw_feet(feet: dict, t_cycle: float | None):
         t = feet["t"]
         sup = feet["support"]
         for ax, k, lab in zip(axes, range(3), ("x (forward)", "y (left)", "z (up)")):
-            both = sup == "double"
-            edges = np.diff(np.concatenate([[0], both.astype(int), [0]]))
-            for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1):
-                ax.axvspan(t[a], t[b], color=SHADE, lw=0, zorder=0)
+            for a, b in double_support_spans(t, sup):
+                ax.axvspan(a, b, color=SHADE, lw=0, zorder=0)
             ax.plot(t, feet["left"][:, k], color="tab:blue", label="left sole")
             ax.plot(t, feet["right"][:, k], color="tab:red", label="right sole")
             ax.set_ylabel(f"{lab} [m]")
@@ -106,8 +100,7 @@ def draw_dmp(feet: dict, dmp: dict):
         t = feet["t"]
         m = (t >= tr[0]) & (t <= tr[-1])
         sup = feet["support"][m]
-        edges = np.diff(np.concatenate([[0], (sup == "double").astype(int), [0]]))
-        spans = [(t[m][a], t[m][b]) for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1)]
+        spans = double_support_spans(t[m], sup)
         left, cop = np.asarray(ref["left_foot"]), np.asarray(ref["cop"])
         panels = [("left foot x [m]", feet["left"][m, 0], left[:, 0]), ("left foot z [m]", feet["left"][m, 2], left[:, 2]),
                   ("CoP x [m]", feet["cop"][m, 0], cop[:, 0]), ("CoP y [m]", feet["cop"][m, 1], cop[:, 1])]
@@ -154,7 +147,7 @@ def transfer_sections(ctx):
     demo_path = ctx.paths.get("demo")
     if demo_path and demo_path.exists():
         demo = read_npz(demo_path, "demo/1")
-        meta = json.loads(demo_path.with_suffix(".json").read_text())
+        meta = read_json(companion(demo_path, ".json"), "demo/1")
         ds = [(0.0, meta["opposite_off"]), (meta["opposite_strike"], meta["off"])]
         rows = [["condition", meta["condition"]], ["strides averaged", str(meta["n_strides"])],
                 ["trials", ", ".join(meta["trials"])], ["cycle time", f"{meta['cycle_time_s']:.3f} s"],
@@ -171,9 +164,10 @@ def transfer_sections(ctx):
                    title="CoP of the single demonstration", size=(6.0, 5.5)),
         ]))
     rd = ctx.paths.get("robot_dir")
-    if rd and (rd / "plan.npz").exists():
-        plan = read_npz(rd / "plan.npz", "plan/1")
-        pj = json.loads((rd / "plan.json").read_text())
+    rf = RobotFolder(rd) if rd else None
+    if rf is not None and rf.plan.exists():
+        plan = rf.plan.read_npz()
+        pj = rf.plan_meta.read_json()
         rows = [["robot", pj["robot"]], ["scaling rule", pj["rule"]],
                 ["scale (vertical / lateral / time)", f"{pj['scale']['vertical']:.3f} / {pj['scale']['lateral']:.3f} / "
                                                       f"{pj['scale']['time']:.3f}"],
@@ -190,8 +184,8 @@ def transfer_sections(ctx):
                   Figure(draw_plan(plan), "Footholds, the desired CoP and the LIPM CoG on the floor (top); the "
                          "lateral CoP, the ZMP the CoG implies and the CoG over time (bottom).",
                          title="Plan, CoP and CoG", size=(8.0, 6.5))]
-        if (rd / "ik.json").exists():
-            ik = json.loads((rd / "ik.json").read_text())
+        if rf.ik.exists():
+            ik = rf.ik.read_json()
             rows = [["frames", str(ik["frames"])], ["foot position error (max)", f"{1e3 * ik['foot_pos_err_m']:.4f} mm"],
                     ["foot orientation error (max)", f"{ik['foot_ori_err_deg']:.4f}°"],
                     ["CoG horizontal error (max)", f"{1e3 * ik['cog_err_m']:.4f} mm"],
@@ -201,16 +195,16 @@ def transfer_sections(ctx):
                      + (f" ({ik['limiting_joint']})" if ik["time_scale"] > 1 else "")]]
             blocks.append(Table(["", "value"], rows, caption="Whole-body IK (CoG-Jacobian, eqs. 6.6-6.31)",
                                 notes=" ".join(ik.get("notes", []))))
-        if (rd / "feet.npz").exists():
-            feet = read_npz(rd / "feet.npz", "feet/1")
+        if rf.feet.exists():
+            feet = rf.feet.read_npz()
             blocks.append(Figure(draw_feet(feet, pj.get("cycle_time_s")), "The robot's soles relative to its "
                                  "pelvis by forward kinematics of the IK result, double support shaded; these are "
                                  "what the DMPs learn.", ref="Fig. 6.6", title="Feet relative to the pelvis",
                                  size=(8.0, 6.0)))
         out.append(Section(f"Transfer to the robot: {pj['robot']}", blocks))
-        if (rd / "dmp.json").exists() and (rd / "feet.npz").exists():
-            dmp = json.loads((rd / "dmp.json").read_text())
-            feet = read_npz(rd / "feet.npz", "feet/1")
+        if rf.dmp.exists() and rf.feet.exists():
+            dmp = rf.dmp.read_json()
+            feet = rf.feet.read_npz()
             rms = dmp.get("fit_rms_m", {})
             nominal = dmp["mapping"]["nominal"]
             rows = [[k, f"{1e3 * v:.3f} mm"] for k, v in sorted(rms.items())]

@@ -20,7 +20,6 @@ from __future__ import annotations
 import base64
 import csv
 import html
-import json
 import logging
 import math
 from pathlib import Path
@@ -28,14 +27,13 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure as MplFigure
 
-from pipeline.io.artifacts import read_npz
+from pipeline.io.layout import RobotFolder
+from pipeline.runs import double_support_spans
 from pipeline.report.sections import Figure, Html, Section, Table, Text, register
 
 log = logging.getLogger(__name__)
 
 SHADE = "0.88"
-REPLAY_SCHEMA = "replay/2"
-DYNAMICS_SCHEMA = "dynamics/2"
 GIF_EMBED_MAX_BYTES = 4_000_000  # larger animations are named, not embedded in the page
 
 # acceptance criteria (DESIGN §8 / the validation issue)
@@ -73,47 +71,9 @@ def _mark(ok: bool | None) -> str:
     return "—" if ok is None else ("pass" if ok else "FAIL")
 
 
-def _spans(t: np.ndarray, support: np.ndarray) -> list[tuple[float, float]]:
-    """Time intervals of double support."""
-    ds = np.asarray(support).astype(str) == "double"
-    edges = np.diff(np.concatenate([[0], ds.astype(int), [0]]))
-    return [(float(t[a]), float(t[b])) for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1) - 1)]
-
-
 def _shade(ax, spans):
     for a, b in spans:
         ax.axvspan(a, b, color=SHADE, lw=0, zorder=0)
-
-
-def _read_json(path: Path, schema: str) -> dict | None:
-    """The artifact, or None (absent, unreadable or of another schema: skipped with a warning)."""
-    if not path.is_file():
-        return None
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        log.warning("report: %s skipped (%s)", path, exc)
-        return None
-    if not isinstance(doc, dict) or doc.get("schema") != schema:
-        log.warning("report: %s skipped (schema %r, expected %r)", path,
-                    doc.get("schema") if isinstance(doc, dict) else None, schema)
-        return None
-    return doc
-
-
-def _read_series(path: Path, need: tuple[str, ...]) -> dict | None:
-    if not path.is_file():
-        return None
-    try:
-        data = read_npz(path)
-    except Exception as exc:  # an unreadable series loses its figure, not the section
-        log.warning("report: %s skipped (%s)", path, exc)
-        return None
-    missing = [k for k in need if k not in data]
-    if missing:
-        log.warning("report: %s skipped (no %s)", path, ", ".join(missing))
-        return None
-    return data
 
 
 def robot_dirs(ctx) -> list[Path]:
@@ -183,7 +143,7 @@ def draw_replay_zmp(series: dict, gait: str):
     t = np.asarray(series["t"], dtype=float)
     zmp, cop = np.asarray(series["zmp"], float), np.asarray(series["cop"], float)
     margin = np.asarray(series["zmp_margin"], float)
-    spans = _spans(t, series["support"])
+    spans = double_support_spans(t, series["support"])
 
     def draw(fig=None):
         fig = _fig(fig, (8.0, 6.5))
@@ -207,7 +167,7 @@ def draw_replay_zmp(series: dict, gait: str):
 
 
 def replay_section(folder: Path) -> list[Section]:
-    doc = _read_json(folder / "replay.json", REPLAY_SCHEMA)
+    doc = RobotFolder(folder).replay.read_optional()
     if doc is None or not isinstance(doc.get("gaits"), dict) or not doc["gaits"]:
         return []
     robot = doc.get("robot") or folder.name
@@ -255,13 +215,13 @@ def replay_section(folder: Path) -> list[Section]:
                          *(_num((g.get("task") or {}).get(k), ".4g") for g in gaits.values())])
         blocks.append(Table(["task parameter", *gaits.keys()], trow, caption="Task parameters of the walks"))
     for name, g in gaits.items():
-        series = _read_series(folder / f"replay_{name}.npz", ("t", "zmp", "cop", "zmp_margin", "support"))
+        series = RobotFolder(folder).replay_series(name).read_optional(("t", "zmp", "cop", "zmp_margin", "support"))
         if series is not None:
             blocks.append(Figure(draw_replay_zmp(series, name), f"The ZMP of the full multibody model (x, y) "
                                  f"against the reference CoP of the {name} walk, and its margin to the support "
                                  f"polygon (zero line red: below it, the ZMP is outside).",
                                  title=f"Multibody ZMP, {name} gait", size=(8.0, 6.5)))
-        png = folder / str(g.get("png") or f"replay_{name}.png")
+        png = folder / str(g["png"]) if g.get("png") else RobotFolder(folder).replay_png(name).path
         if png.is_file():
             try:
                 blocks.append(_image_figure(png, f"Stick-figure snapshots of the {name} walk (left leg blue, right "
@@ -269,7 +229,7 @@ def replay_section(folder: Path) -> list[Section]:
                                             title=f"Snapshots, {name} gait"))
             except (OSError, ValueError, SyntaxError) as exc:
                 log.warning("report: %s skipped (%s)", png, exc)
-        gif = folder / str(g.get("gif") or f"replay_{name}.gif")
+        gif = folder / str(g["gif"]) if g.get("gif") else RobotFolder(folder).replay_gif(name).path
         if gif.is_file():
             blocks.append(_gif_block(gif, f"Animation of the {name} walk."))
     return [Section(f"Kinematic replay: {robot}", blocks)]
@@ -314,7 +274,7 @@ def _smooth(x: np.ndarray, k: int) -> np.ndarray:
 def draw_dynamics(series: dict, fall_time: float | None):
     """Forward speed of the root against the plan's, CoP x, y against the reference, normal forces."""
     t = np.asarray(series["t"], dtype=float)
-    spans = _spans(t, series["support"]) if "support" in series else []
+    spans = double_support_spans(t, series["support"]) if "support" in series else []
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.01
     k = max(int(round(0.1 / dt)), 1)
 
@@ -355,7 +315,7 @@ def draw_dynamics(series: dict, fall_time: float | None):
 
 
 def dynamics_section(folder: Path) -> list[Section]:
-    d = _read_json(folder / "dynamics.json", DYNAMICS_SCHEMA)
+    d = RobotFolder(folder).dynamics.read_optional()
     if d is None:
         return []
     robot = d.get("robot") or folder.name
@@ -409,7 +369,7 @@ def dynamics_section(folder: Path) -> list[Section]:
                               _num(s.get("slip_m"), ".1f", 1e3), _num(s.get("yaw_deg"), ".2f"),
                               _mark(s["slip_m"] <= SLIP_MAX_M if _finite(s.get("slip_m")) else None)] for s in slips],
                             caption="Slip of the stance feet (one row per stance)"))
-    series = _read_series(folder / "dynamics.npz", ("t", "root", "root_plan", "cop", "fz_bw"))
+    series = RobotFolder(folder).dynamics_series.read_optional(("t", "root", "root_plan", "cop", "fz_bw"))
     if series is not None:
         ft = d.get("fall_time_s") if fell and _finite(d.get("fall_time_s")) else None
         blocks.append(Figure(draw_dynamics(series, ft), "Forward speed of the root (finite differences, 0.1 s "
@@ -441,7 +401,7 @@ def _cell(row: dict, key: str, fmt: str) -> str:
 
 
 def sweep_section(folder: Path) -> list[Section]:
-    path = folder / "sweep.csv"
+    path = RobotFolder(folder).sweep_csv.path
     if not path.is_file():
         return []
     rows = _read_sweep(path)
@@ -456,12 +416,9 @@ def sweep_section(folder: Path) -> list[Section]:
                 _cell(r, "speed_per_leg_1_s", ".3f"), _cell(r, "thesis_speed_per_leg_1_s", ".3f")] for r in rows]
     asti_leg = ASTI_LEG_RATIO * ASTI_HEIGHT_M
     ours = ""
-    meta = folder / "sweep.json"   # optional: the robot's leg length the per-leg values use
-    if meta.is_file():
-        try:
-            leg = json.loads(meta.read_text(encoding="utf-8")).get("leg_length_m")
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError, AttributeError):
-            leg = None
+    meta = RobotFolder(folder).sweep.read_optional()   # optional: the robot's leg length the per-leg values use
+    if meta is not None:
+        leg = meta.get("leg_length_m")
         if _finite(leg):
             ours = f"Ours are divided by the robot's leg length, {leg:.3f} m. "
     return [Section(f"Range of the single demonstration (Table 6-1): {folder.name}", [

@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline.io import layout
 from pipeline.io.artifacts import write_json, write_text
 from pipeline.io.c3d import write_c3d
 from pipeline.io.vicon_csv import write_vicon_csv
@@ -57,17 +58,18 @@ def build_raw(folder: str | Path, seed: int = SEED, body: Body | None = None) ->
             log.info("%s: %d frames, %d events, %d strides", tid, p.trial.n_frames, len(p.trial.events),
                      len(p.truth["strides"]))
             p.truth["trial"] = tid
-            c3d, truth = folder / f"{tid}.c3d", folder / f"{tid}.truth.json"
+            files = layout.raw_trial(folder, tid)
+            c3d, truth = files["c3d"], files["truth"]
             write_c3d(p.trial, c3d, subject_prefix=f"{SUBJECT}:")
             write_json(truth, p.truth)
             written += [c3d, truth]
             entries.append((tid, c3d.name, name, truth.name, None))
             if k == CSV_PASS:
-                csv = folder / f"{tid}.csv"
+                csv = files["csv"]
                 write_vicon_csv(p.trial, csv, subject=SUBJECT)
                 written.append(csv)
                 entries.append((f"{tid}_csv", csv.name, name, truth.name, tid))
-    manifest = folder / "trials.toml"
+    manifest = layout.manifest_in(folder)
     write_text(manifest, _manifest_text(body, entries))
     written.append(manifest)
     return sorted(written)

@@ -31,17 +31,24 @@ class Scale:
     rule: str
 
 
+# The scaling rules (thesis ch. 6.1): name → (vertical factor from (human height, human leg, robot height, robot
+# leg), time factor from the vertical one). The stages' --rule choices come from here; a new rule is one entry.
+SCALING_RULES = {
+    "height": (lambda hh, hl, rh, rl: rh / hh, lambda v: 1.0),          # thesis rule 1: stature ratio
+    "leg": (lambda hh, hl, rh, rl: rl / hl, lambda v: 1.0),             # leg-length ratio
+    "froude": (lambda hh, hl, rh, rl: rl / hl, lambda v: np.sqrt(v)),   # leg ratio, time by equal Froude number
+}
+
+
 def scale_factors(human_height: float, human_leg: float, human_hip_width: float, robot_height: float,
                   robot_leg: float, robot_hip_width: float, rule: str = "height") -> Scale:
-    """Scale factors by ``rule``: "height" (thesis rule 1), "leg" (leg-length ratio) or "froude"."""
-    if rule == "height":
-        v = robot_height / human_height
-    elif rule in ("leg", "froude"):
-        v = robot_leg / human_leg
-    else:
-        raise ValueError(f"unknown scaling rule {rule!r} (height, leg, froude)")
-    return Scale(vertical=v, lateral=robot_hip_width / human_hip_width, time=np.sqrt(v) if rule == "froude" else 1.0,
-                 rule=rule)
+    """Scale factors by ``rule``, one of :data:`SCALING_RULES`: "height" (thesis rule 1), "leg" (leg-length
+    ratio) or "froude" (leg ratio, time by the square root of it)."""
+    if rule not in SCALING_RULES:
+        raise ValueError(f"unknown scaling rule {rule!r} ({', '.join(SCALING_RULES)})")
+    vertical, time = SCALING_RULES[rule]
+    v = vertical(human_height, human_leg, robot_height, robot_leg)
+    return Scale(vertical=v, lateral=robot_hip_width / human_hip_width, time=time(v), rule=rule)
 
 
 def scale_demonstration(demo: Demonstration, s: Scale) -> Demonstration:

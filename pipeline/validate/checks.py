@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from pipeline.io.layout import RobotFolder
 from pipeline.io.artifacts import read_json
 
 MIN_DISTANCE_RATIO = 0.95
@@ -59,11 +60,41 @@ def dynamics_check(doc: dict) -> Check:
 def folder_checks(folder: Path) -> list[Check]:
     """The checks of one robot's folder (processed/robots/<robot>/): its replay.json per gait and its
     dynamics.json; a missing artifact is a failed check (the stage that writes it did not run)."""
+    rf = RobotFolder(Path(folder))
     out = []
-    for name, fn in (("replay.json", replay_checks), ("dynamics.json", lambda d: [dynamics_check(d)])):
-        path = Path(folder) / name
-        if not path.exists():
-            out.append(Check(name.split(".")[0], False, f"{path} missing (its stage did not run)"))
+    for art, fn in ((rf.replay, replay_checks), (rf.dynamics, lambda d: [dynamics_check(d)])):
+        if not art.exists():
+            out.append(Check(art.made_by, False, f"{art.path} missing (its stage did not run)"))
             continue
-        out.extend(fn(read_json(path)))
+        out.extend(fn(read_json(art.path)))
     return out
+
+
+def walk_figures(plan: dict, replay: dict | None, dynamics: dict | None) -> dict:
+    """The figures a robot walk is judged on, from its plan.json, replay.json and dynamics.json documents (None
+    where not built): the fit's kept fractions of the scaled stride, clearance, cadence and step width, the
+    replay's least multibody ZMP margin per gait [m], PyBullet's fall and distance ratio, the walking speed
+    [m/s], and the scaled demonstration's speed [m/s] (its stride × cadence by the scaling rule, before the
+    fit)."""
+    fit = plan.get("fit") or {}
+    scaled = {a["parameter"]: a["scaled"] for a in fit.get("adaptations", [])}
+    out = {"fractions": fit.get("fractions"), "stride_m": plan.get("stride_length_m"),
+           "cycle_time_s": plan.get("cycle_time_s"), "step_width_m": plan.get("step_width_m"),
+           "scaled_speed_mps": scaled["stride"] * scaled["cadence"] / 120.0 if "stride" in scaled else None}
+    if replay is not None:
+        gaits = replay.get("gaits") or {}
+        out["zmp_margin_min_m"] = {g: v.get("zmp_margin_min_m") for g, v in sorted(gaits.items())}
+    if dynamics is not None:
+        d = dynamics
+        out.update(fell=d.get("fell"), fall_time_s=d.get("fall_time_s"), distance_ratio=d.get("distance_ratio"),
+                   walking_speed_mps=d.get("walking_speed_mps"))
+    return out
+
+
+def walking_speed(task: dict, distance_ratio: float | None) -> float | None:
+    """The steady walking speed [m/s] of a PyBullet run: the gait's own, step length [m] × cadence
+    [steps/min] / 60, times the share of the planned distance walked (``mean_speed_mps`` of the run also counts
+    the standing start and stop); None without a task or a distance."""
+    if not (task.get("step_length") and task.get("cadence")) or distance_ratio is None:
+        return None
+    return float(task["step_length"]) * float(task["cadence"]) / 60.0 * float(distance_ratio)

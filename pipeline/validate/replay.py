@@ -48,15 +48,16 @@ placements.
 """
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
-from pipeline.errors import InputError, PipelineError
+from pipeline.io.robot_files import read_joints_csv  # noqa: F401  (the joints CSV lives with its writer)
+from pipeline.errors import PipelineError
 from pipeline.runs import run_list
+from pipeline.transfer.ik import IKTargets
 from pipeline.transfer.robot import SIDES, Robot, _convex_hull
 from pipeline.validate.multibody import joint_velocities, multibody_zmp
 
@@ -74,37 +75,11 @@ class ReplayError(PipelineError):
         super().__init__(None, problem)
 
 
-# ------------------------------------------------------------------------------------------------ inputs
-def read_joints_csv(robot: Robot, path: str | Path) -> tuple[np.ndarray, np.ndarray]:
-    """``(t [N], q [N, nq])`` from a ``joints.csv`` of the ``ik`` stage (columns by name; joints the file lacks
-    keep their ``q_nominal`` value)."""
-    path = Path(path)
-    try:
-        with path.open(encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
-    except OSError as exc:
-        raise InputError(path, f"cannot read the file ({exc})") from None
-    if len(rows) < 3:
-        raise InputError(path, "needs a header and at least 2 rows")
-    head = rows[0]
-    try:
-        data = np.array(rows[1:], dtype=float)
-    except ValueError:
-        raise InputError(path, "non-numeric value in the table") from None
-    col = {n: i for i, n in enumerate(head)}
-    need = ["time_s", "root_x_m", "root_y_m", "root_z_m", "root_qx", "root_qy", "root_qz", "root_qw"]
-    missing = [n for n in need if n not in col]
-    if missing:
-        raise InputError(path, f"missing column(s) {', '.join(missing)}")
-    model = robot.model
-    q = np.tile(robot.q_nominal, (len(data), 1))
-    q[:, :7] = data[:, [col[n] for n in need[1:]]]
-    for j in range(2, model.njoints):
-        name = f"{model.names[j]}_rad"
-        if model.joints[j].nq == 1 and name in col:
-            q[:, model.joints[j].idx_q] = data[:, col[name]]
-    q[:, 3:7] /= np.linalg.norm(q[:, 3:7], axis=1, keepdims=True)
-    return data[:, col["time_s"]], q
+def walk_targets(w: dict) -> IKTargets:
+    """The walk's IK targets (world feet, flat soles heading +x, the filtered CoG, the support)."""
+    zero = np.zeros(len(w["t"]))
+    return IKTargets(t=w["t"], left_foot=w["left"], right_foot=w["right"], left_yaw=zero, right_yaw=zero,
+                     cog_xy=w["cog_xy"], cog_z=w["cog_z"], support=w["support"])
 
 
 def support_margin(point: np.ndarray, polygon: np.ndarray) -> float:

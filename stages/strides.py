@@ -17,11 +17,11 @@ import numpy as np
 
 from pipeline.errors import InputError
 from pipeline.gait.cop import contacts, cop_in_foot_frame, foot_length, grf_curves, region_times
+from pipeline.gait.feet import heel_fallback_note
 from pipeline.gait.parameters import belt_speed, standing_hip_height, stride_curves, stride_parameters
 from pipeline.gait.strides import find_strides, landmark_gaps
 from pipeline.io import layout
 from pipeline.io.artifacts import load_trial, read_json, write_json, write_npz
-from pipeline.io.landmarks import resolve
 from pipeline.kinematics.joint_centres import hip_joint_centres
 from stages._cli import about, output_file, parser, run
 
@@ -77,13 +77,7 @@ def analyse(trial_path: Path, events_path: Path, out: Path) -> tuple[dict, dict]
     arrays["stride_side"] = np.asarray([s.side for s in sset.kept], dtype=str)
     arrays["contact_side"] = np.asarray([c.side for c in cts], dtype=str)
     arrays["contact_cop_foot_m"] = np.asarray(cop_foot).reshape(len(cts), 101, 2)
-    notes = []
-    idx = resolve(trial.marker_names, trial.meta.get("landmarks", {}))
-    for s in ("L", "R"):
-        if s + "HEE" not in idx:
-            used = "ANK" if s + "ANK" in idx else "TOE"
-            notes.append(f"no {s}HEE marker: heel position, step length and width and clearance measured on {s}{used}")
-    doc["notes"] = notes
+    doc["notes"] = [n for side in ("left", "right") if (n := heel_fallback_note(trial, side))]
     log.info("%s: %d strides kept, %d dropped %s, %d plate contacts", doc["trial"], len(sset.kept),
              len(sset.dropped), sset.reasons() or "", len(cts))
     return doc, arrays

@@ -18,6 +18,7 @@ import logging
 import math
 from pathlib import Path
 
+from pipeline.thesis_reference import ASTI_MASS_KG, CH7_PUSH_FORCE_N
 from pipeline.report.sections import Section, Table, Text, register
 from pipeline.io.layout import RobotFolder
 from pipeline.report.validation import _image_figure, robot_dirs
@@ -40,7 +41,7 @@ KEY = {"step_up": ("largest block, discrete", "max_height_m.discrete", "max_heig
        "turn": ("passed the obstacle", "passed", "passed"),
        "stairs": ("completed with reset", "with_reset.completed", "with_reset.completed"),
        "push": ("Fig. 7.21 push", "fig_7_21.force_n_per_kg", "fig_7_21_force_n_per_kg")}
-ASTI_PUSH_N, ASTI_MASS_KG = 500.0, 73.0
+ASTI_PUSH_N = CH7_PUSH_FORCE_N
 # key suffix → scale, format, unit (the first match of the key's last segment with a suffix)
 UNITS = (("_n_per_kg", 1.0, ".2f", "N/kg"), ("_kg", 1.0, ".1f", "kg"), ("_ms", 1.0, ".0f", "ms"),
          ("_m", 100.0, ".1f", "cm"), ("_n", 1.0, ".0f", "N"), ("_deg", 1.0, ".1f", "°"), ("_s", 1.0, ".2f", "s"))

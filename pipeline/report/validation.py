@@ -28,6 +28,7 @@ import numpy as np
 from matplotlib.figure import Figure as MplFigure
 
 from pipeline.io.layout import RobotFolder
+from pipeline.thesis_reference import ASTI_HEIGHT_M, ASTI_LEG_RATIO
 from pipeline.runs import double_support_spans
 from pipeline.report.sections import Figure, Html, Section, Table, Text, register
 
@@ -41,8 +42,6 @@ FOOT_ERR_MAX_M = 1e-3
 PENETRATION_MAX_M = 1e-3
 DISTANCE_TOL = 0.10        # simulated distance within 10 % of the plan's
 SLIP_MAX_M = 0.01          # per stance
-ASTI_HEIGHT_M = 1.28
-ASTI_LEG_RATIO = 0.53      # Winter's anthropometry: leg length (greater trochanter to floor) / height
 TASK_UNITS = {"step_length": "m", "foot_clearance": "m", "hip_height": "m", "lateral_offset": "m",
               "cadence": "steps/min"}
 

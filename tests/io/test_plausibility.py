@@ -51,6 +51,13 @@ def _relabel_csv(dst, unit: str, data_factor: float = 1.0):
     return dst
 
 
+def _read_warned(path, caplog):
+    """The trial read with the subject's stature, and the warnings the reader logged."""
+    with caplog.at_level(logging.WARNING):
+        t = read_trial(path, height_m=HEIGHT)
+    return t, [r.getMessage() for r in caplog.records if r.levelno == logging.WARNING]
+
+
 def test_spread_of_the_default_data_is_a_body():
     t = read_c3d(C3D)
     ratio = marker_spread_m(t.markers) / HEIGHT
@@ -66,14 +73,12 @@ def test_spread_of_the_default_data_is_a_body():
 def test_lying_c3d_unit_is_rescaled_with_a_warning(tmp_path, caplog, unit, data_factor, expect):
     truth = read_c3d(C3D, height_m=HEIGHT)
     path = _relabel_c3d(tmp_path / "lying.c3d", unit, data_factor)
-    with caplog.at_level(logging.WARNING):
-        t = read_trial(path, height_m=HEIGHT)
+    t, warned = _read_warned(path, caplog)
     np.testing.assert_allclose(t.markers, truth.markers, rtol=1e-5, atol=1e-6, equal_nan=True)
     for a, b in zip(t.plates, truth.plates if data_factor == 1.0 else []):
         # a label that lies about the whole file: the plates share the point unit, corrected with the markers
         np.testing.assert_allclose(a.corners, b.corners, rtol=1e-5, atol=1e-6)
         np.testing.assert_allclose(a.cop, b.cop, rtol=1e-4, atol=1e-5, equal_nan=True)
-    warned = [r.getMessage() for r in caplog.records if r.levelno == logging.WARNING]
     assert len(warned) == 1 and f"rescaled ×{expect:g}" in warned[0] and str(path) in warned[0]
     assert any(f"rescaled ×{expect:g}" in line for line in t.log)
 
@@ -82,12 +87,10 @@ def test_lying_c3d_unit_is_rescaled_with_a_warning(tmp_path, caplog, unit, data_
 def test_lying_csv_unit_is_rescaled_with_a_warning(tmp_path, caplog, unit, data_factor, expect):
     truth = read_vicon_csv(CSV, height_m=HEIGHT)
     path = _relabel_csv(tmp_path / "lying.csv", unit, data_factor)
-    with caplog.at_level(logging.WARNING):
-        t = read_trial(path, height_m=HEIGHT)
+    t, warned = _read_warned(path, caplog)
     np.testing.assert_allclose(t.markers, truth.markers, rtol=1e-4, atol=1e-5, equal_nan=True)
     for a, b in zip(t.plates, truth.plates):   # the Devices section has its own units: untouched
         np.testing.assert_allclose(a.cop, b.cop, rtol=0, atol=1e-9, equal_nan=True)
-    warned = [r.getMessage() for r in caplog.records if r.levelno == logging.WARNING]
     assert len(warned) == 1 and f"rescaled ×{expect:g}" in warned[0]
 
 

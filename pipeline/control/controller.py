@@ -34,11 +34,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from pipeline.blend import min_jerk
 from pipeline.control.leg_ik import SIDES, LegIK
 from pipeline.dmp.canonical import TWO_PI
 from pipeline.dmp.gait_dmp import AXES, MIRROR, GaitDMP
 from pipeline.transfer.robot import Robot
-from pipeline.validate.generate import min_jerk, ramped_parameters
+from pipeline.validate.generate import ramped_parameters
 
 LEG_TASK = ("step_length", "foot_clearance", "hip_height", "lateral_offset")
 

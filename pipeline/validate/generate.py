@@ -54,13 +54,6 @@ SOFT_FLOOR_M = 2e-4   # width of the swing foot's smooth floor [m]
 SETTLE_CYCLES = 0.5   # the primitives come to rest (amplitudes zero) for this long before the final stand
 
 
-
-
-def min_jerk(u) -> float:
-    """Minimum-jerk ramp 0 → 1 of a scalar u (0 below 0, 1 above 1)."""
-    return float(_quintic(u))
-
-
 def ramped_parameters(gait: GaitDMP, task: dict, s_f: float, s_p: float, lateral_sway: float = 1.0) -> dict:
     """Primitive parameters of ``task`` (any task parameters, the rest nominal) with the *forward* group (step
     length, the CoP's forward amplitude) scaled by ``s_f`` and the *in-place* group (foot clearance, the feet's

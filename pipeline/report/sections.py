@@ -8,7 +8,7 @@ and returns ``[]`` when its inputs are absent, so optional parts of the report s
 
 To add a section:
 
-1. write a builder in a module of this package and decorate it with :func:`register`::
+1. write a builder in a module (or a subpackage) of this package and decorate it with :func:`register`::
 
        from pipeline.report.sections import Figure, Section, Table, Text, register
 
@@ -20,7 +20,8 @@ To add a section:
            return [Section("Robot tracking", [Text("..."), Table([...], rows), Figure(draw, "caption")])]
 
 2. append the module's name to :data:`BUILDER_MODULES` (its place in that list is the sections' place in the
-   report; within a module, registration order);
+   report; within a module, registration order; a subpackage's builders take its place, in the order its
+   ``__init__`` imports them);
 3. if it reads new inputs, give the stage (``stages/report.py``) an option and put the path in ``ctx.paths``.
 """
 from __future__ import annotations
@@ -160,14 +161,22 @@ def register(builder: SectionBuilder) -> SectionBuilder:
     return builder
 
 
+def _rank(module: str) -> int:
+    """The place of a builder defined in ``module``: that of its :data:`BUILDER_MODULES` entry, the module itself
+    or a package holding it (``pipeline.report.gait`` for ``pipeline.report.gait.summary``); last if none."""
+    for i, m in enumerate(BUILDER_MODULES):
+        if module == m or module.startswith(m + "."):
+            return i
+    return len(BUILDER_MODULES)
+
+
 def build_sections(ctx: ReportContext, registry: Sequence[SectionBuilder] | None = None) -> list[Section]:
     """Every registered builder's sections: builders of the :data:`BUILDER_MODULES` in that order (within a
     module, in registration order), then any other registered builder; or the given ``registry``'s."""
     if registry is None:
         for m in BUILDER_MODULES:
             importlib.import_module(m)
-        rank = {m: i for i, m in enumerate(BUILDER_MODULES)}
-        registry = sorted(REGISTRY, key=lambda b: rank.get(getattr(b, "__module__", ""), len(rank)))
+        registry = sorted(REGISTRY, key=lambda b: _rank(getattr(b, "__module__", "")))
     out: list[Section] = []
     for b in registry:
         out.extend(b(ctx))

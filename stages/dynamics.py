@@ -6,7 +6,7 @@ dynamics.npz, dynamics.png.
 
 A robot that falls is a result: the file says `fell: true` and when; the walk then fails its check (as does one
 that covers less than 95 % of the planned distance), and the stage exits 1 after writing its files. The model and the
-measurements are documented in pipeline/validate/pybullet_check.py and docs/decisions.md.
+measurements are documented in pipeline/validate/pybullet_check/ and docs/decisions.md.
 dynamics.npz (schema dynamics-series/1) holds the run at 100 Hz: t, root, root_plan, root_rpy_deg, cop, cop_ref,
 fz_n, fz_bw, sole, support.
 """

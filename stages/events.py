@@ -6,7 +6,7 @@
 Methods: ``plates`` (force-plate threshold), ``zeni`` (Zeni et al. 2008), ``velocity`` (foot velocity),
 ``kinematic`` (the marker-only choice for the trial's gait), ``auto`` (plates where a plate saw the contact,
 kinematic elsewhere). Event times are capture times [s] (the base of C3D EVENT:TIMES); ``frame`` is the 0-based
-index of the nearest marker sample. The artifact format is in the docstring of pipeline/gait/events.py.
+index of the nearest marker sample. The artifact format is in the docstring of pipeline/gait/events/document.py.
 """
 from __future__ import annotations
 

@@ -458,6 +458,26 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
                    pelvis_offset_m=offset)
 
 
+def _walk_phase(gait, dt: float, task: dict, frame) -> str:
+    """Where frame ``frame`` of the 2-stride DMP walk of ``task`` lies (:func:`verify_walks`):
+    `` at 38 % of the cycle (t = 3.45 s)``, the cycle from the left strike (the left leg's DMP phase 0, as in
+    :func:`_phase`), or `` at t = 1.20 s (standing)``; empty where the frame is unknown. The targets are the
+    walk's own before its IK (a walk slowed for a joint speed is regenerated: there the phase is approximate)."""
+    from pipeline.validate.generate import rollout_from_standing, world_targets
+
+    if frame is None:
+        return ""
+    try:
+        w = world_targets(rollout_from_standing(gait, strides=2, dt=dt, task=task))
+    except (IKError, ValueError):
+        return ""
+    k = int(min(max(frame, 0), len(w.t) - 1))
+    t = float(w.t[k])
+    if w.forward[k] <= 0.0 and w.in_place[k] <= 0.0:
+        return f" at t = {t:.2f} s (standing)"
+    return f" at {100 * ((float(w.phases[k, 0]) / (2 * math.pi)) % 1.0):.0f} % of the cycle (t = {t:.2f} s)"
+
+
 def verify_walks(robot: Robot, scaled: Demonstration, size: GaitSize, *, dt: float = 0.01,
                  pelvis_offset_m: float = 0.0, modulation: dict | None = None, plan_strides: int = 4,
                  simulate_strides: int | None = None) -> Evaluation:
@@ -489,7 +509,8 @@ def verify_walks(robot: Robot, scaled: Demonstration, size: GaitSize, *, dt: flo
         try:
             w = generate_walk(robot, gait, strides=2, dt=dt, task=task)
         except (IKError, ValueError) as e:
-            return Evaluation(False, f"the {name} walk cannot be generated ({getattr(e, 'problem', e)})",
+            where = _walk_phase(gait, dt, task, getattr(e, "frame", None))
+            return Evaluation(False, f"the {name} walk cannot be generated{where} ({getattr(e, 'problem', e)})",
                               "reach" if isinstance(e, UnreachableError) else "position")
         m = replay_metrics(robot, w.t, w.q, support=w.support)
         margin = float(m["zmp_margin_min_m"])

@@ -100,6 +100,16 @@ def flat_foot_off(demo: Demonstration) -> bool:
     return bool(z.max() <= 0 or z[0] <= FLAT_FOOT_OFF * z.max())
 
 
+def swing_lift(u: np.ndarray, u_peak: float = 0.5) -> np.ndarray:
+    """The flat sole's lift over the swing, as a fraction of its peak: a minimum-jerk rise
+    (:func:`~pipeline.blend.quintic` of ``u / u_peak``) over swing time u ∈ [0, ``u_peak``] and a minimum-jerk
+    fall (of ``(1 − u) / (1 − u_peak)``) to u = 1. 0 with zero velocity and acceleration at foot off and strike,
+    1 with zero velocity and acceleration at ``u_peak`` (clipped to [0.2, 0.8]): C² throughout."""
+    u = np.clip(np.asarray(u, float), 0.0, 1.0)
+    a = float(np.clip(u_peak, 0.2, 0.8))
+    return np.where(u <= a, quintic(u / a), quintic((1.0 - u) / (1.0 - a)))
+
+
 def swing_profile(demo: Demonstration) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The left foot's swing in the demonstration as the robot's flat sole follows it: swing time 0→1 [M],
     forward progress 0→1 [M] and lift above the floor [M] [m].
@@ -110,12 +120,19 @@ def swing_profile(demo: Demonstration) -> tuple[np.ndarray, np.ndarray, np.ndarr
     the ch. 7 experiments' figures, which were measured on this demonstration: docs/decisions.md.)
 
     A heel-toe demonstration's sole point is 5-9 cm up at foot off (toe on the floor, heel up); a flat robot
-    sole cannot follow that. Its swing follows the foot's clearance instead (``demo.lift``, the lowest
-    landmark's height): the straight line between its values at foot off and at strike is removed, the part of
-    the swing where the foot is clear of the floor spans the robot's whole swing, its mid-swing dip is filled,
-    and both profiles are eased to rest at the ends (over :data:`SWING_EASE` of the swing: minimum-jerk
-    progress, zero lift with zero slope), so the sole leaves and reaches the floor flat and at rest, continuous
-    in position and velocity. Its height is then scaled to the clearance (:func:`demo_clearance`).
+    sole cannot follow that. Its forward progress is kept, eased to rest at the ends (over :data:`SWING_EASE`
+    of the swing, minimum-jerk). Its lift is not: the heel-toe foot's clearance (``demo.lift``, its lowest
+    landmark's height) rises to its peak in the first 20-30 % of the swing, with the knee flexed and the foot
+    pitched toe-down behind the hip. A flat sole lifted that early, still behind the hip, must dorsiflex its
+    ankle by the shank's forward lean instead: a small ankle pitch range binds there (measured on a robot
+    whose ankle pitch spans -0.52…0.79 rad: at its lower limit at 69 % of the cycle, 13 % of the stride kept),
+    and the fast early rise sets the hip pitch speed that limits the cadence. So the flat sole lifts the way
+    the thesis' robot-like (flat-footed) demonstration does (Fig. 5.6: one symmetric rise and fall, no early
+    peak nor swing-leg retraction), by :func:`swing_lift`: it peaks at *feet adjacent* (Whittle's mid-swing
+    event, thesis 5.1), where the swing sole passes the stance sole (the demonstrated progress at ½) and the
+    clearance is needed, rising and falling by minimum-jerk blends, at rest (zero velocity and acceleration) at
+    foot off and at strike. Its peak is the demonstrated lift's (the straight line between its values at foot
+    off and at strike removed), which the plan scales to the clearance (:func:`demo_clearance`).
     """
     ph = demo.phase
     m = (ph >= demo.off) & (ph <= 1.0)
@@ -129,23 +146,11 @@ def swing_profile(demo: Demonstration) -> tuple[np.ndarray, np.ndarray, np.ndarr
     if flat_foot_off(demo):
         return travel, progress, demo.sole[m, 2]
     raw = demo.lift[m] if demo.lift is not None else demo.sole[m, 2]
-    lift = raw - ((1.0 - travel) * raw[0] + travel * raw[-1])
-    # a heel-toe foot leaves the floor toe last and lands heel first, hovering within millimetres of it while
-    # it rolls: the part of the swing where the foot is clear of the floor (above 2 % of its peak, around the
-    # peak) is stretched over the whole swing, so that a flat sole does not slide along the floor
-    up = lift > 0.02 * lift.max() if lift.max() > 0 else np.ones(lift.shape, bool)
-    peak = int(np.argmax(lift))
-    a = peak - int(np.argmin(up[peak::-1])) if not up[:peak + 1].all() else 0
-    b = peak + int(np.argmin(up[peak:])) if not up[peak:].all() else len(lift) - 1
-    if b - a >= 3:
-        lift = np.interp(travel, np.linspace(0.0, 1.0, b - a + 1), lift[a:b + 1])
-    # one rise and one fall: the heel-toe foot's mid-swing dip (its minimum toe clearance, a human ankle's
-    # doing) is filled, since a flat sole carried through it low would scuff the floor
-    lift = np.minimum(np.maximum.accumulate(lift), np.maximum.accumulate(lift[::-1])[::-1])
+    peak = float(np.max(raw - ((1.0 - travel) * raw[0] + travel * raw[-1])))
     w = _ease(travel)
     mj = quintic(travel)
     progress = np.clip(np.maximum.accumulate(mj + (progress - mj) * w), 0.0, 1.0)
-    lift = np.maximum(lift, 0.0) * w
+    lift = max(peak, 0.0) * swing_lift(travel, float(np.interp(0.5, progress, travel)))
     if travel[0] > 0:  # the phase grid starts after the foot off: the swing starts at rest at u = 0
         travel, progress, lift = (np.concatenate([[0.0], x]) for x in (travel, progress, lift))
     return travel, progress, lift

@@ -69,6 +69,10 @@ def test_heel_toe_swing_leaves_and_reaches_the_floor_at_rest(demos):
     assert progress[0] == pytest.approx(0.0, abs=1e-4) and progress[-1] == pytest.approx(1.0, abs=1e-4)
     assert lift.max() > 0.01 and np.all(np.diff(progress) >= -1e-12)
     assert np.all(np.diff(lift[:int(np.argmax(lift)) + 1]) >= 0) and np.all(np.diff(lift[int(np.argmax(lift)):]) <= 0)
+    # one rise and one fall, peaking at feet adjacent (the swing sole beside the stance sole: progress ½), not in
+    # early swing where the heel-toe foot's own lift peaks (a flat sole lifted there, behind the hip, needs the
+    # ankle's dorsiflexion instead of the foot's toe-down pitch)
+    assert progress[int(np.argmax(lift))] == pytest.approx(0.5, abs=0.05)
     dv = {}
     for dt in (0.005, 0.0025):
         plan = make_plan(d, n_strides=3, dt=dt)

@@ -55,8 +55,8 @@ def _bare_pybullet(robot, q0, sim_s: float, dt: float = 1e-3, solver_iterations:
 def bench_validate(rows: list) -> None:
     import pinocchio as pin
 
+    from pipeline.transfer.generate import generate_walk
     from pipeline.transfer.robot import RobotConfigError, load_robot
-    from pipeline.validate.generate import generate_walk
     from pipeline.io.layout import ROBOTS, RobotFolder
     from pipeline.validate.replay import replay_metrics
 

@@ -1,5 +1,5 @@
 """The minimum-jerk blend, shared by the plan's swing (pipeline/transfer/scaling.py), the generation path's
-ramps and fades (pipeline/validate/generate.py) and the controller's start and stop ramps (pipeline/control)."""
+ramps and fades (pipeline/transfer/generate.py) and the controller's start and stop ramps (pipeline/control)."""
 from __future__ import annotations
 
 import numpy as np

@@ -19,10 +19,10 @@ import numpy as np
 
 from pipeline.io.layout import GAITS, RobotFolder
 from pipeline.io.robot_files import load_walk
+from pipeline.transfer.generate import count_landings
 from pipeline.transfer.robot import load_robot
 from pipeline.validate.checks import dynamics_check, walking_speed
 from pipeline.validate.dynamics_figure import draw_dynamics
-from pipeline.validate.generate import count_landings
 from pipeline.validate.pybullet_check import run_check
 from stages._cli import parser, robot_options, run
 

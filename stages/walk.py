@@ -1,5 +1,5 @@
 """Stage `walk`: robot joint trajectories generated from the gait DMPs (thesis ch. 6.1.2; generation path of
-pipeline/validate/generate.py) → processed/robots/<robot>/walk_<gait>.npz, walk_<gait>.json, walk_<gait>.csv.
+pipeline/transfer/generate.py) → processed/robots/<robot>/walk_<gait>.npz, walk_<gait>.json, walk_<gait>.csv.
 
     python -m stages.walk [--robot g1] [--strides 10] [--modulated "step_length=*1.2,foot_clearance=*0.8"]
 
@@ -22,9 +22,9 @@ from pipeline.dmp.gait_dmp import TASK_PARAMETERS
 from pipeline.errors import InputError
 from pipeline.io.layout import GAITS, RobotFolder
 from pipeline.io.robot_files import joint_columns, joints_csv, load_gait
+from pipeline.transfer.generate import generate_walk
 from pipeline.transfer.ik import IKError
 from pipeline.transfer.robot import load_robot
-from pipeline.validate.generate import generate_walk
 from stages._cli import parser, robot_options, run
 
 log = logging.getLogger("stages.walk")

@@ -16,7 +16,7 @@ One control step (:meth:`GaitController.step`, every ``dt`` [s], default 10 ms):
    :mod:`pipeline.dmp.gait_dmp`, right = mirror); the DMPs integrate ``substeps`` times.
    The walk starts from standing by ramps of the same parameters (minimum jerk in the left leg's cycles):
    clearance and lateral sway over ``[0, R)``, step length over ``[R, 2R)`` (R = ``ramp_cycles``), as the
-   generation path does (:func:`pipeline.validate.generate.ramped_parameters`).
+   generation path does (:func:`pipeline.transfer.generate.ramped_parameters`).
 4. **IK** (:class:`pipeline.control.leg_ik.LegIK`): the feet in the root frame → leg joint angles; with a turn
    of curvature κ [1/m] each foot also yaws by κ (x − x̄) in the root frame (x̄ its x baseline), so that the
    pelvis turns by κ × (step length) per step over the stance foot, and the step lengths differ per leg by
@@ -38,8 +38,8 @@ from pipeline.blend import min_jerk
 from pipeline.control.leg_ik import SIDES, LegIK
 from pipeline.dmp.canonical import TWO_PI
 from pipeline.dmp.gait_dmp import AXES, MIRROR, GaitDMP
+from pipeline.transfer.generate import ramped_parameters
 from pipeline.transfer.robot import Robot
-from pipeline.validate.generate import ramped_parameters
 
 LEG_TASK = ("step_length", "foot_clearance", "hip_height", "lateral_offset")
 

@@ -2,7 +2,7 @@
 
 Ch. 7 learns the feet in the hip frame from the robot's walk produced by the ch. 6 transfer (the CoG-Jacobian
 IK), so that the balance of that walk is *in* the learned primitives. Here that walk is ``walk_nominal.npz``
-(:func:`pipeline.validate.generate.generate_walk`: LIPM CoG, CoG-Jacobian IK, dynamics filter), which walks in
+(:func:`pipeline.transfer.generate.generate_walk`: LIPM CoG, CoG-Jacobian IK, dynamics filter), which walks in
 PyBullet open loop. Its soles in the root (pelvis) frame, by forward kinematics, are cut into steady strides at
 the left strikes (the left leg's phase crossing a whole turn in the fully ramped part) and fitted by
 :meth:`pipeline.dmp.gait_dmp.GaitDMP.fit` (rhythmic and discrete primitives, eqs. 4.1-4.4). Frames: root frame,

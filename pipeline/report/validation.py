@@ -194,7 +194,7 @@ def replay_section(folder: Path) -> list[Section]:
     crit = list(replay_checks({}).keys())
     blocks = [
         Text("Each generated walk (the gait DMP rollout through the LIPM CoG and the whole-body IK, "
-             "pipeline.validate.generate) replayed by forward kinematics of the full model "
+             "pipeline.transfer.generate) replayed by forward kinematics of the full model "
              "(pipeline.validate.replay): foot error against the plan, stance-foot slip, ground penetration of the "
              "sole corners, joint limits, and the ZMP of the multibody model against the support polygon of the "
              "feet on the floor."),

@@ -14,7 +14,7 @@ standing, the stride taken ``headroom`` × longer, so that the walk stage's modu
 2. the CoG from the CoP by the LIPM (eq. 6.2, :func:`plan_cog`);
 3. the CoG-Jacobian IK (eqs. 6.6-6.31): every frame solved, no leg joint at a position limit, every joint
    speed within its URDF velocity limit;
-4. the dynamics filter of the generation path (:mod:`pipeline.validate.generate`) and the multibody ZMP
+4. the dynamics filter of the generation path (:mod:`pipeline.transfer.generate`) and the multibody ZMP
    (:func:`pipeline.validate.replay.replay_metrics`): inside the support polygon (by ``zmp_margin_m``, default
    0) on every sample.
 
@@ -36,7 +36,7 @@ The search (:func:`fit_gait`), each fraction relative to the scaled value:
 
 Then the fitted gait is checked through the generation path it will be walked by (:func:`verify_walks`): its
 plan's IK gives the feet, gait DMPs are fitted to them, and the walk stage's two gaits (nominal and
-:data:`MODULATION`) are generated from them (:func:`pipeline.validate.generate.generate_walk`, 2 strides) and
+:data:`MODULATION`) are generated from them (:func:`pipeline.transfer.generate.generate_walk`, 2 strides) and
 replayed: every sample's multibody ZMP inside the support polygon. The DMP walk starts and stops by ramps the
 plan does not have, and the modulated gait asks for more; where either fails, stride and clearance shrink
 together by :data:`VERIFY_SHRINK` until both pass (at most :data:`VERIFY_ROUNDS` rounds); where a leg of the DMP
@@ -196,7 +196,7 @@ def _phase(plan: Plan, k: int) -> str:
 def evaluate(robot: Robot, scaled: Demonstration, size: GaitSize, *, strides: int = 2, dt: float = 0.01,
              pelvis_offset_m: float = 0.0, zmp_margin_m: float = 0.0, headroom: float = 1.2) -> Evaluation:
     """Test one gait size on the robot (module docstring, steps 1-4)."""
-    from pipeline.validate.multibody import multibody_zmp
+    from pipeline.transfer.multibody import multibody_zmp
     from pipeline.validate.replay import replay_metrics
 
     test = replace(size, stride_m=size.stride_m * headroom)
@@ -470,7 +470,7 @@ def verify_walks(robot: Robot, scaled: Demonstration, size: GaitSize, *, dt: flo
     from pipeline.dmp.gait_dmp import fit_from_feet
     from pipeline.transfer.robot import feet_relative_to_pelvis
     from pipeline.validate.checks import MIN_DISTANCE_RATIO
-    from pipeline.validate.generate import generate_walk
+    from pipeline.transfer.generate import generate_walk
     from pipeline.validate.replay import replay_metrics
 
     modulation = MODULATION if modulation is None else modulation

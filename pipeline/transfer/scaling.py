@@ -113,7 +113,7 @@ def swing_profile(demo: Demonstration) -> tuple[np.ndarray, np.ndarray, np.ndarr
 
     A flat-footed demonstration (:func:`flat_foot_off`, the thesis' robot-like gait) is kept as demonstrated:
     its sole point's height, and its forward progress. (It leaves the floor within a centimetre of it; the
-    generation path fades that step, :func:`pipeline.validate.generate.world_targets`. Easing it here too moved
+    generation path fades that step, :func:`pipeline.transfer.generate.world_targets`. Easing it here too moved
     the ch. 7 experiments' figures, which were measured on this demonstration: docs/decisions.md.)
 
     A heel-toe demonstration's sole point is 5-9 cm up at foot off (toe on the floor, heel up); a flat robot

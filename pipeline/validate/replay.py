@@ -58,8 +58,8 @@ from pipeline.io.robot_files import read_joints_csv  # noqa: F401  (the joints C
 from pipeline.errors import PipelineError
 from pipeline.runs import run_list
 from pipeline.transfer.ik import IKTargets
+from pipeline.transfer.multibody import joint_velocities, multibody_zmp
 from pipeline.transfer.robot import SIDES, Robot, _convex_hull
-from pipeline.validate.multibody import joint_velocities, multibody_zmp
 
 __all__ = ["ReplayError", "replay_metrics", "read_joints_csv", "support_margin", "joint_velocities",
            "draw_snapshots", "summary", "CONTACT_TOL_M"]

@@ -19,8 +19,8 @@ import math
 from dataclasses import dataclass
 
 from pipeline.thesis_reference import ASTI_HEIGHT_M, ASTI_LEG_M, TABLE_6_1  # noqa: F401 (re-exported)
+from pipeline.transfer.generate import generate_walk
 from pipeline.transfer.ik import IKError
-from pipeline.validate.generate import generate_walk
 from pipeline.validate.pybullet_check import run_check
 
 log = logging.getLogger(__name__)

@@ -6,8 +6,8 @@ import pytest
 
 pytest.importorskip("pybullet")
 
+from pipeline.transfer.generate import generate_walk  # noqa: E402
 from pipeline.transfer.robot import load_robot  # noqa: E402
-from pipeline.validate.generate import generate_walk  # noqa: E402
 from pipeline.validate.pybullet_check import patch_radius, run_check  # noqa: E402
 
 

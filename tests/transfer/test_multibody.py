@@ -1,4 +1,4 @@
-"""pipeline.validate.multibody: central differences on the configuration manifold and the multibody ZMP,
+"""pipeline.transfer.multibody: central differences on the configuration manifold and the multibody ZMP,
 against what they must be for motions whose ZMP is known in closed form."""
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pipeline.validate.multibody import joint_velocities, multibody_zmp
+from pipeline.transfer.multibody import joint_velocities, multibody_zmp
 
 G = 9.81
 

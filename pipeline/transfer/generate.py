@@ -24,7 +24,7 @@ Steps
    CoG heights (the pelvis height plus the nominal posture's CoM-to-pelvis offset), at rest at both ends.
 4. **IK** (:func:`pipeline.transfer.ik.solve_ik`): feet and CoG targets, CoG-Jacobian with embedded motion.
 5. **Dynamics filter** (Kajita et al. 2003; measured on the default robot: 98 → 3.3 mm RMS in 3 passes): the
-   multibody ZMP of the IK result (:func:`pipeline.validate.multibody.multibody_zmp`) misses the reference CoP because the
+   multibody ZMP of the IK result (:func:`pipeline.transfer.multibody.multibody_zmp`) misses the reference CoP because the
    limbs and the angular momentum are not in the LIPM; its error ``e = zmp − cop`` is fed back through the same
    tridiagonal solve (``Δc = LIPM⁻¹(−e)``, linear in the CoP) as a CoG correction and the IK is redone,
    ``filter_passes`` times.
@@ -45,8 +45,8 @@ from pipeline.runs import run_list
 from pipeline.blend import quintic as _quintic
 from pipeline.transfer.ik import IKResult, IKTargets, solve_ik
 from pipeline.transfer.lipm import cog_from_cop
+from pipeline.transfer.multibody import multibody_zmp
 from pipeline.transfer.robot import Robot
-from pipeline.validate.multibody import multibody_zmp
 
 log = logging.getLogger(__name__)
 SIDES = ("left", "right")

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pipeline.transfer.robot import load_robot
-from pipeline.validate.generate import generate_walk, rollout_from_standing, world_targets
+from pipeline.transfer.generate import generate_walk, rollout_from_standing, world_targets
 from pipeline.validate.replay import replay_metrics
 
 STRIDES = 2

@@ -463,7 +463,7 @@ def _walk_phase(gait, dt: float, task: dict, frame) -> str:
     `` at 38 % of the cycle (t = 3.45 s)``, the cycle from the left strike (the left leg's DMP phase 0, as in
     :func:`_phase`), or `` at t = 1.20 s (standing)``; empty where the frame is unknown. The targets are the
     walk's own before its IK (a walk slowed for a joint speed is regenerated: there the phase is approximate)."""
-    from pipeline.validate.generate import rollout_from_standing, world_targets
+    from pipeline.transfer.generate import rollout_from_standing, world_targets
 
     if frame is None:
         return ""

@@ -9,7 +9,7 @@ Q ?=
 STAGE = $(PYTHON) -m stages
 
 RAW_FILES := $(sort $(wildcard raw/*.c3d raw/*.csv raw/*.json)) raw/trials.toml
-PIPELINE_SRC := $(sort $(wildcard pipeline/*.py pipeline/*/*.py))
+PIPELINE_SRC := $(sort $(wildcard pipeline/*.py pipeline/*/*.py pipeline/*/*/*.py))
 INGEST_STAMP := processed/trials/.stamp
 EVENTS_STAMP := processed/events/.stamp
 STRIDES_STAMP := processed/strides/.stamp
@@ -25,8 +25,9 @@ REPLAY_JSON := processed/robots/$(ROBOT)/replay.json
 DYNAMICS_JSON := processed/robots/$(ROBOT)/dynamics.json
 SWEEP_CSV := processed/robots/$(ROBOT)/sweep.csv
 EXPERIMENTS_STAMP := processed/robots/$(ROBOT)/experiments/push.json
-CONTROL_SRC := $(sort $(wildcard pipeline/control/*.py))
-VALIDATE_SRC := $(sort $(wildcard pipeline/validate/*.py pipeline/transfer/*.py pipeline/dmp/*.py))
+CONTROL_SRC := $(sort $(wildcard pipeline/control/*.py pipeline/control/*/*.py))
+VALIDATE_SRC := $(sort $(wildcard pipeline/validate/*.py pipeline/validate/*/*.py pipeline/transfer/*.py \
+                 pipeline/transfer/*/*.py pipeline/dmp/*.py))
 DEMO_CONDITION ?= robot-like
 SCALE_RULE ?= height
 STRIDES_N ?= 10
@@ -100,7 +101,7 @@ report: $(REPORT) ## gait report → reports/gait_report.html + .pdf
 # the report reads every file it finds in the robot's folder (sweep and experiments too, when built) and the
 # survey: each is a prerequisite, so the report never depends on the build's history
 REPORT_INPUTS = $(sort $(wildcard processed/robots/$(ROBOT)/* processed/robots/$(ROBOT)/experiments/*) $(wildcard $(SURVEY_JSON)))
-$(REPORT): $(COMPARISON) $(JOINTS_CSV) $(DMP_JSON) $(REPLAY_JSON) $(DYNAMICS_JSON) $(REPORT_INPUTS) $(sort $(wildcard pipeline/report/*.py)) stages/report.py $(SETTINGS)/ROBOT.var
+$(REPORT): $(COMPARISON) $(JOINTS_CSV) $(DMP_JSON) $(REPLAY_JSON) $(DYNAMICS_JSON) $(REPORT_INPUTS) $(sort $(wildcard pipeline/report/*.py pipeline/report/*/*.py)) stages/report.py $(SETTINGS)/ROBOT.var
 	$(STAGE).report --robot $(ROBOT) $(Q)
 
 filter: $(JOINTS_STAMP) ## joint centres with constant segment lengths (eqs. 4.11-4.12) → processed/joints/

@@ -19,7 +19,7 @@ import sys
 
 
 from pipeline.dmp.gait_dmp import TASK_PARAMETERS
-from pipeline.errors import InputError
+from pipeline.errors import DataError, InputError
 from pipeline.io.layout import GAITS, RobotFolder
 from pipeline.io.robot_files import joint_columns, joints_csv, load_gait
 from pipeline.transfer.generate import generate_walk
@@ -56,8 +56,8 @@ def main(args) -> int:
     for name in GAITS:
         try:
             w = generate_walk(robot, gait, strides=args.strides, task=tasks[name], dt=1.0 / args.rate)
-        except (IKError, ValueError) as e:
-            raise InputError(dmp_path, f"{name} gait cannot be generated for {robot.name}: {e}") from None
+        except (IKError, DataError) as e:   # the gait asks what the robot cannot do: name the DMP file
+            raise InputError(dmp_path, f"{name} gait cannot be generated for {robot.name}: {e.problem}") from None
         walk, meta = rf.walk(name), rf.walk_meta(name)
         walk.write_npz({
             "t": w.t, "q": w.q, "support": w.support.astype(str), "cop": w.cop, "left": w.world.left,

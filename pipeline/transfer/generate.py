@@ -41,6 +41,7 @@ import numpy as np
 
 from pipeline.dmp.canonical import TWO_PI
 from pipeline.dmp.gait_dmp import TASK_PARAMETERS, GaitDMP
+from pipeline.errors import DataError
 from pipeline.runs import run_list
 from pipeline.blend import quintic as _quintic
 from pipeline.transfer.ik import IKResult, IKTargets, solve_ik
@@ -138,7 +139,7 @@ def rollout_from_standing(gait: GaitDMP, *, strides: int = 10, dt: float = 0.01,
         if stop_c is not None and c >= stop_c + R + SETTLE_CYCLES:
             break
         if c > max_cycles:
-            raise ValueError(f"rollout: no double support within {max_cycles:.1f} cycles")
+            raise DataError(None, f"rollout: no double support within {max_cycles:.1f} cycles")
     out = {k: np.array(v) for k, v in rec.items()}
     out["t"] = dt * np.arange(len(out["forward"]))
     out.update(task=dict(cur), walk_cycles=fwd_end, foot_off_phase=phi_off)
@@ -329,7 +330,7 @@ def generate_walk(robot: Robot, gait: GaitDMP, *, strides: int = 10, dt: float =
 
         res = solve_ik(robot, targets(cog.pos), time_scaling=False)
         if res.velocity_ratio > 1.0 and velocity_limits == "fail":
-            raise ValueError(f"{res.limiting_joint} would exceed its velocity limit ({res.velocity_ratio:.2f} ×)")
+            raise DataError(None, f"{res.limiting_joint} would exceed its velocity limit ({res.velocity_ratio:.2f} ×)")
         if res.velocity_ratio <= 1.0 or attempt == 1 or schedule:
             break
         # a joint would exceed its velocity limit: walk slower (cadence / ratio) rather than stretch the IK's

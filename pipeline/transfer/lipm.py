@@ -50,6 +50,8 @@ import numpy as np
 from scipy.linalg import solve_banded
 from scipy.optimize import minimize_scalar
 
+from pipeline.errors import DataError
+
 G = 9.81
 _DT_RTOL = 1e-6  # relative jitter of the sample interval still accepted as uniform
 
@@ -382,10 +384,10 @@ def _heights(t, height, zdd, periodic: bool, g: float) -> tuple[np.ndarray, np.n
         raise ValueError("height and its acceleration must be finite")
     if np.any(z <= 0):
         i = int(np.argmin(z))
-        raise ValueError(f"CoG height must be above the floor: z = {z[i]:.4g} m at t = {t[i]:.4g} s")
+        raise DataError(None, f"CoG height must be above the floor: z = {z[i]:.4g} m at t = {t[i]:.4g} s")
     if np.any(zdd_ <= -g):
         i = int(np.argmin(zdd_))
-        raise ValueError(
+        raise DataError(None, 
             f"vertical CoG acceleration z̈ = {zdd_[i]:.4g} m/s² <= -g at t = {t[i]:.4g} s: the feet would leave "
             "the floor and eq. 6.2 has no CoP"
         )

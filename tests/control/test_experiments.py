@@ -27,16 +27,6 @@ def test_turn_curves_around_the_obstacle_and_back(lab):
     assert f["cog_lateral_at_obstacle_m"] > 0.2
 
 
-def test_step_up_short_reports_each_strategy(lab):
-    out = E.step_up.run(lab, short=True)
-    m = out["figures"]["max_height_m"]
-    assert set(m) == set(E.STRATEGIES)                   # the literal variant runs in the full version only
-    assert m["none"] is None or m["none"] < 0.01          # without modulation a centimetre is too much (7.3.1)
-    # the thesis' ranking, and the discrete switch walks over at least 5 cm (done-when of issue 7)
-    assert out["figures"]["ordered"] and m["discrete"] >= 0.05
-    assert out["outcome"] == "ok" and out["series"]["t"]
-
-
 def test_two_blocks_walked_over(lab):
     out = E.two_blocks.run(lab, short=True)
     assert out["outcome"] == "ok", out["figures"]

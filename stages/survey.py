@@ -36,8 +36,7 @@ from pipeline.io.artifacts import read_json
 from stages._cli import parser, rule_option, run
 
 log = logging.getLogger("stages.survey")
-SCHEMA = "survey/1"
-ROW_SCHEMA = "survey-row/1"
+ROW_SCHEMA = RunFolder(Path()).survey_row.schema
 SUFFIXES = (".c3d", ".csv")
 MIN_SPEED_MPS = {"g1": 0.25, "talos": 0.25, "romeo": 0.10, "icub": 0.10}  # issue 16's figures
 SPEED_SHARE = 0.8   # of the scaled demonstration's speed, where that is below the robot's minimum
@@ -184,7 +183,7 @@ def main(args) -> int:
                      (f" ({row['problem']})" if row.get("problem") else ""))
     ordered = [rows[k] for k in jobs if k in rows]   # input order, not finishing order: the same bytes every run
     usable = [r for r in ordered if r["usable"]]
-    doc = {"schema": SCHEMA, "robots": list(args.robot), "min_speed_mps": {r: minimum.get(r) for r in args.robot},
+    doc = {"schema": survey_files(Path())[0].schema, "robots": list(args.robot), "min_speed_mps": {r: minimum.get(r) for r in args.robot},
            "speed_share": SPEED_SHARE, "height_m": args.height, "mass_kg": args.mass, "rule": args.rule,
            "rows": ordered,
            "passed": sum(1 for r in usable if r["passed"] and r["speed_ok"]), "usable": len(usable)}

@@ -61,18 +61,19 @@ class Artifact:
     def exists(self) -> bool:
         return self.path.exists()
 
-    def _require(self) -> None:
+    def require(self) -> None:
+        """A one-line InputError naming the stage that makes the file, where it is missing."""
         if not self.path.exists():
             raise InputError(self.path, f"missing (run the {self.made_by} stage first)" if self.made_by else "missing")
 
     def read_json(self) -> dict:
         """The JSON document (one-line InputError when missing, unreadable or of another schema)."""
-        self._require()
+        self.require()
         return artifacts.read_json(self.path, self.schema)
 
     def read_npz(self, required: tuple[str, ...] = ()) -> dict[str, np.ndarray]:
         """The arrays, each of ``required`` checked present (one-line InputErrors)."""
-        self._require()
+        self.require()
         arrays = artifacts.read_npz(self.path, self.schema)
         for k in required:
             if k not in arrays:

@@ -16,10 +16,13 @@ from __future__ import annotations
 
 import logging
 import math
+import warnings
+from contextlib import contextmanager
 
 import numpy as np
 
 from pipeline.errors import UnitError
+from pipeline.io.units import LENGTH
 from pipeline.trial import Trial
 
 log = logging.getLogger(__name__)
@@ -92,8 +95,6 @@ def unit_warning(declared: str, k: float, height_m: float) -> str:
 
 
 def _declared_si(declared: str) -> float:
-    from pipeline.io.units import LENGTH
-
     return LENGTH.get(declared.strip().lower(), 1.0)
 
 
@@ -136,15 +137,9 @@ def remove_impossible_samples(trial: Trial) -> Trial:
     return out
 
 
-class _quiet:
+@contextmanager
+def _quiet():
     """Silence numpy's all-NaN slice warnings (an all-gap marker is a gap, not news)."""
-
-    def __enter__(self):
-        import warnings
-
-        self._w = warnings.catch_warnings()
-        self._w.__enter__()
+    with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-
-    def __exit__(self, *exc):
-        return self._w.__exit__(*exc)
+        yield

@@ -107,8 +107,7 @@ def load_demonstration_walk(folder: Path) -> dict:
 def load_gait(folder: Path):
     """``(path, model)`` of the robot folder's dmp.json (a one-line InputError if missing or malformed)."""
     dmp = RobotFolder(Path(folder)).dmp
-    if not dmp.exists():
-        raise InputError(dmp.path, f"missing (run the {dmp.made_by} stage first)")
+    dmp.require()
     from pipeline.dmp import export  # the DMP format's own reader (docs/dmp_format.md)
 
     return dmp.path, export.load(dmp.path)

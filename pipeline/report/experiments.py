@@ -3,7 +3,7 @@
 Inputs (``ctx.paths``): ``robots`` and/or ``robot_dir``, as :mod:`pipeline.report.validation`. In a robot folder,
 ``experiments/<name>.json`` (schema ``experiment/1``: ``robot``, ``name``, ``short``, ``inputs``, ``outcome``,
 ``figures``, ``thesis``, ``boxes``, ``series``, ``png``) and its plot ``experiments/<name>.png``, for
-the names of :data:`NAMES` (in that order). A missing file drops its part; another schema is skipped with a
+the names of :data:`NAMES` (the registry :data:`~pipeline.control.experiments.EXPERIMENTS`, in its order). A missing file drops its part; another schema is skipped with a
 warning; no file at all, no section.
 
 Per experiment, the ``thesis`` values are flattened to dotted keys ("max_height_m.discrete") and ours are read
@@ -18,6 +18,7 @@ import logging
 import math
 from pathlib import Path
 
+from pipeline.control.experiments import EXPERIMENTS
 from pipeline.thesis_reference import ASTI_MASS_KG, CH7_PUSH_FORCE_N
 from pipeline.report.sections import Section, Table, Text, register
 from pipeline.io.layout import RobotFolder
@@ -25,22 +26,7 @@ from pipeline.report.validation import _image_figure, robot_dirs
 
 log = logging.getLogger(__name__)
 
-NAMES = ("step_up", "two_blocks", "step_over", "narrow_path", "turn", "stairs", "push")
-TITLES = {"step_up": ("Stepping up on a block", "Figs. 7.3-7.7"),
-          "two_blocks": ("Two blocks, one per foot", "Figs. 7.8-7.11"),
-          "step_over": ("Stepping over an obstacle", "Fig. 7.14"),
-          "narrow_path": ("Side-stepping through a narrow path", "Fig. 7.16"),
-          "turn": ("Turning around an obstacle", "Figs. 7.17-7.18"),
-          "stairs": ("Stairs up and down", "Fig. 7.19"),
-          "push": ("Pushes during walking", "Figs. 7.20-7.21")}
-# the key figure of the summary: label, path in ``figures``, path in ``thesis``
-KEY = {"step_up": ("largest block, discrete", "max_height_m.discrete", "max_height_m.discrete"),
-       "two_blocks": ("walked over both", "walked", "walked"),
-       "step_over": ("largest obstacle", "max_height_m", "max_height_m"),
-       "narrow_path": ("lateral shift", "lateral_shift_m", "lateral_shift_m"),
-       "turn": ("passed the obstacle", "passed", "passed"),
-       "stairs": ("completed with reset", "with_reset.completed", "with_reset.completed"),
-       "push": ("Fig. 7.21 push", "fig_7_21.force_n_per_kg", "fig_7_21_force_n_per_kg")}
+NAMES = tuple(EXPERIMENTS)   # the thesis' order; each entry's title, figures and key figure make its report row
 ASTI_PUSH_N = CH7_PUSH_FORCE_N
 # key suffix → scale, format, unit (the first match of the key's last segment with a suffix)
 UNITS = (("_n_per_kg", 1.0, ".2f", "N/kg"), ("_kg", 1.0, ".1f", "kg"), ("_ms", 1.0, ".0f", "ms"),
@@ -130,7 +116,7 @@ def _comparison(name: str, doc: dict) -> Table:
         if k not in used and not isinstance(v, dict) and \
                 not (isinstance(v, (list, tuple)) and (not v or any(isinstance(x, dict) for x in v))):
             rows.append([k, "—", fmt(k, v)])
-    return Table(["quantity", "thesis", "ours"], rows, caption=f"{TITLES[name][0]}: ours vs thesis", align="lll")
+    return Table(["quantity", "thesis", "ours"], rows, caption=f"{EXPERIMENTS[name].title}: ours vs thesis", align="lll")
 
 
 def _of_direction(counts, gains: list[dict]) -> str:
@@ -185,8 +171,8 @@ def _push_blocks(doc: dict) -> list:
 
 
 def _summary_row(name: str, doc: dict) -> list[str]:
-    label, ours, theirs = KEY[name]
-    return [TITLES[name][0], str(doc.get("outcome", "—")), label, fmt(ours, lookup(_figures(name, doc), ours)),
+    label, ours, theirs = EXPERIMENTS[name].key
+    return [EXPERIMENTS[name].title, str(doc.get("outcome", "—")), label, fmt(ours, lookup(_figures(name, doc), ours)),
             fmt(theirs, lookup(doc.get("thesis") or {}, theirs))]
 
 
@@ -218,8 +204,8 @@ def experiments_section(folder: Path) -> list[Section]:
         png = d / str(doc["png"]) if doc.get("png") else rf.experiment_png(n).path
         if png.is_file():
             try:
-                blocks.append(_image_figure(png, f"{TITLES[n][0]} on {robot} (outcome: {doc.get('outcome', '—')}).",
-                                            title=TITLES[n][0], ref=TITLES[n][1]))
+                blocks.append(_image_figure(png, f"{EXPERIMENTS[n].title} on {robot} (outcome: {doc.get('outcome', '—')}).",
+                                            title=EXPERIMENTS[n].title, ref=EXPERIMENTS[n].thesis_figures))
             except (OSError, ValueError, SyntaxError) as exc:
                 log.warning("report: %s skipped (%s)", png, exc)
     return [Section(f"Adaptive locomotion experiments (thesis ch. 7): {robot}", blocks)]

@@ -8,7 +8,8 @@ import pytest
 from matplotlib.figure import Figure as MplFigure
 
 from pipeline.io.artifacts import write_json
-from pipeline.report.experiments import NAMES, TITLES, experiment_sections, flatten, fmt
+from pipeline.control.experiments import EXPERIMENTS
+from pipeline.report.experiments import NAMES, experiment_sections, flatten, fmt
 from pipeline.report.html import render_html
 from pipeline.report.pdf import render_pdf
 from pipeline.report.sections import BUILDER_MODULES, ReportContext, Table, Text, build_sections
@@ -74,7 +75,7 @@ def test_section_summary_and_comparison(robot, caplog):
     assert "stairs.json skipped" in caplog.text and "experiment/0" in caplog.text
     summary = _table(sec, "Experiments of ch. 7")
     assert len(summary.rows) == len(FIGURES)               # one row per valid JSON, stairs skipped
-    assert [r[0] for r in summary.rows] == [TITLES[n][0] for n in NAMES if n in FIGURES]   # in NAMES order
+    assert [r[0] for r in summary.rows] == [EXPERIMENTS[n].title for n in NAMES if n in FIGURES]   # in NAMES order
     assert summary.rows[0][1:] == ["ok", "largest block, discrete", "6.2 cm", "5.0 cm"]
     assert summary.rows[-1][3:] == ["4.00 N/kg", "6.85 N/kg"]
     step_up = dict((r[0], r[1:]) for r in _table(sec, "Stepping up").rows)

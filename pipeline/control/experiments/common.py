@@ -25,11 +25,16 @@ from pipeline.io.artifacts import atomic_path
 
 @dataclass(frozen=True)
 class Experiment:
-    """One registered experiment: ``run(lab, *, short, jobs) -> dict`` and ``plot(doc, path)`` (its PNG)."""
+    """One registered experiment: ``run(lab, *, short, jobs) -> dict``, ``plot(doc, path)`` (its PNG), and its
+    report row: ``title``, the thesis figures it mirrors (``thesis_figures``) and its key figure ``key`` (label,
+    dotted path in the document's ``figures``, dotted path in its ``thesis``)."""
 
     name: str
     run: Callable[..., dict]
     plot: Callable[[dict, Path], None]
+    title: str
+    thesis_figures: str
+    key: tuple[str, str, str]
 
 
 def fork_map(fn, items, jobs: int) -> list:

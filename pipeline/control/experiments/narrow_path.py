@@ -51,4 +51,5 @@ def plot(doc: dict, path: Path) -> None:
     plot_walk(doc, path, plan_view=True)
 
 
-EXPERIMENT = Experiment("narrow_path", run, plot)
+EXPERIMENT = Experiment("narrow_path", run, plot, title="Side-stepping through a narrow path", thesis_figures="Fig. 7.16",
+                        key=("lateral shift", "lateral_shift_m", "lateral_shift_m"))

@@ -166,4 +166,5 @@ def plot(doc: dict, path: Path) -> None:
     save_figure(fig, doc, path)
 
 
-EXPERIMENT = Experiment("push", run, plot)
+EXPERIMENT = Experiment("push", run, plot, title="Pushes during walking", thesis_figures="Figs. 7.20-7.21",
+                        key=("Fig. 7.21 push", "fig_7_21.force_n_per_kg", "fig_7_21_force_n_per_kg"))

@@ -75,4 +75,5 @@ def plot(doc: dict, path: Path) -> None:
     plot_walk(doc, path)
 
 
-EXPERIMENT = Experiment("stairs", run, plot)
+EXPERIMENT = Experiment("stairs", run, plot, title="Stairs up and down", thesis_figures="Fig. 7.19",
+                        key=("completed with reset", "with_reset.completed", "with_reset.completed"))

@@ -59,4 +59,5 @@ def plot(doc: dict, path: Path) -> None:
     plot_walk(doc, path)
 
 
-EXPERIMENT = Experiment("step_over", run, plot)
+EXPERIMENT = Experiment("step_over", run, plot, title="Stepping over an obstacle", thesis_figures="Fig. 7.14",
+                        key=("largest obstacle", "max_height_m", "max_height_m"))

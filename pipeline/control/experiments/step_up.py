@@ -78,4 +78,5 @@ def plot(doc: dict, path: Path) -> None:
     plot_walk(doc, path)
 
 
-EXPERIMENT = Experiment("step_up", run, plot)
+EXPERIMENT = Experiment("step_up", run, plot, title="Stepping up on a block", thesis_figures="Figs. 7.3-7.7",
+                        key=("largest block, discrete", "max_height_m.discrete", "max_height_m.discrete"))

@@ -47,4 +47,5 @@ def plot(doc: dict, path: Path) -> None:
     plot_walk(doc, path, plan_view=True)
 
 
-EXPERIMENT = Experiment("turn", run, plot)
+EXPERIMENT = Experiment("turn", run, plot, title="Turning around an obstacle", thesis_figures="Figs. 7.17-7.18",
+                        key=("passed the obstacle", "passed", "passed"))

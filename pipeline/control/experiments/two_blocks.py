@@ -26,4 +26,5 @@ def plot(doc: dict, path: Path) -> None:
     plot_walk(doc, path)
 
 
-EXPERIMENT = Experiment("two_blocks", run, plot)
+EXPERIMENT = Experiment("two_blocks", run, plot, title="Two blocks, one per foot", thesis_figures="Figs. 7.8-7.11",
+                        key=("walked over both", "walked", "walked"))

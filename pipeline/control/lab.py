@@ -18,7 +18,7 @@ import numpy as np
 from pipeline.control.controller import ControllerSettings, GaitController
 from pipeline.control.demonstration import fit_control_gait
 from pipeline.control.perception import Perception
-from pipeline.control.sim import LeadIn, SimResult, lead_in, simulate
+from pipeline.control.sim import PHYSICS, LeadIn, Prelude, SimResult, lead_in, simulate
 from pipeline.dmp.canonical import TWO_PI
 from pipeline.dmp.gait_dmp import GaitDMP
 from pipeline.transfer.robot import Robot
@@ -36,6 +36,7 @@ class Lab:
     sigma_m: float = 0.002
     seed: int = 0
     calibration: dict = field(default_factory=dict)
+    _prelude: Prelude | None = field(default=None, repr=False, compare=False)   # see run
 
     @property
     def period(self) -> float:
@@ -57,11 +58,17 @@ class Lab:
         return GaitController(self.robot, self.gait, replace(self.settings, **settings))
 
     def run(self, *, duration_s: float, boxes=(), planner=None, pushes=(), stop=None, **settings) -> SimResult:
+        """One run of the controller (``settings`` override the lab's) from the hand-over, for ``duration_s`` [s]:
+        the settling and the lead-in walk are simulated once per process (:class:`~pipeline.control.sim.Prelude`)
+        and restored for every run."""
         ctrl = self.controller(**settings)
-        res = simulate(self.robot, ctrl, duration_s=duration_s, boxes=boxes, planner=planner, pushes=pushes,
-                       start=self.lead, stop=stop)
-        res.controller = ctrl
-        return res
+        n_sub = max(int(round(ctrl.settings.dt / 1e-3)), 1)
+        if self._prelude is None or not self._prelude.matches(self.robot, self.lead, dt=ctrl.settings.dt / n_sub,
+                                                              **PHYSICS):
+            # forked workers inherit it, a copy of the world in their own memory
+            self._prelude = Prelude(self.robot, self.lead.q[0], self.lead, dt=ctrl.settings.dt / n_sub, **PHYSICS)
+        return simulate(self.robot, ctrl, duration_s=duration_s, boxes=boxes, planner=planner, pushes=pushes,
+                        start=self.lead, stop=stop, prelude=self._prelude)
 
     def landings(self, side: str) -> list[dict]:
         return [l for l in self.calibration["landings"] if l["side"] == side]

@@ -14,6 +14,12 @@ A fall (:mod:`pipeline.validate.fall`: pelvis below half its standing height, tr
 than a foot on the floor or on a terrain box) ends the run :data:`AFTER_FALL_S` (0.3 s) later; touching an
 obstacle box is recorded, not a fall. Frames: world (x forward, y left, z up, floor z = 0); SI units; the time is
 the controller's (settling excluded).
+
+Every run starts the same way: the robot settles standing, then the validated walk's start (the lead-in) is
+played before the controller takes over. That part, half of a 6 s run's physics steps, is simulated once and kept
+(:class:`Prelude`, PyBullet's in-memory ``saveState``/``restoreState``); each run restores it and adds its boxes.
+Restoring is exact: the runs give the same bytes as worlds built afresh with the boxes in them from the start
+(measured on a block walk, a block the robot fails on and a push).
 """
 from __future__ import annotations
 
@@ -33,6 +39,8 @@ from pipeline.validate.pybullet_check.world import _se3, patch_radius, sim_world
 log = logging.getLogger(__name__)
 SIDES = ("left", "right")
 AFTER_FALL_S = CONTROLLER_AFTER_FALL_S   # the fall rule: pipeline.validate.fall
+SETTLE_S, KP, KD, FRICTION = 0.5, 0.1, 1.0, 1.0   # standing before the run [s]; servo gains; friction coefficient
+PHYSICS = {"settle_s": SETTLE_S, "kp": KP, "kd": KD, "friction": FRICTION}   # simulate's defaults, as a Prelude's
 
 
 @dataclass(frozen=True)
@@ -139,14 +147,90 @@ def lead_in(walk: dict, cycles: float = 2.0) -> LeadIn:
                   past_strike_s=float((c[k] - target) / rate))
 
 
+class Prelude:
+    """The world of :func:`simulate` up to the controller's hand-over, kept open for many runs: the robot loaded
+    standing, settled for ``settle_s`` [s], then the lead-in walk ``start`` played (when given), its state saved in
+    PyBullet's memory (``saveState``). Each run restores that state (``restoreState``, exact to the bit: measured,
+    and the same bytes as a world built for the run), adds its boxes, runs, and removes them; so the settling and
+    the lead-in, which no run's setting changes, are simulated once per process instead of once per run.
+
+    ``dt`` [s] is the physics step (the controller's step over its substeps), ``kp``/``kd``/``friction`` the
+    servos' gains and the friction, as :func:`simulate`'s. Close it (:meth:`close`) when done; a :class:`Lab`
+    keeps one per process (forked workers inherit a copy, which they may restore on their own).
+    """
+
+    def __init__(self, robot, q0, start: LeadIn | None, *, dt: float, settle_s: float, kp: float, kd: float,
+                 friction: float):
+        import contextlib
+        import pybullet as p
+
+        self.key = (dt, settle_s, kp, kd, friction, id(start))
+        self.robot, self.q0, self.start, self.dt = robot, q0, start, dt
+        self.kp, self.kd, self.friction = kp, kd, friction
+        model = robot.model
+        self.joints = [model.names[j] for j in range(2, model.njoints) if model.joints[j].nq == 1]
+        self.qidx = np.array([model.joints[model.getJointId(n)].idx_q for n in self.joints])
+        self._stack = contextlib.ExitStack()
+        self.world = world = self._stack.enter_context(sim_world(robot, q0, dt=dt))
+        cid, body, plane = world.cid, world.body, world.plane
+        self.pb_idx = [world.joints[n] for n in self.joints]
+        self.forces = [world.effort[n] if world.effort[n] > 0 else 1e3 for n in self.joints]
+        self.foot_idx = {s: world.links[robot.config["feet"][s]["frame"]] for s in SIDES}
+        for j in range(-1, p.getNumJoints(body, physicsClientId=cid)):
+            p.changeDynamics(body, j, lateralFriction=friction, rollingFriction=0.0, spinningFriction=0.0,
+                             physicsClientId=cid)
+        spin = friction * patch_radius(*robot.contact_size_m)
+        for s in SIDES:
+            p.changeDynamics(body, self.foot_idx[s], spinningFriction=spin, physicsClientId=cid)
+        p.changeDynamics(plane, -1, lateralFriction=friction, physicsClientId=cid)
+        zero = np.zeros(len(self.joints))
+        for _ in range(int(round(settle_s / dt))):
+            self.command(q0[self.qidx], zero)
+            p.stepSimulation(physicsClientId=cid)
+        self.h0 = float(world.root_pose().translation[2])
+        self.q_end, self.v_end = q0[self.qidx].copy(), zero
+        # velocity targets are continuous (linear between the samples' velocities): a target velocity that jumps
+        # every control step makes the kd-dominated servos jerk, enough to topple a marginal open-loop walk
+        if start is not None:
+            # the validated walk's start, tracked exactly as its dynamic check does; then the controller
+            n_l = max(int(round(start.dt / dt)), 1)
+            V = np.gradient(start.q[:, self.qidx], start.dt, axis=0)
+            q_prev = self.q_end
+            for k in range(1, len(start.q)):
+                q_next = start.q[k][self.qidx]
+                for qt, vt in _ramp(q_prev, q_next, V[k - 1], V[k], n_l):
+                    self.command(qt, vt)
+                    p.stepSimulation(physicsClientId=cid)
+                q_prev = q_next
+            self.q_end, self.v_end = q_prev, V[-1]
+        self.state = p.saveState(physicsClientId=cid)
+
+    def command(self, qt, vt) -> None:
+        """The servos' targets (positions [rad], velocities [rad/s]) of the robot's movable joints."""
+        p = self.world.p
+        p.setJointMotorControlArray(self.world.body, self.pb_idx, p.POSITION_CONTROL, targetPositions=qt.tolist(),
+                                    targetVelocities=vt.tolist(), forces=self.forces,
+                                    positionGains=[self.kp] * len(self.pb_idx),
+                                    velocityGains=[self.kd] * len(self.pb_idx), physicsClientId=self.world.cid)
+
+    def matches(self, robot, start, *, dt, settle_s, kp, kd, friction) -> bool:
+        return robot is self.robot and self.key == (dt, settle_s, kp, kd, friction, id(start))
+
+    def close(self) -> None:
+        self._stack.close()
+
+
 def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), planner=None, pushes=(),
-             start: LeadIn | None = None, settle_s: float = 0.5, kp: float = 0.1, kd: float = 1.0,
-             friction: float = 1.0, stop_on_fall: bool = True, stop=None, progress: str | None = None) -> SimResult:
+             start: LeadIn | None = None, settle_s: float = SETTLE_S, kp: float = KP, kd: float = KD,
+             friction: float = FRICTION, stop_on_fall: bool = True, stop=None, progress: str | None = None,
+             prelude: Prelude | None = None) -> SimResult:
     """Run ``controller`` (not yet started) for ``duration_s`` [s] in PyBullet (module docstring).
 
     ``start``: a lead-in walk played first (the controller then starts at its last sample, in steady walking);
     without it the controller starts from standing with its own ramps.
 
+    ``prelude``: the world up to the hand-over (:class:`Prelude`) for the same robot, ``start`` and physics
+    settings, restored instead of simulated again; without it (or when it does not match) one is made for this run.
     ``planner(obs, controller)``: called every control step before the controller steps; ``stop(obs)``: ends
     the run early when true. Returns the outcome and series (one sample per control step): ``t``, ``root``
     (x, y, z), ``rpy`` [rad], ``com``, ``com_vel`` (finite differences), ``fz`` (left, right) [N], ``soles``
@@ -157,41 +241,30 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
     st = controller.settings
     n_sub = max(int(round(st.dt / 1e-3)), 1)
     h = st.dt / n_sub
-    q0 = controller.start() if start is None else start.q[0]
+    phys = dict(dt=h, settle_s=settle_s, kp=kp, kd=kd, friction=friction)
+    own = prelude is None or start is None or not prelude.matches(robot, start, **phys)
+    if own:
+        prelude = Prelude(robot, controller.start() if start is None else start.q[0], start, **phys)
     model = robot.model
     data = model.createData()
-    joints = [model.names[j] for j in range(2, model.njoints) if model.joints[j].nq == 1]
-    qidx = np.array([model.joints[model.getJointId(n)].idx_q for n in joints])
+    q0, qidx, command = prelude.q0, prelude.qidx, prelude.command
     sole_local = {s: _sole_local(robot, s) for s in SIDES}
-    foot_links = {s: robot.config["feet"][s]["frame"] for s in SIDES}
     wall0 = time.perf_counter()
-    with sim_world(robot, q0, dt=h) as world:
-        cid, body, plane = world.cid, world.body, world.plane
-        pb_idx = [world.joints[n] for n in joints]
-        forces = [world.effort[n] if world.effort[n] > 0 else 1e3 for n in joints]
-        foot_side, foot_idx = world.foot_side, {s: world.links[foot_links[s]] for s in SIDES}
-        for j in range(-1, p.getNumJoints(body, physicsClientId=cid)):
-            p.changeDynamics(body, j, lateralFriction=friction, rollingFriction=0.0, spinningFriction=0.0,
-                             physicsClientId=cid)
-        spin = friction * patch_radius(*robot.contact_size_m)
-        for s in SIDES:
-            p.changeDynamics(body, foot_idx[s], spinningFriction=spin, physicsClientId=cid)
-        p.changeDynamics(plane, -1, lateralFriction=friction, physicsClientId=cid)
-        ground, obstacles = {plane: "floor"}, {}
+    world = prelude.world
+    cid, body, plane = world.cid, world.body, world.plane
+    foot_side, foot_idx = world.foot_side, prelude.foot_idx
+    p.restoreState(prelude.state, physicsClientId=cid)
+    ground, obstacles = {plane: "floor"}, {}
+    try:
         for b in boxes:
             col = p.createCollisionShape(p.GEOM_BOX, halfExtents=[0.5 * v for v in b.size], physicsClientId=cid)
             bid = p.createMultiBody(0.0, col, -1, list(b.centre), physicsClientId=cid)
             p.changeDynamics(bid, -1, lateralFriction=friction, physicsClientId=cid)
             (ground if b.terrain else obstacles)[bid] = b.name
 
-        def command(qt, vt):
-            p.setJointMotorControlArray(body, pb_idx, p.POSITION_CONTROL, targetPositions=qt.tolist(),
-                                        targetVelocities=vt.tolist(), forces=forces, positionGains=[kp] * len(pb_idx),
-                                        velocityGains=[kd] * len(pb_idx), physicsClientId=cid)
-
         def observe(t):
             Mr = world.root_pose()
-            js = p.getJointStates(body, pb_idx, physicsClientId=cid)
+            js = p.getJointStates(body, prelude.pb_idx, physicsClientId=cid)
             qs = q0.copy()
             M_ff = Mr * robot.model.frames[robot.root_frame_id].placement.inverse()
             qs[:7] = pin.SE3ToXYZQUAT(M_ff)
@@ -218,26 +291,10 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
             return Observation(t, Mr.translation.copy(), math.atan2(R[1, 0], R[0, 0]), soles, yaws, fz, com), \
                 R, non_foot, touched
 
-        zero = np.zeros(len(joints))
-        for _ in range(int(round(settle_s / h))):
-            command(q0[qidx], zero)
-            p.stepSimulation(physicsClientId=cid)
-        h0 = float(world.root_pose().translation[2])
-        q_prev, v_prev = q0[qidx].copy(), zero
-        # velocity targets are continuous (linear between the samples' velocities): a target velocity that jumps
-        # every control step makes the kd-dominated servos jerk, enough to topple a marginal open-loop walk
+        h0 = prelude.h0
+        q_prev, v_prev = prelude.q_end, prelude.v_end
         if start is not None:
-            # the validated walk's start, tracked exactly as its dynamic check does; then the controller
             controller.start_walking(start.past_strike_s)
-            n_l = max(int(round(start.dt / h)), 1)
-            V = np.gradient(start.q[:, qidx], start.dt, axis=0)
-            for k in range(1, len(start.q)):
-                q_next = start.q[k][qidx]
-                for qt, vt in _ramp(q_prev, q_next, V[k - 1], V[k], n_l):
-                    command(qt, vt)
-                    p.stepSimulation(physicsClientId=cid)
-                q_prev = q_next
-            v_prev = V[-1]
         obs, R, _, _ = observe(0.0)
         rec = {k: [] for k in ("t", "root", "rpy", "com", "fz", "soles", "phases", "feet_cmd", "push")}
         touched: list = []
@@ -283,6 +340,13 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
             if progress and obs.t >= next_log:
                 log.info("%s: t = %.1f / %.1f s", progress, obs.t, duration_s)
                 next_log += 5.0
+    finally:
+        if own:
+            prelude.close()
+        else:
+            for bid in (*ground, *obstacles):
+                if bid != plane:
+                    p.removeBody(bid, physicsClientId=cid)
     series = {k: np.array(v) for k, v in rec.items()}
     t_s = series["t"]
     series["com_vel"] = np.gradient(series["com"], t_s, axis=0) if t_s.size > 1 else np.zeros_like(series["com"])

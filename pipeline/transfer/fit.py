@@ -31,6 +31,11 @@ The search (:func:`fit_gait`), each fraction relative to the scaled value:
 - the cadence throughout: where a joint would exceed its velocity limit, the cadence is lowered by that
   ratio (joint speeds scale with it for the same path, ch. 4.4.2) and the test repeated, down to
   ``min_cadence`` of the scaled one;
+- speed before clearance: where the cadence was lowered so, the clearance is lowered instead as far as that
+  buys the cadence back (bisection, down to :data:`CLEARANCE_FLOOR_LEG` × the leg length): a flat sole on flat
+  ground needs little lift, and stride × cadence is the walk's speed; a heel-toe demonstration's clearance is
+  its heel's peak (F_c), 15-20 cm on a human, and swinging a robot's foot that high at the human's rhythm is
+  what binds its knee's and hip's speed (measured: Talos kept 55 % of the cadence at 81 % of the clearance);
 - the step width: the scaled one, widened only where the soles would come closer than
   :data:`FOOT_GAP_M`.
 
@@ -87,6 +92,8 @@ SIM_ROUNDS = 3          # PyBullet rounds after the first (fit_gait's ``simulate
 SIM_WIDTH = 0.75        # step-width factor per fallen PyBullet walk (measured: a fall of a 0.21 m gait, default robot
 SIM_CADENCE = 0.85      # became a walk at 0.6 × the width and 0.8 × the cadence, neither alone sufficed)
 FILTER_PASSES = 3       # dynamics-filter passes of the test (the walk stage runs 3)
+CLEARANCE_FLOOR_LEG = 0.05   # the least swing clearance step 4 lowers to, × the leg length (3 cm on a 0.6 m leg:
+                              # a flat sole over flat ground; a human's minimum toe clearance is 1-2 cm)
 
 
 class FitError(PipelineError):
@@ -383,6 +390,24 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
         fc = x
         if uniform_fail and not binding["stride"] and fs < cap_s:
             binding["stride"] = uniform_fail
+    if cad < 1.0 - 1e-9 and ev.ok and full.clearance_m > 0:
+        # 4. speed before clearance: where joint speeds bind the cadence, a lower swing (the knee and hip flex
+        # less, and less fast) buys it back; the largest clearance, down to CLEARANCE_FLOOR_LEG × the leg, that
+        # walks at the scaled cadence, else the floor where that walks faster
+        low = min(fc, CLEARANCE_FLOOR_LEG * float(robot.leg_length_m) / full.clearance_m)
+        r_low = test(fs, low) if low < fc - 1e-9 else (ev, cad)
+        if r_low[0].ok and r_low[1] > cad + 1e-9:
+            def at_full_cadence(v):
+                e, c = test(fs, v)
+                return replace(e, ok=e.ok and c >= 1.0 - 1e-9), c
+
+            x = bisect(at_full_cadence(low), low, fc, at_full_cadence)[0] if r_low[1] >= 1.0 - 1e-9 else low
+            before = cad
+            ev, cad = test(fs, x)
+            binding["clearance"] = (f"lowered for the cadence ({100 * cad:.0f} % of the scaled one, against "
+                                    f"{100 * before:.0f} % at {100 * fc:.0f} % of the clearance): joint speeds "
+                                    "bind a higher swing")
+            fc = x
     if fs < 1.0 and binding["stride"] is None and cap_s < 1.0:
         binding["stride"] = "the user's cap (stride_max_m / --max-stride)"
     if fc < 1.0 and binding["clearance"] is None and cap_c < 1.0:

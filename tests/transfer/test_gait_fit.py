@@ -6,6 +6,8 @@ passes with their labelled events, built in a temporary folder by the stages.
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -285,3 +287,35 @@ def test_a_real_capture_fits_talos(tmp_path):
     stride = {a.parameter: a for a in fit.adaptations}["stride"]
     assert 0.1 < stride.fraction < 1.0 and stride.binding
     assert fit.size.stride_m > 0.3      # [m]: a real stride on a 1.75 m robot, not a shuffle
+
+
+def test_speed_before_clearance_where_joint_speeds_bind(demos, g1, monkeypatch):
+    """Where the joint speeds bind the cadence, the fit lowers the clearance to buy the cadence back (step 4),
+    never below CLEARANCE_FLOOR_LEG × the leg. Known truth from a model of the test: the worst joint speed
+    ratio is 0.6 + 4 × clearance [m] at the scaled cadence, times the cadence fraction; every other check
+    passes. So the scaled cadence holds for clearance ≤ 0.1 m (ratio ≤ 1), which is what the fit must find."""
+    from pipeline.transfer import fit as F
+
+    scaled = _scaled(demos["normal"], g1)
+    full = GaitSize.of(scaled)
+    assert full.clearance_m > 0.12        # the heel's peak: more than the model's 0.1 m
+
+    def model(robot, demo, size, **kw):
+        ratio = (0.6 + 4.0 * size.clearance_m) * full.cycle_time_s / size.cycle_time_s
+        if ratio > 1.0:
+            return F.Evaluation(False, "hip at its velocity limit", "velocity", velocity_ratio=ratio)
+        return F.Evaluation(True, None, None, 0.05, ratio)
+
+    monkeypatch.setattr(F, "evaluate", model)
+    monkeypatch.setattr(F, "verify_walks", lambda *a, **k: F.Evaluation(True))
+    fit = fit_gait(g1, scaled, demos["normal"], steps=8)
+    assert fit.fractions["cadence"] == pytest.approx(1.0)
+    assert fit.size.clearance_m == pytest.approx(0.1, abs=full.clearance_m * 2 ** -7)
+    assert fit.size.clearance_m <= 0.1 + 1e-12
+    assert "lowered for the cadence" in {a.parameter: a for a in fit.adaptations}["clearance"].binding
+    # where even the floor cannot hold the scaled cadence, the floor is kept with the faster cadence it allows
+    floor = F.CLEARANCE_FLOOR_LEG * g1.leg_length_m
+    monkeypatch.setattr(F, "evaluate", lambda r, d, size, **kw: model(r, d, replace(size, clearance_m=size.clearance_m + 0.2)))
+    slow = fit_gait(g1, scaled, demos["normal"], steps=8)
+    assert slow.size.clearance_m == pytest.approx(floor)
+    assert slow.fractions["cadence"] == pytest.approx(1.0 / ((0.6 + 4.0 * (floor + 0.2)) * 1.03), rel=1e-6)

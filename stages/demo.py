@@ -50,7 +50,7 @@ def main(args) -> int:
     demo = extract_demonstration(items, condition)
     save_demo(demo, output_file(args.output, ".npz", used), inputs)
     log.info("demonstration from %d strides of %d trials (%s): cycle %.3f s, stride %.3f m; CoP: %s", demo.n_strides,
-             len(items), args.condition, demo.cycle_time_s, demo.stride_length_m, demo.cop_source)
+             len(items), condition, demo.cycle_time_s, demo.stride_length_m, demo.cop_source)
     return 0
 
 

@@ -21,6 +21,7 @@ PLAN := processed/robots/$(ROBOT)/plan.npz
 JOINTS_CSV := processed/robots/$(ROBOT)/joints.csv
 DMP_JSON := processed/robots/$(ROBOT)/dmp.json
 WALK_NPZ := processed/robots/$(ROBOT)/walk_nominal.npz
+MOTION_NPZ := processed/robots/$(ROBOT)/motion_nominal.npz
 REPLAY_JSON := processed/robots/$(ROBOT)/replay.json
 DYNAMICS_JSON := processed/robots/$(ROBOT)/dynamics.json
 SWEEP_CSV := processed/robots/$(ROBOT)/sweep.csv
@@ -31,6 +32,7 @@ VALIDATE_SRC := $(sort $(wildcard pipeline/validate/*.py pipeline/validate/*/*.p
 DEMO_CONDITION ?= robot-like
 SCALE_RULE ?= height
 STRIDES_N ?= 10
+MOTION_RATE ?= 50
 EVENTS_METHOD ?= auto
 # The survey: every capture of SURVEY_DATA retargeted onto each of SURVEY_ROBOTS (stages.survey; about 2-5 min
 # per file and robot on 2 cores, so not part of `all`); `make report` then shows its table.
@@ -39,7 +41,7 @@ SURVEY_ROBOTS ?= g1 talos romeo icub
 SURVEY_JOBS ?= 2
 SURVEY_JSON := processed/survey/survey.json
 
-.PHONY: help setup lock all check survey test bench raw clean ingest events strides compare report filter demo scale ik dmp walk replay dynamics sweep experiments FORCE
+.PHONY: help setup lock all check survey test bench raw clean ingest events strides compare report filter demo scale ik dmp walk motion replay dynamics sweep experiments FORCE
 
 # A setting's file changes only when its value does, so changing a variable (ROBOT=talos, EVENTS_METHOD=…)
 # rebuilds what depends on it, and nothing else.
@@ -63,7 +65,7 @@ lock: ## refresh constraints.txt: the newest versions pyproject.toml allows, ins
 
 setup: $(VENV)/.installed ## create .venv and install the project with its dependencies
 
-all: setup ingest events strides compare filter demo scale ik dmp walk replay dynamics report ## build every artifact from raw/ (rebuilds only what is stale), then check the walks
+all: setup ingest events strides compare filter demo scale ik dmp walk motion replay dynamics report ## build every artifact from raw/ (rebuilds only what is stale), then check the walks
 	$(STAGE).check --robot $(ROBOT)
 
 check: $(VENV)/.installed ## one line per check of the robot's walks (replay ZMP, PyBullet); exit 1 if one failed
@@ -134,6 +136,11 @@ walk: $(WALK_NPZ) ## robot walks generated from the DMPs (nominal, modulated) �
 
 $(WALK_NPZ): $(DMP_JSON) stages/walk.py $(VALIDATE_SRC) $(SETTINGS)/STRIDES_N.var
 	$(STAGE).walk --robot $(ROBOT) --strides $(STRIDES_N) $(Q)
+
+motion: $(MOTION_NPZ) ## each walk as one motion clip for tracking trainers (fps, root, joints, links; MOTION_RATE Hz) → motion_<gait>.npz
+
+$(MOTION_NPZ): $(WALK_NPZ) stages/motion.py pipeline/transfer/motion.py $(SETTINGS)/MOTION_RATE.var
+	$(STAGE).motion --robot $(ROBOT) --rate $(MOTION_RATE) $(Q)
 
 replay: $(REPLAY_JSON) ## kinematic replay of the walks: foot error, slip, limits, multibody ZMP → replay.json, PNG, GIF
 

@@ -2,7 +2,7 @@
 
     python -m stages.retarget TRIAL.c3d --robot g1 --height 1.75 --mass 70 -o OUT/
 
-Runs ingest → events → demo → scale (with the fit to the robot) → ik → dmp → walk → replay → dynamics into
+Runs ingest → events → demo → scale (with the fit to the robot) → ik → dmp → walk → motion → replay → dynamics into
 OUT/, each as its own stage (``python -m stages.<name>``, the commands `make` runs: no second copy of the
 pipeline), with the same artifacts as `make all` under OUT/ (``trials/``, ``events/``, ``demo.npz``,
 ``robots/<robot>/``), then writes ``OUT/summary.json`` and prints one line per adaptation and per check.
@@ -61,6 +61,7 @@ def main(args) -> int:
         ("ik", robot_args),
         ("dmp", ["--robot", args.robot, "--out", str(robots)]),
         ("walk", [*robot_args, "--strides", str(args.strides)]),
+        ("motion", robot_args),
         ("replay", robot_args),
         ("dynamics", robot_args),
     ]

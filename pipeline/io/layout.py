@@ -214,6 +214,10 @@ class RobotFolder:
     def walk_csv(self, gait: str) -> Artifact:
         return self._a(f"walk_{gait}.csv", None, "walk")
 
+    # motion
+    def motion(self, gait: str) -> Artifact:
+        return self._a(f"motion_{gait}.npz", "motion/1", "motion")
+
     # replay
     @property
     def replay(self) -> Artifact:

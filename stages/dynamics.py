@@ -17,6 +17,7 @@ import sys
 
 import numpy as np
 
+from pipeline.progress import Progress
 from pipeline.io.layout import GAITS, RobotFolder
 from pipeline.io.robot_files import load_walk
 from pipeline.transfer.generate import count_landings
@@ -41,8 +42,10 @@ def main(args) -> int:
     robot = load_robot(args.robot, robots_dir=args.robots)
     rf = RobotFolder.of(args.out, robot.name)
     w = load_walk(rf.path, args.gait)
-    res = run_check(robot, w["t"], w["q"], support=w["support"], cop_ref=w["cop"], box_soles=not args.no_box_soles,
-                    kp=args.kp, friction=args.friction)
+    total_s = float(w["t"][-1] - w["t"][0])
+    with Progress(int(total_s), f"{robot.name} {args.gait} walk in PyBullet", log, unit="simulated second") as p:
+        res = run_check(robot, w["t"], w["q"], support=w["support"], cop_ref=w["cop"],
+                        box_soles=not args.no_box_soles, kp=args.kp, friction=args.friction, progress=p)
     steps = count_landings(w["support"])
     ser = res["series"]
     doc = {"schema": rf.dynamics.schema, "robot": robot.name, "gait": args.gait, **scalars(res),

@@ -21,6 +21,7 @@ from pipeline.control.lab import ControllerFell, make_lab
 from pipeline.errors import InputError
 from pipeline.io.layout import RobotFolder
 from pipeline.io.robot_files import load_demonstration_walk
+from pipeline.progress import Progress
 from pipeline.transfer.robot import load_robot
 from stages._cli import about, parser, robot_options, run
 
@@ -47,11 +48,13 @@ def main(args) -> int:
         log.error("FAIL: %s: %s; no experiment run (%s)", robot.name, fell, rf.calibration.path)
         return 1
     rf.experiments.mkdir(parents=True, exist_ok=True)
-    for name in names:
+    for k, name in enumerate(names, 1):
         t0 = time.perf_counter()
-        log.info("%s: experiment %s%s", robot.name, name, " (short)" if args.short else "")
+        log.info("%s: experiment %d of %d, %s%s", robot.name, k, len(names), name, " (short)" if args.short else "")
         experiment = EXPERIMENTS[name]
-        res = experiment.run(lab, short=args.short, jobs=args.jobs)
+        with Progress(experiment.runs(lab, args.short), f"  {name}", log, unit="simulation") as lab.progress:
+            res = experiment.run(lab, short=args.short, jobs=args.jobs)
+        lab.progress = None
         art, png = rf.experiment(name), rf.experiment_png(name)
         doc = {"schema": art.schema, "robot": robot.name, "name": name, "short": bool(args.short),
                "inputs": {"walk": str(walk), "perception_sigma_m": args.sigma,

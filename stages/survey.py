@@ -33,6 +33,7 @@ from pathlib import Path
 from pipeline.errors import InputError
 from pipeline.io.layout import SURVEY, RunFolder, survey_files
 from pipeline.io.artifacts import read_json
+from pipeline.progress import Progress
 from stages._cli import parser, rule_option, run
 
 log = logging.getLogger("stages.survey")
@@ -172,15 +173,17 @@ def main(args) -> int:
         if len(todo) < len(jobs):
             log.info("%d of %d runs reused from %s", len(jobs) - len(todo), len(jobs), out)
         futures = {pool.submit(retarget_one, f, r, out, names[f], common): (f, r) for f, r in todo}
-        for i, fut in enumerate(concurrent.futures.as_completed(futures), 1):
-            f, r = futures[fut]
-            row = fut.result()
-            judge_speed(row, minimum.get(r, min(MIN_SPEED_MPS.values())))
-            rows[f, r] = row
-            log.info("[%d/%d] %s on %s: %s", i, len(todo), f.name, r,
-                     "PASS" if row["passed"] and row["speed_ok"] else
-                     ("FAIL" if row["usable"] else "not a usable demonstration") +
-                     (f" ({row['problem']})" if row.get("problem") else ""))
+        with Progress(len(todo), "survey", log) as progress:
+            for i, fut in enumerate(concurrent.futures.as_completed(futures), 1):
+                f, r = futures[fut]
+                row = fut.result()
+                judge_speed(row, minimum.get(r, min(MIN_SPEED_MPS.values())))
+                rows[f, r] = row
+                log.info("[%d/%d] %s on %s: %s", i, len(todo), f.name, r,
+                         "PASS" if row["passed"] and row["speed_ok"] else
+                         ("FAIL" if row["usable"] else "not a usable demonstration") +
+                         (f" ({row['problem']})" if row.get("problem") else ""))
+                progress.update()
     ordered = [rows[k] for k in jobs if k in rows]   # input order, not finishing order: the same bytes every run
     usable = [r for r in ordered if r["usable"]]
     doc = {"schema": survey_files(Path())[0].schema, "robots": list(args.robot), "min_speed_mps": {r: minimum.get(r) for r in args.robot},

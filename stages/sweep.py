@@ -14,18 +14,22 @@ from __future__ import annotations
 import csv
 import io
 import logging
+import multiprocessing
 import sys
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, wait
 from pathlib import Path
 
+from pipeline import progress
 from pipeline.errors import InputError
 from pipeline.io.layout import RobotFolder
 from pipeline.transfer.robot import load_robot
 from pipeline.validate.sweep import ASTI_LEG_M, TABLE_6_1, bisect_max, scaled_fixed
 from pipeline.io.robot_files import load_gait
+from pipeline.progress import Progress
 from stages._cli import parser, robot_options, run
 
 log = logging.getLogger("stages.sweep")
+_PROGRESS = None   # the sweep's progress while it runs (forked row workers inherit it)
 COLUMNS = ["row", "fixed", "varied", "max_step_length_m", "max_speed_mps", "max_cadence_steps_min",
            "step_length_per_leg", "speed_per_leg_1_s", "thesis_step_length_m", "thesis_speed_mps",
            "thesis_cadence_steps_min", "thesis_step_length_per_leg", "thesis_speed_per_leg_1_s", "evaluations"]
@@ -44,7 +48,8 @@ def _row(job) -> dict:
     fixed = scaled_fixed(row["fixed"], robot.leg_length_m)
     lo, hi = _bounds(row["varied"], gait.nominal)
     log.info("%s row %s: %s fixed, raising %s from %.4g to %.4g", robot.name, row["row"], fixed, row["varied"], lo, hi)
-    res = bisect_max(robot, gait, fixed, row["varied"], lo, hi, strides=strides, iterations=iterations)
+    res = bisect_max(robot, gait, fixed, row["varied"], lo, hi, strides=strides, iterations=iterations,
+                     progress=_PROGRESS)
     task = {**gait.nominal, **{k: v for k, v in fixed.items() if k != "lateral_sway"}}
     out = {"row": row["row"], "fixed": fixed, "varied": row["varied"], "max": res["max"], "bounded": res["bounded"],
            "trials": [vars(t) for t in res["trials"]], "thesis": row["thesis"], "fixed_thesis": row["fixed"]}
@@ -90,11 +95,18 @@ def main(args) -> int:
         raise InputError("--rows", f"unknown row(s) {sorted(unknown)}; rows are "
                                    f"{', '.join(r['row'] for r in TABLE_6_1)}")
     jobs = [(args.robot, args.robots, str(folder), r, args.strides, args.iterations) for r in rows]
-    if args.jobs > 1 and len(jobs) > 1:
-        with ProcessPoolExecutor(max_workers=args.jobs) as ex:
-            results = list(ex.map(_row, jobs))
-    else:
-        results = [_row(j) for j in jobs]
+    global _PROGRESS
+    # the workers are forked from here: they inherit the progress and count their trials on it
+    with Progress(len(jobs) * (args.iterations + 2), "sweep", log, unit="trial") as _PROGRESS:
+        if args.jobs > 1 and len(jobs) > 1:
+            with ProcessPoolExecutor(max_workers=args.jobs, mp_context=multiprocessing.get_context("fork")) as ex:
+                futures = [ex.submit(_row, j) for j in jobs]
+                while wait(futures, timeout=1.0).not_done:
+                    progress.poll()
+                results = [f.result() for f in futures]
+        else:
+            results = [_row(j) for j in jobs]
+    _PROGRESS = None
     order = [r["row"] for r in TABLE_6_1]
     results.sort(key=lambda r: order.index(r["row"]))
     rf = RobotFolder(folder)

@@ -21,6 +21,7 @@ from pipeline.control.perception import Perception
 from pipeline.control.sim import PHYSICS, LeadIn, Prelude, SimResult, lead_in, simulate
 from pipeline.dmp.canonical import TWO_PI
 from pipeline.dmp.gait_dmp import GaitDMP
+from pipeline.progress import Progress
 from pipeline.transfer.robot import Robot
 
 log = logging.getLogger(__name__)
@@ -37,6 +38,7 @@ class Lab:
     seed: int = 0
     calibration: dict = field(default_factory=dict)
     _prelude: Prelude | None = field(default=None, repr=False, compare=False)   # see run
+    progress: Progress | None = field(default=None, repr=False, compare=False)  # counts each run (any process)
 
     @property
     def period(self) -> float:
@@ -67,8 +69,11 @@ class Lab:
                                                               **PHYSICS):
             # forked workers inherit it, a copy of the world in their own memory
             self._prelude = Prelude(self.robot, self.lead.q[0], self.lead, dt=ctrl.settings.dt / n_sub, **PHYSICS)
-        return simulate(self.robot, ctrl, duration_s=duration_s, boxes=boxes, planner=planner, pushes=pushes,
-                        start=self.lead, stop=stop, prelude=self._prelude)
+        res = simulate(self.robot, ctrl, duration_s=duration_s, boxes=boxes, planner=planner, pushes=pushes,
+                       start=self.lead, stop=stop, prelude=self._prelude)
+        if self.progress is not None:
+            self.progress.update()
+        return res
 
     def landings(self, side: str) -> list[dict]:
         return [l for l in self.calibration["landings"] if l["side"] == side]

@@ -85,15 +85,18 @@ def bisect(ok, lo: float, hi: float, iterations: int = 6) -> dict:
 
 
 def bisect_max(robot, gait, fixed: dict, varied: str, lo: float, hi: float, *, strides: int = 10,
-               iterations: int = 6, **check) -> dict:
+               iterations: int = 6, progress=None, **check) -> dict:
     """Largest ``varied`` in [lo, hi] that walks, by bisection (assumes one transition). Returns ``max`` (None when
-    even ``lo`` fails; ``hi`` when it walks too, with ``bounded: False``) and every trial."""
+    even ``lo`` fails; ``hi`` when it walks too, with ``bounded: False``) and every trial; each trial counts on
+    ``progress`` (:class:`pipeline.progress.Progress`; at most ``iterations + 2`` trials)."""
     trials = []
 
     def ok(v):
         tr = try_value(robot, gait, fixed, varied, v, strides, **check)
         trials.append(tr)
         log.info("  %s = %.4g: %s", varied, v, tr.reason)
+        if progress is not None:
+            progress.update()
         return tr.walked
 
     b = bisect(ok, lo, hi, iterations)

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import json
+import logging
 import shutil
 
 import pytest
@@ -57,14 +58,18 @@ def test_step_over_clears_five_centimetres(lab):
     assert out["boxes"] and out["series"]["t"] and not out["series"]["fell"]
 
 
-def test_experiments_stage_writes_json_and_png(lab, g1_walk_folder, tmp_path, capsys):
+def test_experiments_stage_writes_json_and_png(lab, g1_walk_folder, tmp_path, capsys, caplog):
     from stages import experiments as stage
 
     out = tmp_path / "robots"
     (out / "g1").mkdir(parents=True)
     for f in ("walk_nominal.npz", "walk_nominal.json"):
         shutil.copy(g1_walk_folder / "g1" / f, out / "g1" / f)
-    assert stage.cli(["-q", "turn", "--short", "--out", str(out)]) == 0
+    with caplog.at_level(logging.INFO, logger="stages.experiments"):
+        assert stage.cli(["turn", "--short", "--out", str(out)]) == 0
+    # its progress, not on a terminal: plain lines (which simulation of how many), no bar's control characters
+    assert "experiment 1 of 1, turn" in caplog.text and "turn: 1/1 simulations" in caplog.text
+    assert not any(c in capsys.readouterr().err for c in "\r\x1b")
     doc = json.loads((out / "g1" / "experiments" / "turn.json").read_text())
     assert doc["schema"] == "experiment/1" and doc["name"] == "turn" and doc["short"] is True
     assert "wall_s" not in json.dumps(doc)               # same inputs, same bytes

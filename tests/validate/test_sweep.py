@@ -31,14 +31,18 @@ def test_fixed_values_scale_with_the_leg():
     assert f["lateral_sway"] == 0.7
 
 
-def test_sweep_stage_short_run(g1_gait, tmp_path):
+def test_sweep_stage_short_run(g1_gait, tmp_path, caplog):
     pytest.importorskip("pybullet")
+    import logging
+
     from pipeline.dmp import export
     from stages import sweep as sweep_stage
 
     export.save(g1_gait, tmp_path / "g1")
-    assert sweep_stage.cli(["-q", "--out", str(tmp_path), "--rows", "3", "--strides", "1", "--iterations", "1",
-                            "--jobs", "1"]) == 0
+    with caplog.at_level(logging.INFO, logger="stages.sweep"):
+        assert sweep_stage.cli(["--out", str(tmp_path), "--rows", "3", "--strides", "1", "--iterations", "1",
+                                "--jobs", "1"]) == 0
+    assert "sweep: 3/3 trials" in caplog.text        # its progress: one bisection of 1 step, 3 trials
     rows = list(csv.DictReader((tmp_path / "g1" / "sweep.csv").open()))
     assert [r["row"] for r in rows] == ["3"] and list(rows[0]) == sweep_stage.COLUMNS
     r = rows[0]

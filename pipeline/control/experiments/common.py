@@ -20,14 +20,16 @@ import numpy as np
 from pipeline.control.lab import Lab, phase_difference_deg, survived
 from pipeline.control.sim import Box, block
 from pipeline.control.experiments.planners import TerrainPlanner
+from pipeline import progress
 from pipeline.io.artifacts import atomic_path
 
 
 @dataclass(frozen=True)
 class Experiment:
-    """One registered experiment: ``run(lab, *, short, jobs) -> dict``, ``plot(doc, path)`` (its PNG), and its
+    """One registered experiment: ``run(lab, *, short, jobs) -> dict``, ``plot(doc, path)`` (its PNG), its
     report row: ``title``, the thesis figures it mirrors (``thesis_figures``) and its key figure ``key`` (label,
-    dotted path in the document's ``figures``, dotted path in its ``thesis``)."""
+    dotted path in the document's ``figures``, dotted path in its ``thesis``); and ``runs(lab, short)``, how
+    many simulations it runs at most (the total its progress shows)."""
 
     name: str
     run: Callable[..., dict]
@@ -35,6 +37,7 @@ class Experiment:
     title: str
     thesis_figures: str
     key: tuple[str, str, str]
+    runs: Callable[[Lab, bool], int] = lambda lab, short: 1   # simulations it runs at most (its progress' total)
 
 
 def fork_map(fn, items, jobs: int) -> list:
@@ -75,6 +78,7 @@ def fork_map(fn, items, jobs: int) -> list:
     out: dict = {}
     try:
         while len(out) < len(items):
+            progress.poll()     # the runs the workers finished so far (pipeline.progress)
             try:
                 i, ok, value = results.get(timeout=1.0)
             except queue.Empty:

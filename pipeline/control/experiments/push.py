@@ -44,13 +44,8 @@ def _bisect_many(lab: Lab, cases, hi: float, iters: int, jobs: int, after: float
             for i in range(len(cases))]
 
 
-def run(lab: Lab, *, short: bool = False, jobs: int = 2) -> dict:
-    """7.5.2, Figs. 7.20-7.21: a horizontal force at the CoM for 0.1 s, forward and backward, every 50 ms from a
-    left foot-off to the next left strike of steady walking; the largest force survived, with and without phase
-    resetting; a delay (Δt) sweep; the CoM speed and the phase difference around one push.
-
-    Per instant and direction the gains also give the early contacts (the resets) from the push to the end of
-    the trial with reset at its largest force: where there are none, the reset cannot have changed the run."""
+def _plan(lab: Lab, short: bool):
+    """(left foot-off time, push instants, directions, bisection steps, Δt delays) of :func:`run` [s]."""
     phi_off = lab.gait.stance_phase_end()
     cyc = lab.start_cycle + 2
     t_off, t_strike = lab.time_of(cyc + phi_off / (2 * math.pi)), lab.time_of(cyc + 1)
@@ -61,9 +56,29 @@ def run(lab: Lab, *, short: bool = False, jobs: int = 2) -> dict:
         # forward only, the direction of the thesis' claim (7.5.2)
         instants = instants[1:2]
         directions = (1.0,)
+    iters = 4 if short else 6                          # resolution hi / 2^iters: 0.6 and 0.16 N/kg
+    delays = [0.0, 0.05] if short else [0.0, 0.02, 0.05, 0.1]
+    return t_off, instants, directions, iters, delays
+
+
+def runs(lab: Lab, short: bool) -> int:
+    """Simulations of :func:`run` at most: per bisected case its top force and steps (the cases with and
+    without reset per instant and direction, then the Δt sweep's), and Fig. 7.21's two runs."""
+    _, instants, directions, iters, delays = _plan(lab, short)
+    cases = 2 * len(instants) * len(directions) + sum(1 for d in delays if d > 0)
+    return cases * (1 + iters) + 2
+
+
+def run(lab: Lab, *, short: bool = False, jobs: int = 2) -> dict:
+    """7.5.2, Figs. 7.20-7.21: a horizontal force at the CoM for 0.1 s, forward and backward, every 50 ms from a
+    left foot-off to the next left strike of steady walking; the largest force survived, with and without phase
+    resetting; a delay (Δt) sweep; the CoM speed and the phase difference around one push.
+
+    Per instant and direction the gains also give the early contacts (the resets) from the push to the end of
+    the trial with reset at its largest force: where there are none, the reset cannot have changed the run."""
+    t_off, instants, directions, iters, delays = _plan(lab, short)
     mass = lab.robot.mass
     hi = 10.0 * mass                                   # 10 N/kg
-    iters = 4 if short else 6                          # resolution hi / 2^iters: 0.6 and 0.16 N/kg
     after = 2.5 if short else 3.0
     cases = [(t, s, r, 0.0) for s in directions for t in instants for r in (False, True)]
     found = _bisect_many(lab, cases, hi, iters, jobs, after)
@@ -93,7 +108,6 @@ def run(lab: Lab, *, short: bool = False, jobs: int = 2) -> dict:
     no_early = per_direction(lambda g: g["early_contacts_with_reset"] == 0)
     # Δt sweep at the middle instant, forward
     t_mid = instants[len(instants) // 2]
-    delays = [0.0, 0.05] if short else [0.0, 0.02, 0.05, 0.1]
     # Δt = 0 is the table's own forward case with reset at that instant: not bisected again
     at_mid = next(x for x in table if x["t_push_s"] == float(t_mid) and x["direction"] == "forward"
                   and x["phase_reset"])
@@ -166,5 +180,5 @@ def plot(doc: dict, path: Path) -> None:
     save_figure(fig, doc, path)
 
 
-EXPERIMENT = Experiment("push", run, plot, title="Pushes during walking", thesis_figures="Figs. 7.20-7.21",
+EXPERIMENT = Experiment("push", run, plot, runs=runs, title="Pushes during walking", thesis_figures="Figs. 7.20-7.21",
                         key=("Fig. 7.21 push", "fig_7_21.force_n_per_kg", "fig_7_21_force_n_per_kg"))

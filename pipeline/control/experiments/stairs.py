@@ -12,6 +12,7 @@ from pipeline.thesis_reference import CH7_STAIR_RISE_M
 
 STAIR_RISE_M = CH7_STAIR_RISE_M     # each step of the stairs (7.5.1: "each one with 2 cm high")
 
+PERCEPTION_SEEDS = 7   # further perception-noise seeds of the full run (each with and without reset)
 
 def _stairs_scene(lab: Lab):
     """The stairs' walk step, the landings of a flat run with it and the three treads (:func:`run`)."""
@@ -58,7 +59,7 @@ def run(lab: Lab, *, short: bool = False, jobs: int = 2) -> dict:
         if reset:
             keep = (res, planner)
     if not short:
-        seeds = [lab.seed + k for k in range(1, 8)]
+        seeds = [lab.seed + k for k in range(1, PERCEPTION_SEEDS + 1)]
         trials = fork_map(lambda a: _stairs_trial(lab, *a), [(sd, r, step, flat, boxes) for sd in seeds
                                                               for r in (True, False)], jobs)
         for r, key in ((True, "with_reset"), (False, "without_reset")):
@@ -76,4 +77,5 @@ def plot(doc: dict, path: Path) -> None:
 
 
 EXPERIMENT = Experiment("stairs", run, plot, title="Stairs up and down", thesis_figures="Fig. 7.19",
-                        key=("completed with reset", "with_reset.completed", "with_reset.completed"))
+                        key=("completed with reset", "with_reset.completed", "with_reset.completed"),
+                        runs=lambda lab, short: 3 + (0 if short else 2 * PERCEPTION_SEEDS))

@@ -14,6 +14,11 @@ from pipeline.thesis_reference import CH7_STEP_OVER_MAX_HEIGHT_M
 log = logging.getLogger(__name__)
 
 
+def _heights(short: bool) -> list[float]:
+    """The obstacle heights of :func:`run` [m]."""
+    return [0.03, 0.05] if short else [round(0.01 * k, 2) for k in range(1, 11)]
+
+
 def run(lab: Lab, *, short: bool = False, jobs: int = 1) -> dict:
     """7.4.1: an obstacle (2 cm deep, across both feet's paths) 1.4 m ahead; the heights cleared without
     touching it or falling, on a 1 cm grid (the thesis ran "several computer simulations of varying heights").
@@ -22,7 +27,7 @@ def run(lab: Lab, *, short: bool = False, jobs: int = 1) -> dict:
     its lower clearance, can fall where 3 and 5 cm pass), so every height of the grid is run and reported;
     ``max_height_m`` is the largest cleared, ``cleared_up_to_m`` the largest below which all were. The runs follow
     one another (``jobs`` changes nothing)."""
-    heights = [0.03, 0.05] if short else [round(0.01 * k, 2) for k in range(1, 11)]
+    heights = _heights(short)
     trials = []
 
     def scene(h):
@@ -60,4 +65,5 @@ def plot(doc: dict, path: Path) -> None:
 
 
 EXPERIMENT = Experiment("step_over", run, plot, title="Stepping over an obstacle", thesis_figures="Fig. 7.14",
-                        key=("largest obstacle", "max_height_m", "max_height_m"))
+                        key=("largest obstacle", "max_height_m", "max_height_m"),
+                        runs=lambda lab, short: len(_heights(short)))

@@ -46,12 +46,23 @@ def _search(lab: Lab, kind: str, strategy: str | None, iters: int) -> dict:
             "size_m": None if s is None else [s * v for v in lab.robot.contact_size_m]}
 
 
+def _tasks(short: bool) -> list[tuple]:
+    """The searches of :func:`run`: (kind, strategy, bisection steps)."""
+    strategies = STRATEGIES + (() if short else VARIANTS)
+    return [("height", st, 3 if short else 6) for st in strategies] + [("footprint", None, 1 if short else 5)]
+
+
+def runs(lab: Lab, short: bool) -> int:
+    """Simulations of :func:`run` at most: each bisection's two ends and steps, then the series' walk."""
+    return sum(2 + iters for _, _, iters in _tasks(short)) + 1
+
+
 def run(lab: Lab, *, short: bool = False, jobs: int = 2) -> dict:
     """7.3.1-7.3.2: a block under one nominal left landing; the largest height walked over per strategy, and
     the smallest footprint with the discrete strategy. The searches are independent: they run on ``jobs``
     processes."""
-    strategies = STRATEGIES + (() if short else VARIANTS)
-    tasks = [("height", st, 3 if short else 6) for st in strategies] + [("footprint", None, 1 if short else 5)]
+    tasks = _tasks(short)
+    strategies = tuple(st for kind, st, _ in tasks if kind == "height")
     found = fork_map(lambda task: _search(lab, *task), tasks, jobs)
     out = {"strategies": dict(zip(strategies, found[:-1])), "footprint": found[-1]}
     s = out["footprint"]["scale"]
@@ -78,5 +89,5 @@ def plot(doc: dict, path: Path) -> None:
     plot_walk(doc, path)
 
 
-EXPERIMENT = Experiment("step_up", run, plot, title="Stepping up on a block", thesis_figures="Figs. 7.3-7.7",
+EXPERIMENT = Experiment("step_up", run, plot, runs=runs, title="Stepping up on a block", thesis_figures="Figs. 7.3-7.7",
                         key=("largest block, discrete", "max_height_m.discrete", "max_height_m.discrete"))

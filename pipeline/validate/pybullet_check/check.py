@@ -176,9 +176,11 @@ class _Record:
     last: int = 0
 
 
-def _simulate(servos: _Servos, traj: _Trajectory, robot, h0: float, dt: float, stop_on_fall: bool) -> _Record:
+def _simulate(servos: _Servos, traj: _Trajectory, robot, h0: float, dt: float, stop_on_fall: bool,
+              progress=None) -> _Record:
     """Servo the joints along the plan, one ``dt`` step at a time, recording every step; stop
-    :data:`AFTER_FALL_S` after a fall (:func:`pipeline.validate.fall.fall_reason`) when ``stop_on_fall``."""
+    :data:`AFTER_FALL_S` after a fall (:func:`pipeline.validate.fall.fall_reason`) when ``stop_on_fall``.
+    ``progress`` (:class:`pipeline.progress.Progress`) counts the simulated seconds."""
     world = servos.world
     p, cid, plane, body = world.p, world.cid, world.plane, world.body
     foot_side = world.foot_side
@@ -198,9 +200,12 @@ def _simulate(servos: _Servos, traj: _Trajectory, robot, h0: float, dt: float, s
                   qerr=np.full((n_steps, n_j), np.nan), tau=np.full((n_steps, n_j), np.nan),
                   mom=np.zeros((n_steps, 2)), fzt=np.zeros(n_steps), fz=np.zeros((n_steps, 2)),
                   sole=np.full((n_steps, 2, 3), np.nan), rpy=np.full((n_steps, 3), np.nan), last=n_steps - 1)
+    per_s = max(int(round(1.0 / dt)), 1)
     for k in range(n_steps):
         servos.command(Qc[k], Vc[k])
         p.stepSimulation(physicsClientId=cid)
+        if progress is not None and k % per_s == per_s - 1:
+            progress.update()
 
         Mr = world.root_pose()
         rec.root[k] = Mr.translation
@@ -268,7 +273,7 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
               box_soles: bool = True, sole_size: tuple[float, float] | None = None,
               kp: float = 0.1, kd: float = 1.0, friction: float = 1.0, solver_iterations: int = 100,
               settle_s: float = 0.5, stop_on_fall: bool = True, record_every: int = 10,
-              spinning_friction: float | None = None, cop_window_s: float = 0.01) -> dict:
+              spinning_friction: float | None = None, cop_window_s: float = 0.01, progress=None) -> dict:
     """Replay ``q(t)`` in PyBullet and measure it (:mod:`pipeline.validate.pybullet_check` for the model and every
     returned key).
 
@@ -295,6 +300,8 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
         Torsional friction of the feet (default ``friction`` × :func:`patch_radius` of the sole rectangle).
     cop_window_s, record_every
         Averaging window [s] of the measured CoP; the time series keeps one step in ``record_every``.
+    progress
+        A :class:`pipeline.progress.Progress` that counts the simulated seconds (None: no progress shown).
     settle_s
         How long the first pose is held before the trajectory starts.
     stop_on_fall
@@ -307,7 +314,7 @@ def run_check(robot, t, q, *, support=None, cop_ref=None, dt: float = 1e-3, subs
         servos = _servos(world, robot, traj.joints, friction=friction, spinning_friction=spinning_friction,
                          sole_size=sole_size, kp=kp, kd=kd)
         h0 = _settle(servos, traj, settle_s, dt)
-        rec = _simulate(servos, traj, robot, h0, dt, stop_on_fall)
+        rec = _simulate(servos, traj, robot, h0, dt, stop_on_fall, progress)
         wall = time.perf_counter() - wall0
     settings = {"dt": dt, "substeps": int(substeps), "solver_iterations": int(solver_iterations),
                 "kp": kp, "kd": kd, "friction": friction, "spinning_friction": float(servos.spinning_friction),

@@ -8,14 +8,10 @@ ROBOT ?= g1
 Q ?=
 STAGE = $(PYTHON) -m stages
 
-RAW_FILES := $(sort $(wildcard raw/*.c3d raw/*.csv raw/*.json)) raw/trials.toml
 PIPELINE_SRC := $(sort $(wildcard pipeline/*.py pipeline/*/*.py pipeline/*/*/*.py))
-INGEST_STAMP := processed/trials/.stamp
-EVENTS_STAMP := processed/events/.stamp
-STRIDES_STAMP := processed/strides/.stamp
+MANIFEST := raw/trials.toml
 COMPARISON := processed/comparison.csv
 REPORT := reports/gait_report.html
-JOINTS_STAMP := processed/joints/.stamp
 DEMO := processed/demo.npz
 PLAN := processed/robots/$(ROBOT)/plan.npz
 JOINTS_CSV := processed/robots/$(ROBOT)/joints.csv
@@ -75,27 +71,41 @@ check: $(VENV)/.installed ## one line per check of the robot's walks (replay ZMP
 # report, and `all` ends with the check lines and a non-zero status. Exit 2 (bad input) stops the build.
 TOLERATE_CHECK = || [ $$? -eq 1 ]
 
-ingest: $(INGEST_STAMP) ## read raw/trials.toml → processed/trials/<trial>.npz + .json
+# Per-trial targets (issue 19): processed/.trials.mk (stages.trial_rules, remade when the manifest changes)
+# holds TRIAL_IDS and one ingest rule per trial, whose prerequisites are the trial's files and its own entry of
+# the manifest (processed/.entries/<id>.json, rewritten only when that entry changes); pattern rules make each
+# trial's events, strides and joint centres. So `make -j N` runs trials in parallel, and a new or changed trial
+# rebuilds its own targets and the aggregates (compare, demo, report) only.
+TRIAL_RULES := processed/.trials.mk
+INGEST_SRC := $(VENV)/.installed $(PIPELINE_SRC) stages/ingest.py
+NO_TRIAL_GOALS := help setup lock test bench raw clean survey check
+ifneq ($(filter-out $(NO_TRIAL_GOALS),$(or $(MAKECMDGOALS),all)),)
+include $(TRIAL_RULES)
+endif
+$(TRIAL_RULES): $(MANIFEST) stages/trial_rules.py pipeline/io/make_rules.py pipeline/io/manifest.py | $(VENV)/.installed
+	$(STAGE).trial_rules --manifest $(MANIFEST) -o $@ $(Q)
+processed/.entries/%.json: | $(TRIAL_RULES) ;
 
-$(INGEST_STAMP): $(VENV)/.installed $(RAW_FILES) $(PIPELINE_SRC) stages/ingest.py
-	$(STAGE).ingest $(Q)
-	touch $@
+TRIAL_NPZ = $(TRIAL_IDS:%=processed/trials/%.npz)
+EVENT_FILES = $(TRIAL_IDS:%=processed/events/%.json)
+STRIDE_FILES = $(TRIAL_IDS:%=processed/strides/%.json)
+JOINT_FILES = $(TRIAL_IDS:%=processed/joints/%.npz)
 
-events: $(EVENTS_STAMP) ## detect foot strikes / offs → processed/events/<trial>.json (EVENTS_METHOD=auto)
+ingest: $(TRIAL_NPZ) ## read raw/trials.toml → processed/trials/<trial>.npz + .json (one target per trial)
 
-$(EVENTS_STAMP): $(INGEST_STAMP) stages/events.py $(SETTINGS)/EVENTS_METHOD.var
-	$(STAGE).events --method $(EVENTS_METHOD) $(Q)
-	touch $@
+events: $(EVENT_FILES) ## detect foot strikes / offs → processed/events/<trial>.json (EVENTS_METHOD=auto)
 
-strides: $(STRIDES_STAMP) ## cycles, gait parameters, CoP regions → processed/strides/<trial>.json + .npz
+processed/events/%.json: processed/trials/%.npz stages/events.py $(SETTINGS)/EVENTS_METHOD.var
+	$(STAGE).events $< --method $(EVENTS_METHOD) -o $@ $(Q)
 
-$(STRIDES_STAMP): $(EVENTS_STAMP) stages/strides.py
-	$(STAGE).strides $(Q)
-	touch $@
+strides: $(STRIDE_FILES) ## cycles, gait parameters, CoP regions → processed/strides/<trial>.json + .npz
+
+processed/strides/%.json: processed/trials/%.npz processed/events/%.json stages/strides.py
+	$(STAGE).strides $< processed/events/$*.json -o $@ $(Q)
 
 compare: $(COMPARISON) ## normal vs robot-like statistics (Tables 5-3, 5-4) → processed/comparison.csv
 
-$(COMPARISON): $(STRIDES_STAMP) stages/compare.py
+$(COMPARISON): $(STRIDE_FILES) stages/compare.py
 	$(STAGE).compare $(Q)
 
 report: $(REPORT) ## gait report → reports/gait_report.html + .pdf
@@ -106,15 +116,14 @@ REPORT_INPUTS = $(sort $(wildcard processed/robots/$(ROBOT)/* processed/robots/$
 $(REPORT): $(COMPARISON) $(JOINTS_CSV) $(DMP_JSON) $(REPLAY_JSON) $(DYNAMICS_JSON) $(REPORT_INPUTS) $(sort $(wildcard pipeline/report/*.py pipeline/report/*/*.py)) stages/report.py $(SETTINGS)/ROBOT.var
 	$(STAGE).report --robot $(ROBOT) $(Q)
 
-filter: $(JOINTS_STAMP) ## joint centres with constant segment lengths (eqs. 4.11-4.12) → processed/joints/
+filter: $(JOINT_FILES) ## joint centres with constant segment lengths (eqs. 4.11-4.12) → processed/joints/
 
-$(JOINTS_STAMP): $(INGEST_STAMP) stages/filter.py
-	$(STAGE).filter $(Q)
-	touch $@
+processed/joints/%.npz: processed/trials/%.npz stages/filter.py
+	$(STAGE).filter $< -o $@ $(Q)
 
 demo: $(DEMO) ## the single demonstration (DEMO_CONDITION=robot-like) → processed/demo.npz
 
-$(DEMO): $(EVENTS_STAMP) stages/demo.py $(SETTINGS)/DEMO_CONDITION.var
+$(DEMO): $(EVENT_FILES) stages/demo.py $(SETTINGS)/DEMO_CONDITION.var
 	$(STAGE).demo --condition $(DEMO_CONDITION) $(Q)
 
 scale: $(PLAN) ## scaled walking plan + LIPM CoG for ROBOT (default g1) → processed/robots/<robot>/plan.npz

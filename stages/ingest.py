@@ -2,6 +2,7 @@
 filtered, plates with CoP).
 
     python -m stages.ingest                       # every trial of raw/trials.toml
+    python -m stages.ingest --trial S01_normal_01 # one trial of it (make's per-trial target)
     python -m stages.ingest FILE.c3d -o T.npz     # one file outside the manifest
 """
 from __future__ import annotations
@@ -100,8 +101,9 @@ def main(args) -> int:
     for p in manifest.unlisted:
         log.warning("warning: %s is in %s but no manifest entry names it: not used", p.name, p.parent)
     out_dir = Path(args.out)
-    for i, entry in enumerate(manifest.trials, start=1):
-        log.info("[%d/%d] %s", i, len(manifest.trials), entry.id)
+    entries = [manifest.trial(t) for t in args.trial] if args.trial else manifest.trials
+    for i, entry in enumerate(entries, start=1):
+        log.info("[%d/%d] %s", i, len(entries), entry.id)
         ingest_one(entry.path, layout.trial_npz(out_dir, entry.id), subject=entry.subject.id, condition=entry.condition,
                    height=entry.subject.height_m, mass=entry.subject.mass_kg, settings=settings, entry=entry,
                    cop_threshold_n=args.cop_threshold)
@@ -114,6 +116,8 @@ def cli(argv=None) -> int:
     p.add_argument("-o", "--output", help="with FILE: the output .npz (a .json is written beside it)")
     p.add_argument("--manifest", default=str(layout.MANIFEST), help=f"trials manifest (default: {layout.MANIFEST})")
     p.add_argument("--out", default=str(layout.TRIALS), help="output folder for the manifest's trials")
+    p.add_argument("--trial", action="append", default=[],
+                   help="only this trial of the manifest (its id; repeatable): the Makefile's per-trial targets")
     p.add_argument("--subject", default="", help="with FILE: subject id")
     p.add_argument("--condition", default="", help="with FILE: condition label (normal, robot-like, …)")
     p.add_argument("--height", type=float, help="with FILE: subject height [m] (default 1.75, logged as a default)")

@@ -43,6 +43,8 @@ DEMO = PROCESSED / "demo.npz"
 ROBOTS = PROCESSED / "robots"
 SURVEY = PROCESSED / "survey"
 REPORTS = Path("reports")
+TRIAL_RULES = PROCESSED / ".trials.mk"   # the per-trial Make targets of the manifest (stages.trial_rules)
+TRIAL_ENTRIES = PROCESSED / ".entries"   # one manifest entry per trial, the per-trial targets' prerequisite
 REPORT_HTML, REPORT_PDF = "gait_report.html", "gait_report.pdf"
 
 
@@ -117,6 +119,11 @@ def events_json(folder: Path, trial_id: str) -> Path:
 
 
 def strides_json(folder: Path, trial_id: str) -> Path:
+    return Path(folder) / f"{trial_id}.json"
+
+
+def trial_entry(folder: Path, trial_id: str) -> Path:
+    """The record of one trial's manifest entry (:func:`pipeline.io.make_rules.write_entries`)."""
     return Path(folder) / f"{trial_id}.json"
 
 

@@ -39,6 +39,7 @@ EVENTS = PROCESSED / "events"
 STRIDES = PROCESSED / "strides"
 JOINTS = PROCESSED / "joints"
 COMPARISON = PROCESSED / "comparison.csv"
+STRIDE_TABLE = PROCESSED / "stride_table.parquet"   # every stride of the archive (+ .csv beside it)
 DEMO = PROCESSED / "demo.npz"
 ROBOTS = PROCESSED / "robots"
 SURVEY = PROCESSED / "survey"

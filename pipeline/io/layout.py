@@ -153,6 +153,11 @@ def manifest_in(folder: Path) -> Path:
     return Path(folder) / MANIFEST.name
 
 
+def cohort_in(folder: Path) -> Path:
+    """A synthetic archive's subjects and their figures (hidden: the manifest's check of unnamed files skips it)."""
+    return Path(folder) / ".cohort.json"
+
+
 def report_files(out: Path) -> tuple[Path, Path]:
     """The report's HTML page and PDF in ``out``."""
     return Path(out) / REPORT_HTML, Path(out) / REPORT_PDF

@@ -9,7 +9,7 @@ Q ?=
 STAGE = $(PYTHON) -m stages
 
 PIPELINE_SRC := $(sort $(wildcard pipeline/*.py pipeline/*/*.py pipeline/*/*/*.py))
-MANIFEST := raw/trials.toml
+MANIFEST ?= raw/trials.toml
 COMPARISON := processed/comparison.csv
 REPORT := reports/gait_report.html
 DEMO := processed/demo.npz
@@ -82,7 +82,7 @@ NO_TRIAL_GOALS := help setup lock test bench raw clean survey check
 ifneq ($(filter-out $(NO_TRIAL_GOALS),$(or $(MAKECMDGOALS),all)),)
 include $(TRIAL_RULES)
 endif
-$(TRIAL_RULES): $(MANIFEST) stages/trial_rules.py pipeline/io/make_rules.py pipeline/io/manifest.py | $(VENV)/.installed
+$(TRIAL_RULES): $(MANIFEST) $(SETTINGS)/MANIFEST.var stages/trial_rules.py pipeline/io/make_rules.py pipeline/io/manifest.py | $(VENV)/.installed
 	$(STAGE).trial_rules --manifest $(MANIFEST) -o $@ $(Q)
 processed/.entries/%.json: | $(TRIAL_RULES) ;
 

@@ -137,6 +137,11 @@ def trial_artifacts(folder: Path) -> list[Path]:
     return sorted(Path(folder).glob("*.npz"))
 
 
+def events_artifacts(folder: Path) -> list[Path]:
+    """Every events document in ``folder`` (sorted)."""
+    return sorted(Path(folder).glob("*.json"))
+
+
 def strides_artifacts(folder: Path) -> list[Path]:
     """The strides documents (json) of a strides folder, in name order."""
     return sorted(Path(folder).glob("*.json"))

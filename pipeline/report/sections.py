@@ -34,7 +34,7 @@ from pathlib import Path
 from typing import Any, Callable, Sequence, Union
 
 # modules whose import registers their builders, in report order
-BUILDER_MODULES: list[str] = ["pipeline.report.gait", "pipeline.report.transfer", "pipeline.report.validation",
+BUILDER_MODULES: list[str] = ["pipeline.report.verdict", "pipeline.report.gait", "pipeline.report.transfer", "pipeline.report.validation",
                                "pipeline.report.survey", "pipeline.report.experiments"]
 
 

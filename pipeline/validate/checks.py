@@ -50,7 +50,9 @@ def dynamics_check(doc: dict) -> Check:
     ratio = float(ratio) if ratio is not None else 0.0
     fell = bool(doc.get("fell", True))
     ok = not fell and ratio >= MIN_DISTANCE_RATIO
-    what = f"fell at {doc.get('fall_time_s', float('nan')):.2f} s ({doc.get('fall_reason')})" if fell else "walked"
+    t_fall = doc.get("fall_time_s")
+    when = f"at {float(t_fall):.2f} s" if t_fall is not None else "(time not recorded)"
+    what = f"fell {when} ({doc.get('fall_reason') or 'reason not recorded'})" if fell else "walked"
     return Check(f"dynamics {doc.get('gait', 'nominal')}", ok,
                  f"{what}, distance ratio {ratio:.3f} (≥ {MIN_DISTANCE_RATIO:g} needed), walking speed "
                  f"{float(doc.get('walking_speed_mps') or 0.0):.3f} m/s (mean {float(doc.get('mean_speed_mps') or 0.0):.3f} "

@@ -31,7 +31,9 @@ section { margin-top: 34px; }
 h2 { font-size: 21px; margin: 0 0 10px; padding-bottom: 5px; border-bottom: 2px solid var(--line); }
 p { margin: 8px 0; max-width: 75em; }
 p.note { color: var(--muted); font-size: 13px; }
-.table-wrap { overflow-x: auto; margin: 14px 0; }
+.table-wrap { overflow-x: auto; max-width: 100%; margin: 14px 0; }
+details { margin: 14px 0; }
+details > summary { cursor: pointer; font-weight: 600; font-size: 14px; }
 table { border-collapse: collapse; font-size: 13px; font-variant-numeric: tabular-nums; }
 caption { text-align: left; font-weight: 600; padding: 4px 0 6px; font-size: 14px; }
 th, td { border: 1px solid var(--line); padding: 4px 9px; vertical-align: top; }

@@ -38,6 +38,9 @@ BUILDER_MODULES: list[str] = ["pipeline.report.verdict", "pipeline.report.gait",
                                "pipeline.report.survey", "pipeline.report.experiments"]
 
 
+COLLAPSE_ROWS = 12   # a collapsed table longer than this is folded on the page
+
+
 @dataclass
 class Text:
     """Plain-text paragraphs (blank-line separated); ``note`` is drawn smaller and greyer."""
@@ -68,12 +71,15 @@ class Html:
 
 @dataclass
 class Table:
-    """A table of strings. ``align`` per column: "l" or "r" (default: numbers right, text left)."""
+    """A table of strings. ``align`` per column: "l" or "r" (default: numbers right, text left). ``collapsed``:
+    on the page, a long table (more than :data:`COLLAPSE_ROWS` rows) is folded under its caption (``<details>``),
+    for per-trial tables whose pooled rows follow; the PDF prints every row."""
     columns: list[str]
     rows: list[list[str]]
     caption: str = ""
     align: str | None = None
     notes: str = ""
+    collapsed: bool = False
 
     def alignment(self) -> str:
         if self.align:
@@ -84,7 +90,10 @@ class Table:
 
     def to_html(self) -> str:
         al = self.alignment()
-        out = ["<div class=\"table-wrap\"><table>"]
+        fold = self.collapsed and len(self.rows) > COLLAPSE_ROWS
+        out = [f"<details><summary>{html.escape(self.caption or 'Table')} ({len(self.rows)} rows)</summary>"] \
+            if fold else []
+        out.append("<div class=\"table-wrap\"><table>")
         if self.caption:
             out.append(f"<caption>{html.escape(self.caption)}</caption>")
         out.append("<thead><tr>" + "".join(f'<th class="{a}">{html.escape(c)}</th>'
@@ -93,6 +102,8 @@ class Table:
             out.append("<tr>" + "".join(f'<td class="{a}">{html.escape(str(v))}</td>' for v, a in zip(r, al))
                        + "</tr>")
         out.append("</tbody></table></div>")
+        if fold:
+            out.append("</details>")
         if self.notes:
             out.append(f'<p class="note">{html.escape(" ".join(self.notes.split()))}</p>')
         return "\n".join(out)

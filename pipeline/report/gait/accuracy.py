@@ -191,7 +191,8 @@ def event_accuracy(ctx: ReportContext) -> list[Section]:
             f"label of the same foot and kind (TP/FP/FN: true positives, false positives, false negatives)."))
         blocks.append(Table(["Trial", "Kind"] + [c for c, _ in cols],
                             [[tid, kind.replace("_", " ")] + [_acc_cell(f, keys) for _, keys in cols]
-                             for tid, kind, f in recs], caption="Per trial", align="ll" + "r" * len(cols)))
+                             for tid, kind, f in recs], caption="Per trial", align="ll" + "r" * len(cols),
+                            collapsed=True))
         blocks.append(Table(["Kind"] + [c for c, _ in cols],
                             [[kind.replace("_", " ")] + [_acc_cell(f, keys) for _, keys in cols]
                              for kind, f in pooled_accuracy(pooled_recs)],

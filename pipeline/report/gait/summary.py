@@ -62,7 +62,7 @@ def data_summary(ctx: ReportContext) -> list[Section]:
         Text(text),
         Table(["Trial", "Condition", "Source file", "Frames", "Rate [Hz] (markers / plates)", "Plates",
                "Strides kept", "Strides dropped (why)", "Plate contacts", "Export of"], rows,
-              caption="Trials", align="lllrrrrlrl"),
+              caption="Trials", align="lllrrrrlrl", collapsed=True),
         Table(["Condition", "Trials used", "Strides kept", "Strides dropped", "Plate contacts",
                "Contacts with CoP regions"], per, caption="Per condition (second exports left out)"),
         Text(notes, note=True),

@@ -110,9 +110,9 @@ $(COMPARISON): $(STRIDE_FILES) stages/compare.py
 
 report: $(REPORT) ## gait report → reports/gait_report.html + .pdf
 
-# the report reads every file it finds in the robot's folder (sweep and experiments too, when built) and the
+# the report reads every file it finds in the robots' folders (every robot built; sweep and experiments too) and the
 # survey: each is a prerequisite, so the report never depends on the build's history
-REPORT_INPUTS = $(sort $(wildcard processed/robots/$(ROBOT)/* processed/robots/$(ROBOT)/experiments/*) $(wildcard $(SURVEY_JSON)))
+REPORT_INPUTS = $(sort $(wildcard processed/robots/*/* processed/robots/*/experiments/*) $(wildcard $(SURVEY_JSON)))
 $(REPORT): $(COMPARISON) $(JOINTS_CSV) $(DMP_JSON) $(REPLAY_JSON) $(DYNAMICS_JSON) $(REPORT_INPUTS) $(sort $(wildcard pipeline/report/*.py pipeline/report/*/*.py)) stages/report.py $(SETTINGS)/ROBOT.var
 	$(STAGE).report --robot $(ROBOT) $(Q)
 

@@ -31,7 +31,8 @@ SUBTITLE = ("Human motion capture analysed as in chapter 5 of J. Rosado's thesis
 def main(args) -> int:
     ctx = ReportContext(paths={"trials": Path(args.trials), "events": Path(args.events),
                                "strides": Path(args.strides), "comparison": Path(args.comparison),
-                               "demo": Path(args.demo), "robot_dir": RobotFolder.of(args.robots_out, args.robot).path,
+                               "demo": Path(args.demo), "robots": Path(args.robots_out),
+                               "robot_dir": RobotFolder.of(args.robots_out, args.robot).path,
                                "survey": Path(args.survey)})
     sections = build_sections(ctx)
     n_fig = sum(len(s.figures) for s in sections)
@@ -53,7 +54,8 @@ def cli(argv=None) -> int:
     p.add_argument("--comparison", default=str(layout.companion(layout.COMPARISON, ".json")),
                    help="comparison JSON (compare)")
     p.add_argument("--demo", default=str(layout.DEMO), help="single demonstration (demo), if built")
-    p.add_argument("--robot", default="g1", help="robot whose transfer to show, if built (default g1)")
+    p.add_argument("--robot", default="g1",
+                   help="a robot to show if built (default g1); every robot built in --robots-out is shown too")
     p.add_argument("--robots-out", default=str(layout.ROBOTS), help="folder of per-robot artifacts")
     p.add_argument("--survey", default=str(layout.survey_files(layout.SURVEY)[0].path),
                    help="the survey's table of real captures on robots (stages.survey), if built")

@@ -1,8 +1,10 @@
 """Report sections of the human-to-robot transfer (thesis ch. 6): the single demonstration (Figs. 6.5, 6.6),
 the scaled plan with its CoP and LIPM CoG, and the whole-body IK errors.
 
-Inputs (``ctx.paths``): ``demo`` (processed/demo.npz), ``robot_dir`` (processed/robots/<robot>/ with plan.npz,
-plan.json, feet.npz, ik.json). Each part appears only when its files exist.
+Inputs (``ctx.paths``): ``demo`` (processed/demo.npz), and the robot folders of ``robots`` (processed/robots/:
+every robot built) and/or ``robot_dir`` (one, processed/robots/<robot>/), as :mod:`pipeline.report.validation`:
+plan.npz, plan.json, feet.npz, ik.json, dmp.json per robot. Each part appears only when its files exist; one
+set of sections per robot, in name order.
 """
 from __future__ import annotations
 
@@ -163,9 +165,17 @@ def transfer_sections(ctx):
                    "(the thesis plots it in Asti's frame: forward up, lateral across).", ref="Fig. 6.5",
                    title="CoP of the single demonstration", size=(6.0, 5.5)),
         ]))
-    rd = ctx.paths.get("robot_dir")
-    rf = RobotFolder(rd) if rd else None
-    if rf is not None and rf.plan.exists():
+    from pipeline.report.validation import robot_dirs
+
+    for rd in robot_dirs(ctx):
+        out.extend(_robot_sections(RobotFolder(rd)))
+    return out
+
+
+def _robot_sections(rf: RobotFolder) -> list[Section]:
+    """One robot's plan, IK and DMP sections (none where its plan is not built)."""
+    out: list[Section] = []
+    if rf.plan.exists():
         plan = rf.plan.read_npz()
         pj = rf.plan_meta.read_json()
         rows = [["robot", pj["robot"]], ["scaling rule", pj["rule"]],
@@ -209,7 +219,7 @@ def transfer_sections(ctx):
             nominal = dmp["mapping"]["nominal"]
             rows = [[k, f"{1e3 * v:.3f} mm"] for k, v in sorted(rms.items())]
             task = [[k, f"{v:.4g}"] for k, v in sorted(nominal.items())]
-            out.append(Section("Dynamic movement primitives (thesis ch. 4.2, 7.2)", [
+            out.append(Section(f"Dynamic movement primitives: {pj['robot']} (thesis ch. 4.2, 7.2)", [
                 Text("Rhythmic DMPs of the feet and of the CoP relative to the pelvis, learned from one steady stride "
                      "of the robot's demonstration; the right foot is the left half a cycle later, mirrored; the "
                      "legs' phases are coupled (eq. 7.1). File: dmp.json / dmp.npz (docs/dmp_format.md)."),

@@ -77,6 +77,26 @@ def test_transfer_section_builder(built):
     assert sum(len(s.figures) for s in sections) == 3
 
 
+def test_the_report_shows_every_robot_built(built, tmp_path):
+    """`ROBOT=g1 make all` then `ROBOT=talos make all`: one report, a set of sections per robot folder (issue
+    20); here two folders holding the same walk under two names."""
+    import shutil
+
+    from pipeline.io.artifacts import read_json, write_json
+    from pipeline.report.sections import ReportContext
+    from pipeline.report.transfer import transfer_sections
+
+    robots = tmp_path / "robots"
+    for name in ("g1", "talos"):
+        shutil.copytree(built / "robots" / "g1", robots / name)
+        pj = read_json(robots / name / "plan.json")
+        write_json(robots / name / "plan.json", {**pj, "robot": name})
+    titles = [s.title for s in transfer_sections(ReportContext(paths={"demo": built / "demo.npz", "robots": robots}))]
+    assert [t for t in titles if t.startswith("Transfer to the robot")] == ["Transfer to the robot: g1",
+                                                                           "Transfer to the robot: talos"]
+    assert len({s for s in titles}) == len(titles)            # one id per section: no clash between robots
+
+
 def _err(capsys):
     return capsys.readouterr().err.strip().splitlines()
 

@@ -22,7 +22,8 @@ header h1 { margin: 0 0 4px; font-size: 28px; }
 header .subtitle { margin: 0; color: var(--muted); }
 nav { margin: 22px 0 8px; padding: 12px 18px; background: var(--band); border: 1px solid var(--line);
       border-radius: 6px; }
-nav h2 { margin: 0 0 6px; font-size: 15px; border: 0; padding: 0; }
+nav summary { cursor: pointer; font-weight: 600; font-size: 15px; }
+nav ol { margin-top: 6px; }
 nav ol { margin: 0; padding-left: 22px; }
 nav ol ol { list-style: none; padding-left: 14px; font-size: 13.5px; color: var(--muted); }
 a { color: var(--accent); text-decoration: none; }
@@ -78,7 +79,9 @@ def render_html(sections: Sequence[Section], *, title: str = "Report", subtitle:
            f"<title>{html.escape(title)}</title>", f"<style>{CSS}</style>", "</head>", "<body>", "<main>",
            f"<header><h1>{html.escape(title)}</h1>"
            + (f'<p class="subtitle">{html.escape(subtitle)}</p>' if subtitle else "") + "</header>"]
-    toc, number = ["<nav><h2>Contents</h2><ol>"], 0
+    # the contents fold under one line, so that the first section (the verdict) is on the first screen
+    n_fig = sum(len(s.figures) for s in sections)
+    toc, number = [f"<nav><details><summary>Contents: {len(sections)} sections, {n_fig} figures</summary><ol>"], 0
     for s in sections:
         sub = []
         for b in s.figures:
@@ -86,7 +89,7 @@ def render_html(sections: Sequence[Section], *, title: str = "Report", subtitle:
             sub.append(f'<li><a href="#figure-{number}">Figure {number}</a>: {html.escape(b.label())}</li>')
         toc.append(f'<li><a href="#{s.id}">{html.escape(s.title)}</a>'
                    + (f"<ol>{''.join(sub)}</ol>" if sub else "") + "</li>")
-    toc.append("</ol></nav>")
+    toc.append("</ol></details></nav>")
     out.extend(toc)
     number = 0
     for s in sections:

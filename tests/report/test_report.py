@@ -6,6 +6,7 @@ plus a second export of one of them (events from the files' labels, as until the
 from __future__ import annotations
 
 import base64
+import html as html_lib
 import json
 import re
 import shutil
@@ -106,15 +107,45 @@ def test_html_is_self_contained_with_every_section_and_figure(reports):
     assert "S01_normal_03_csv" in html and "<td class=\"l\">S01_normal_03</td></tr>" in html
 
 
-def test_html_renders_in_chromium(reports, tmp_path):
+# measures the page once loaded: the elements past the viewport's right edge (a table scrolling in its own box
+# does not count), the page's own scroll width, and where the verdict panel sits
+PROBE = """<script>
+window.addEventListener('load', function () {
+  var vw = window.innerWidth, vh = window.innerHeight, wide = [];
+  document.body.querySelectorAll('*').forEach(function (el) {
+    if (el.closest('.table-wrap') && !el.classList.contains('table-wrap')) { return; }
+    var r = el.getBoundingClientRect();
+    if (r.width > 0 && r.right > vw + 1) { wide.push(el.tagName + ':' + Math.round(r.right)); }
+  });
+  var v = document.getElementById('verdict');
+  var pre = document.createElement('pre');
+  pre.id = 'probe';
+  pre.textContent = JSON.stringify({vw: vw, vh: vh, scroll: document.scrollingElement.scrollWidth,
+                                    wide: wide.slice(0, 20), verdict_top: v ? v.getBoundingClientRect().top : null});
+  document.body.appendChild(pre);
+});
+</script>"""
+
+
+@pytest.mark.parametrize("width", [1280, 800])
+def test_html_fits_the_screen_in_chromium_with_the_verdict_first(reports, tmp_path, width):
+    """Headless Chromium at 1280 and 800 px: a screenshot, no element wider than the viewport, and the verdict
+    panel on the first screen (issue 20)."""
     chromium = Path("/usr/bin/chromium")
     if not chromium.exists():
         pytest.skip("/usr/bin/chromium is not installed")
+    page = (reports[0] / "gait_report.html").resolve()
+    flags = [str(chromium), "--headless", "--no-sandbox", "--disable-gpu", f"--window-size={width},900"]
     shot = tmp_path / "shot.png"
-    subprocess.run([str(chromium), "--headless", "--no-sandbox", "--disable-gpu", f"--screenshot={shot}",
-                    "--window-size=1200,2400", (reports[0] / "gait_report.html").resolve().as_uri()],
-                   check=True, capture_output=True, timeout=60)
+    subprocess.run([*flags, f"--screenshot={shot}", page.as_uri()], check=True, capture_output=True, timeout=60)
     assert shot.read_bytes().startswith(PNG_MAGIC)
+    probed = tmp_path / "probed.html"
+    probed.write_text(page.read_text(encoding="utf-8").replace("</body>", PROBE + "</body>"), encoding="utf-8")
+    dom = subprocess.run([*flags, "--virtual-time-budget=5000", "--dump-dom", probed.as_uri()], check=True,
+                         capture_output=True, text=True, timeout=60).stdout
+    m = json.loads(html_lib.unescape(re.search(r'<pre id="probe">(.*?)</pre>', dom, re.S).group(1)))
+    assert m["vw"] == width and m["wide"] == [] and m["scroll"] <= width
+    assert m["verdict_top"] is not None and 0 <= m["verdict_top"] < 0.8 * m["vh"]
 
 
 def test_pdf_has_a_page_per_figure(reports):

@@ -1,5 +1,6 @@
 """Stage `replay`: MuJoCo-free kinematic replay of the generated walks (DESIGN §8) →
-processed/robots/<robot>/replay.json, replay_<gait>.npz, replay_<gait>.png and replay_<gait>.gif.
+processed/robots/<robot>/replay.json, replay_<gait>.npz, replay_<gait>.png and replay_<gait>.gif, and the robot
+drawn with its own meshes: replay_<gait>_robot.png (snapshots) and replay_<gait>_robot.gif (pipeline/validate/render.py).
 
     python -m stages.replay [--robot g1] [--gaits nominal,modulated]
 
@@ -21,12 +22,14 @@ from pipeline.io.layout import RobotFolder
 from pipeline.transfer.robot import load_robot
 from pipeline.validate.animation import draw_animation
 from pipeline.validate.checks import replay_checks
+from pipeline.validate.render import render_walk, write_gif, write_snapshots
 from pipeline.validate.replay import draw_snapshots, replay_metrics, summary, walk_targets
 from pipeline.io.robot_files import GAITS, load_walk
 from stages._cli import parser, robot_options, run
 
 log = logging.getLogger("stages.replay")
 GIF_FPS = 10
+MESH_GIF_FPS, MESH_GIF_FRAMES = 4, 80   # the mesh animation: 4 frames per walk second, at most 80 (0.2 s each)
 
 
 def main(args) -> int:
@@ -50,12 +53,23 @@ def main(args) -> int:
         frames = np.arange(0, len(t), max(int(round(1.0 / (GIF_FPS * (t[1] - t[0])))), 1))
         draw_animation(robot, q[frames], gif, times=t[frames], fps=GIF_FPS,
                        title=f"{robot.display_name}: {g} gait")
+        if not args.no_render:
+            # the robot's own meshes, with the support polygon and the multibody ZMP on the floor
+            shots = np.linspace(0, len(t) - 1, 4).round().astype(int)
+            every = max(int(round(1.0 / (MESH_GIF_FPS * (t[1] - t[0])))), 1)
+            anim = np.arange(0, len(t), every)[:MESH_GIF_FRAMES]
+            images = render_walk(robot, q, list(shots) + list(anim), support=m["support"], zmp=m["zmp"])
+            write_snapshots(images[:len(shots)], rf.replay_mesh_png(g).path)
+            write_gif(images[len(shots):], rf.replay_mesh_gif(g).path, MESH_GIF_FPS)
         rf.replay_series(g).write_npz({"t": t, "zmp": m["zmp"], "cop": w["cop"], "zmp_margin": m["zmp_margin"],
                    "support": np.asarray(m["support"]).astype(str), "com": m["com"]})
         task = rf.walk_meta(g).read_json().get("task", {}) if rf.walk_meta(g).exists() else {}
         doc["gaits"][g] = {**summary(m), "task": task, "contacts": m.get("contacts", []),
                            "swing_clearance": m.get("swing_clearance", []), "png": png.name,
                            "gif": gif.name, "inputs": {"walk": str(rf.walk(g).path)}}
+        if not args.no_render:
+            doc["gaits"][g]["robot_png"] = rf.replay_mesh_png(g).path.name
+            doc["gaits"][g]["robot_gif"] = rf.replay_mesh_gif(g).path.name
         d = doc["gaits"][g]
         log.info("%s %s: foot error %.3f mm, slip %.3f mm, penetration %.2f mm, ZMP margin min %.1f mm (%d frames "
                  "outside), %d position / %d velocity limit violations", robot.name, g, 1e3 * d["foot_pos_err_m"],
@@ -73,6 +87,8 @@ def cli(argv=None) -> int:
     robot_options(p)
     p.add_argument("--gaits", default=",".join(GAITS), help="walks to replay (default nominal,modulated)")
     p.add_argument("--snapshots", type=int, default=7, help="instants drawn in each PNG (default 7)")
+    p.add_argument("--no-render", action="store_true",
+                   help="skip the robot's mesh snapshots and animation (replay_<gait>_robot.png, .gif)")
     return run(main, p.parse_args(argv))
 
 

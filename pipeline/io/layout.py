@@ -250,6 +250,12 @@ class RobotFolder:
     def replay_gif(self, gait: str) -> Artifact:
         return self._a(f"replay_{gait}.gif", None, "replay")
 
+    def replay_mesh_png(self, gait: str) -> Artifact:
+        return self._a(f"replay_{gait}_robot.png", None, "replay")
+
+    def replay_mesh_gif(self, gait: str) -> Artifact:
+        return self._a(f"replay_{gait}_robot.gif", None, "replay")
+
     # dynamics
     @property
     def dynamics(self) -> Artifact:

@@ -231,6 +231,17 @@ def replay_section(folder: Path) -> list[Section]:
         gif = folder / str(g["gif"]) if g.get("gif") else RobotFolder(folder).replay_gif(name).path
         if gif.is_file():
             blocks.append(_gif_block(gif, f"Animation of the {name} walk."))
+        mesh_png, mesh_gif = (folder / str(g[k]) if g.get(k) else None for k in ("robot_png", "robot_gif"))
+        if mesh_png is not None and mesh_png.is_file():
+            try:
+                blocks.append(_image_figure(mesh_png, f"{robot} with its own meshes at four instants of the {name} "
+                                            f"walk: support polygon green, multibody ZMP red.",
+                                            title=f"The robot, {name} gait"))
+            except (OSError, ValueError, SyntaxError) as exc:
+                log.warning("report: %s skipped (%s)", mesh_png, exc)
+        if mesh_gif is not None and mesh_gif.is_file():
+            blocks.append(_gif_block(mesh_gif, f"{robot} walking the {name} gait (its URDF meshes; support polygon "
+                                               f"green, multibody ZMP red)."))
     return [Section(f"Kinematic replay: {robot}", blocks)]
 
 

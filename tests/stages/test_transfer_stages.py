@@ -191,6 +191,9 @@ def test_walk_replay_and_dynamics_stages(built, capsys):
         assert r["foot_pos_err_m"] <= 1e-3 and r["position_limit_violations"] == 0 and r["zmp_outside_frames"] == 0
         assert (g1 / r["png"]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         assert (g1 / r["gif"]).read_bytes()[:6] in (b"GIF89a", b"GIF87a")
+        # the robot with its own meshes (issue 20)
+        assert (g1 / r["robot_png"]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert (g1 / r["robot_gif"]).read_bytes()[:6] == b"GIF89a"
         assert read_npz(g1 / f"replay_{gait}.npz", "replay-series/1")["zmp_margin"].min() > 0
     code = dynamics_stage.cli(robots)
     dyn = json.loads((g1 / "dynamics.json").read_text())

@@ -1,0 +1,188 @@
+"""The robot drawn with its own geometry (issue 20): a walk replayed on the robot's URDF meshes in PyBullet's
+software renderer (``ER_TINY_RENDERER``, headless, about 0.2 s per 480×360 frame), with the support polygon
+(outline) and the multibody ZMP (dot) drawn on the floor.
+
+The walk is kinematic: each frame puts the robot at its configuration (Pinocchio ``q``: free flyer, then the
+joints) without simulating; the camera looks at the pelvis from the front left, at a distance proportional to
+the robot's height, and follows it along x. The overlay projects world points with the renderer's own view and
+projection matrices, so it lies where the floor is drawn. Output: a GIF animation and a PNG of snapshots; same
+walk, same bytes (a software renderer, no clock).
+
+Frames: world of DESIGN §3 (x forward, y left, z up, floor z = 0); lengths [m].
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from pipeline.io.artifacts import write_bytes
+
+SIZE = (480, 360)            # frame width, height [px]
+SUPPORT_RGB = (30, 150, 60)
+ZMP_RGB = (215, 40, 40)
+
+
+@contextlib.contextmanager
+def _quiet_c_output():
+    """Standard output and error of C code (PyBullet's importer) to /dev/null for the block."""
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        os.dup2(devnull, 2)
+        yield
+    finally:
+        os.dup2(saved[0], 1)
+        os.dup2(saved[1], 2)
+        for fd in (*saved, devnull):
+            os.close(fd)
+
+
+class MeshScene:
+    """A PyBullet DIRECT world with the floor and the robot's URDF (its visual meshes), for rendering only."""
+
+    def __init__(self, robot, size: tuple[int, int] = SIZE):
+        import pybullet as p
+        import pybullet_data
+
+        self.p, self.robot, self.size = p, robot, size
+        self.cid = p.connect(p.DIRECT)
+        p.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=self.cid)
+        with _quiet_c_output():   # the URDF importer prints a warning per link without inertia, on the terminal
+            p.loadURDF("plane.urdf", physicsClientId=self.cid)
+            self.body = p.loadURDF(str(robot.urdf_path), [0, 0, 1], physicsClientId=self.cid)
+        self.joints = {}
+        for j in range(p.getNumJoints(self.body, physicsClientId=self.cid)):
+            info = p.getJointInfo(self.body, j, physicsClientId=self.cid)
+            if info[2] in (p.JOINT_REVOLUTE, p.JOINT_PRISMATIC):
+                self.joints[info[1].decode()] = j
+        dyn = p.getDynamicsInfo(self.body, -1, physicsClientId=self.cid)
+        # PyBullet places the base by its inertial frame; Pinocchio's free flyer is the base link's frame
+        self.base_inertial = pin.XYZQUATToSE3(np.r_[dyn[3], dyn[4]])
+        model = robot.model
+        self.qidx = {model.names[j]: model.joints[j].idx_q for j in range(2, model.njoints)
+                     if model.joints[j].nq == 1 and model.names[j] in self.joints}
+
+    def close(self) -> None:
+        self.p.disconnect(physicsClientId=self.cid)
+
+    def __enter__(self) -> "MeshScene":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
+
+    def pose(self, q: np.ndarray) -> None:
+        """Put the robot at configuration ``q``."""
+        M = pin.XYZQUATToSE3(np.asarray(q[:7], float)) * self.base_inertial
+        self.p.resetBasePositionAndOrientation(self.body, M.translation.tolist(),
+                                               pin.Quaternion(M.rotation).coeffs().tolist(), physicsClientId=self.cid)
+        for name, iq in self.qidx.items():
+            self.p.resetJointState(self.body, self.joints[name], float(q[iq]), 0.0, physicsClientId=self.cid)
+
+    def camera(self, target: np.ndarray) -> tuple[list, list]:
+        """View and projection matrices looking at ``target`` (world) from the front left."""
+        d = 1.5 * float(self.robot.height_m)
+        eye = np.asarray(target, float) + d * np.array([0.35, -0.90, 0.22])
+        view = self.p.computeViewMatrix(eye.tolist(), list(map(float, target)), [0, 0, 1])
+        proj = self.p.computeProjectionMatrixFOV(45.0, self.size[0] / self.size[1], 0.05, 30.0)
+        return view, proj
+
+    def image(self, q: np.ndarray, *, polygon: np.ndarray | None = None, zmp: np.ndarray | None = None
+              ) -> np.ndarray:
+        """The robot at ``q`` (H × W × 3 uint8), with the support ``polygon`` (K × 2, on the floor) and the
+        ``zmp`` (x, y) drawn over it."""
+        from PIL import Image, ImageDraw
+
+        self.pose(q)
+        root = np.asarray(q[:3], float)
+        view, proj = self.camera(np.array([root[0], root[1], 0.55 * float(self.robot.height_m)]))
+        w, h = self.size
+        _, _, rgba, _, _ = self.p.getCameraImage(w, h, view, proj, renderer=self.p.ER_TINY_RENDERER,
+                                                 physicsClientId=self.cid)
+        img = Image.fromarray(np.asarray(rgba, np.uint8).reshape(h, w, 4)[..., :3])
+        draw = ImageDraw.Draw(img)
+        to_px = _projector(view, proj, w, h)
+        if polygon is not None and len(polygon) >= 3:
+            pts = [to_px((x, y, 0.002)) for x, y in polygon]
+            draw.line(pts + [pts[0]], fill=SUPPORT_RGB, width=2)
+        if zmp is not None and np.all(np.isfinite(zmp)):
+            u, v = to_px((zmp[0], zmp[1], 0.002))
+            draw.ellipse([u - 4, v - 4, u + 4, v + 4], fill=ZMP_RGB)
+        return np.asarray(img)
+
+
+def _projector(view, proj, w: int, h: int):
+    """World point → pixel (u, v) with PyBullet's column-major view and projection matrices."""
+    m = np.asarray(proj, float).reshape(4, 4).T @ np.asarray(view, float).reshape(4, 4).T
+
+    def to_px(p):
+        c = m @ np.array([p[0], p[1], p[2], 1.0])
+        x, y = c[0] / c[3], c[1] / c[3]
+        return float((x + 1.0) * 0.5 * w), float((1.0 - y) * 0.5 * h)
+    return to_px
+
+
+def support_polygon(robot, q: np.ndarray, support: str) -> np.ndarray:
+    """The support polygon (convex hull, counter-clockwise, on the floor) of the soles in contact at ``q``:
+    ``support`` ``"left"``, ``"right"`` or ``"double"``."""
+    from scipy.spatial import ConvexHull
+
+    half = 0.5 * np.asarray(robot.contact_size_m, float)
+    corners = np.array([[half[0], half[1]], [-half[0], half[1]], [-half[0], -half[1]], [half[0], -half[1]]])
+    pts = []
+    for side, M in robot.sole_placements(q).items():
+        if support in (side, "double"):
+            for c in corners:
+                pts.append((M.rotation @ np.array([c[0], c[1], 0.0]) + M.translation)[:2])
+    pts = np.asarray(pts)
+    return pts[ConvexHull(pts).vertices] if len(pts) >= 3 else pts
+
+
+def render_walk(robot, q: np.ndarray, frames, *, support=None, zmp=None, size: tuple[int, int] = SIZE
+                ) -> list[np.ndarray]:
+    """The images of the walk ``q`` at frame indices ``frames``, each with its support polygon (from the
+    per-frame ``support`` labels) and ``zmp`` (N × 2) where given."""
+    out = []
+    with MeshScene(robot, size) as scene:
+        for k in frames:
+            poly = support_polygon(robot, q[k], str(support[k])) if support is not None else None
+            out.append(scene.image(q[k], polygon=poly, zmp=None if zmp is None else zmp[k]))
+    return out
+
+
+def write_gif(images: list[np.ndarray], path: Path, fps: float) -> None:
+    """An animated GIF of ``images`` at ``fps``, looping, written atomically."""
+    import io
+
+    from PIL import Image
+
+    frames = [Image.fromarray(im).quantize(colors=128, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE)
+              for im in images]
+    buf = io.BytesIO()
+    frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:], duration=int(round(1000 / fps)),
+                   loop=0, optimize=False)
+    write_bytes(path, buf.getvalue())
+
+
+def write_snapshots(images: list[np.ndarray], path: Path, columns: int = 4) -> None:
+    """The images side by side (``columns`` per row) as one PNG, written atomically."""
+    import io
+
+    from PIL import Image
+
+    h, w = images[0].shape[:2]
+    rows = int(np.ceil(len(images) / columns))
+    sheet = Image.new("RGB", (w * min(columns, len(images)), h * rows), (255, 255, 255))
+    for i, im in enumerate(images):
+        sheet.paste(Image.fromarray(im), ((i % columns) * w, (i // columns) * h))
+    buf = io.BytesIO()
+    sheet.save(buf, format="PNG", optimize=False)
+    write_bytes(path, buf.getvalue())

@@ -1,0 +1,47 @@
+"""pipeline.validate.render: the robot drawn with its URDF meshes, the support polygon and the ZMP projected
+where the floor is drawn; the same walk gives the same bytes."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pybullet")
+
+from pipeline.transfer.robot import load_robot  # noqa: E402
+from pipeline.validate.render import (SIZE, ZMP_RGB, MeshScene, _projector, render_walk,  # noqa: E402
+                                      support_polygon, write_gif)
+from tests.conftest import ROOT  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def g1():
+    return load_robot("g1", robots_dir=ROOT / "robots")
+
+
+def test_the_robot_its_polygon_and_zmp_on_the_floor(g1):
+    q = g1.q_nominal
+    poly = support_polygon(g1, q, "double")
+    soles = [M.translation[:2] for M in g1.sole_placements(q).values()]
+    mid = np.mean(soles, axis=0)
+    assert len(poly) >= 4 and all(np.all(np.min(poly, 0) <= s) and np.all(s <= np.max(poly, 0)) for s in soles)
+    with MeshScene(g1) as scene:
+        img = scene.image(q, polygon=poly, zmp=mid)
+        bare = scene.image(q)
+        root = np.asarray(q[:3])
+        view, proj = scene.camera(np.array([root[0], root[1], 0.55 * g1.height_m]))
+    assert img.shape == (SIZE[1], SIZE[0], 3) and img.dtype == np.uint8
+    u, v = (int(round(c)) for c in _projector(view, proj, *SIZE)((mid[0], mid[1], 0.0)))
+    assert tuple(img[v, u]) == ZMP_RGB                         # the dot is where the ZMP projects
+    # the robot is drawn: the frame differs from the empty floor around the feet
+    diff = np.abs(bare.astype(int) - img.astype(int)).sum(axis=2)
+    assert diff.sum() > 0 and (bare[:, :, 0] < 120).sum() > 1000   # dark meshes on a light floor
+
+
+def test_same_walk_same_bytes(g1, tmp_path):
+    q = np.repeat(g1.q_nominal[None], 3, axis=0)
+    q[1, 0] += 0.05
+    support = np.array(["double"] * 3)
+    for name in ("a.gif", "b.gif"):
+        write_gif(render_walk(g1, q, [0, 1, 2], support=support, zmp=np.zeros((3, 2))), tmp_path / name, 4)
+    assert (tmp_path / "a.gif").read_bytes() == (tmp_path / "b.gif").read_bytes()
+    assert (tmp_path / "a.gif").read_bytes()[:6] == b"GIF89a"

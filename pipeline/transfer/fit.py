@@ -49,7 +49,9 @@ walk is out of reach (its weight shift stretches the far leg further than the pl
 by :data:`REACH_LOWER` of the leg instead (at most :data:`REACH_ROUNDS` times). With ``simulate``
 (the scale stage's default), the nominal walk of the stage's length is then walked in PyBullet, open loop, as
 the dynamics stage will walk it; where it falls, the step width narrows and the cadence falls
-(:data:`SIM_WIDTH`, :data:`SIM_CADENCE`, at most :data:`SIM_ROUNDS` rounds). The multibody ZMP of the
+(:data:`SIM_WIDTH`, :data:`SIM_CADENCE`, at most :data:`SIM_ROUNDS` rounds); once it walks, the last round's
+narrower step is tried at the cadence before that round, which is kept where it walks too (one more
+simulation: a slow, short-stepped walk falls by its width, not its rhythm). The multibody ZMP of the
 kinematic replay is necessary, not sufficient: the servos track the joints with an error and an ankle's torque
 saturates (35 N m on the default robot), which a wide, fast gait's lateral sway turns into a roll about the stance sole's
 outer edge (measured: docs/decisions.md).
@@ -416,6 +418,7 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
     rounds = sim_rounds = reach_rounds = 0
     narrowest = robot.foot_width_m + FOOT_GAP_M
     sim_binding = None
+    cad_before_sim = cad_fitted = cad    # the cadence before the last PyBullet round; before any
     while True:
         check = verify_walks(robot, scaled, size_of(fs, fc, cad), dt=dt, pelvis_offset_m=offset,
                              plan_strides=walk_strides,
@@ -430,6 +433,7 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
             if sim_rounds >= SIM_ROUNDS or (new_width >= width - 1e-9 and new_cad >= cad - 1e-9):
                 break
             sim_rounds += 1
+            cad_before_sim = cad
             width, cad, sim_binding = new_width, new_cad, check.binding
             continue
         if check.kind == "reach" and reach_rounds < REACH_ROUNDS:
@@ -444,14 +448,26 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
         rounds += 1
         fs, fc = fs * VERIFY_SHRINK, fc * VERIFY_SHRINK
         binding["stride"] = binding["clearance"] = check.binding
+    if check.ok and sim_rounds and cad < cad_before_sim - 1e-9:
+        # the last PyBullet round narrowed the step and lowered the cadence together: the narrower step alone
+        # may be enough (a slow, short-stepped walk's lateral sway is the width's), which keeps the speed
+        faster = verify_walks(robot, scaled, size_of(fs, fc, cad_before_sim), dt=dt, pelvis_offset_m=offset,
+                              plan_strides=walk_strides,
+                              simulate_strides=(sim_strides or walk_strides) if simulate else None)
+        n_tests += 1
+        if faster.ok:
+            notes.append(f"the last narrowing alone walks in PyBullet: cadence × {cad_before_sim:.3f} kept "
+                         f"(not × {cad:.3f})")
+            check, cad = faster, cad_before_sim
     if not check.ok:
         notes.append(f"the walks still fail after {rounds + sim_rounds + reach_rounds} rounds: {check.binding}")
     elif rounds:
         notes.append(f"stride and clearance × {VERIFY_SHRINK ** rounds:.3f} for the DMP walks ({rounds} rounds)")
     if sim_binding:
-        width_binding = f"{sim_binding}; narrowed ({sim_rounds} rounds, with the cadence)"
+        width_binding = f"{sim_binding}; narrowed ({sim_rounds} rounds" + (
+            ", with the cadence)" if cad < cad_fitted - 1e-9 else ")")
     cadence_binding = None
-    if sim_binding:
+    if sim_binding and cad < cad_fitted - 1e-9:
         cadence_binding = f"{sim_binding}; lowered ({sim_rounds} rounds, with the step width)"
     elif cad < 1.0:
         cadence_binding = "joint velocity limits (lowered until every joint speed is within its URDF limit)"

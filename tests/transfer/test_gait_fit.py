@@ -319,3 +319,31 @@ def test_speed_before_clearance_where_joint_speeds_bind(demos, g1, monkeypatch):
     slow = fit_gait(g1, scaled, demos["normal"], steps=8)
     assert slow.size.clearance_m == pytest.approx(floor)
     assert slow.fractions["cadence"] == pytest.approx(1.0 / ((0.6 + 4.0 * (floor + 0.2)) * 1.03), rel=1e-6)
+
+
+def test_a_fall_narrows_the_step_and_keeps_the_cadence_where_the_width_was_enough(demos, g1, monkeypatch):
+    """PyBullet rounds (model): the walk falls while its step is wider than 75 % of the scaled one, whatever
+    the cadence. The first round narrows the step and lowers the cadence together; the narrower step alone is
+    then tried at the earlier cadence and kept, so the speed is kept."""
+    from pipeline.transfer import fit as F
+
+    scaled = _scaled(demos["normal"], g1)
+    full = GaitSize.of(scaled)
+    limit = max(full.step_width_m, g1.foot_width_m + F.FOOT_GAP_M) * F.SIM_WIDTH + 1e-9
+    monkeypatch.setattr(F, "evaluate", lambda *a, **k: F.Evaluation(True, None, None, 0.05, 0.5))
+    calls = []
+
+    def walks(robot, demo, size, **kw):
+        calls.append(size)
+        if size.step_width_m > limit:
+            return F.Evaluation(False, "the nominal walk fell in PyBullet at 3.00 s (trunk tilt)", "dynamics")
+        return F.Evaluation(True, simulation={"fell": False})
+
+    monkeypatch.setattr(F, "verify_walks", walks)
+    fit = fit_gait(g1, scaled, demos["normal"], simulate=True)
+    assert len(calls) == 3                                    # the fall, the narrower and slower walk, then faster
+    assert fit.passed and fit.fractions["cadence"] == pytest.approx(1.0)
+    assert fit.size.step_width_m <= limit
+    ad = {a.parameter: a for a in fit.adaptations}
+    assert ad["cadence"].binding is None and "narrowed (1 rounds)" in ad["step width"].binding
+    assert any("narrowing alone walks" in n for n in fit.notes)

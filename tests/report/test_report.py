@@ -148,12 +148,29 @@ def test_html_fits_the_screen_in_chromium_with_the_verdict_first(reports, tmp_pa
     assert m["verdict_top"] is not None and 0 <= m["verdict_top"] < 0.8 * m["vh"]
 
 
-def test_pdf_has_a_page_per_figure(reports):
+def pdf_objects(pdf: bytes) -> bytes:
+    """The file's bytes with every Flate stream decompressed (its object streams hold the page tree)."""
+    import zlib
+
+    out = [pdf]
+    for m in re.finditer(rb"stream\r?\n", pdf):
+        try:
+            out.append(zlib.decompressobj().decompress(pdf[m.end():m.end() + 50_000_000]))
+        except zlib.error:
+            continue
+    return b"\n".join(out)
+
+
+def test_pdf_is_the_page_laid_out(reports):
+    """The PDF is the HTML page laid out for A4 by WeasyPrint (issue 20): every figure is in it, the folded
+    per-trial tables are printed open, and it holds no creation date."""
     pdf = (reports[0] / "gait_report.pdf").read_bytes()
     assert pdf.startswith(b"%PDF")
-    pages = len(re.findall(rb"/Type\s*/Page(?![a-zA-Z])", pdf))
-    assert pages >= len(THESIS_FIGURES) + 2  # contents page, tables, one page per figure
-    assert b"CreationDate" not in pdf and b"Producer" not in pdf
+    objs = pdf_objects(pdf)
+    pages = len(re.findall(rb"/Type\s*/Page(?![a-zA-Z])", objs))
+    assert pages >= len(THESIS_FIGURES) // 2 + 2
+    assert len(re.findall(rb"/Subtype\s*/Image", objs)) >= len(THESIS_FIGURES)
+    assert b"CreationDate" not in objs and b"ModDate" not in objs
 
 
 def test_same_inputs_same_bytes(reports):

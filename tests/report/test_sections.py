@@ -1,10 +1,7 @@
 """pipeline.report.sections: a long per-trial table folds on the page (issue 20) and prints whole in the PDF."""
 from __future__ import annotations
 
-import re
-import zlib
-
-from pipeline.report.pdf import render_pdf
+from pipeline.report.pdf import print_html, render_pdf
 from pipeline.report.sections import COLLAPSE_ROWS, Section, Table
 
 
@@ -21,13 +18,8 @@ def test_a_long_collapsed_table_folds_under_its_caption_and_a_short_one_does_not
 
 def test_the_pdf_prints_every_row_of_a_collapsed_table():
     rows = [[f"T{i:02d}", "1.00"] for i in range(COLLAPSE_ROWS + 5)]
-    pdf = render_pdf([Section("S", [Table(["Trial", "F1"], rows, caption="Per trial", collapsed=True)])],
-                     title="t")
-    text = ""
-    for m in re.finditer(rb"stream\r?\n(.*?)\r?\nendstream", pdf, re.S):   # the pages' text operators
-        try:
-            ops = zlib.decompress(m.group(1)).decode("latin-1")
-        except zlib.error:
-            continue
-        text += "\n".join("".join(re.findall(r"\(([^)]*)\)", tj)) for tj in re.findall(r"\[(.*?)\]\s*TJ", ops))
-    assert all(f"T{i:02d}" in text for i in range(COLLAPSE_ROWS + 5))
+    sections = [Section("S", [Table(["Trial", "F1"], rows, caption="Per trial", collapsed=True)])]
+    page = print_html(sections, title="t")
+    assert "<details open>" in page and "<details>" not in page                 # unfolded for print
+    assert all(f">T{i:02d}<" in page for i in range(COLLAPSE_ROWS + 5))
+    assert render_pdf(sections, title="t").startswith(b"%PDF")

@@ -46,7 +46,9 @@ replayed: every sample's multibody ZMP inside the support polygon. The DMP walk 
 plan does not have, and the modulated gait asks for more; where either fails, stride and clearance shrink
 together by :data:`VERIFY_SHRINK` until both pass (at most :data:`VERIFY_ROUNDS` rounds); where a leg of the DMP
 walk is out of reach (its weight shift stretches the far leg further than the plan did), the pelvis is lowered
-by :data:`REACH_LOWER` of the leg instead (at most :data:`REACH_ROUNDS` times). With ``simulate``
+by :data:`REACH_LOWER` of the leg instead (at most :data:`REACH_ROUNDS` times); where a roll joint (ankle or
+hip, by its axis) stops the DMP walk at a limit, the step width narrows by :data:`SIM_WIDTH` instead (at most
+:data:`SIM_ROUNDS` times). With ``simulate``
 (the scale stage's default), the nominal walk of the stage's length is then walked in PyBullet, open loop, as
 the dynamics stage will walk it; where it falls, the step width narrows and the cadence falls
 (:data:`SIM_WIDTH`, :data:`SIM_CADENCE`, at most :data:`SIM_ROUNDS` rounds); once it walks, the last round's
@@ -140,6 +142,7 @@ class Evaluation:
     zmp_margin_m: float = float("nan")
     velocity_ratio: float = float("nan")
     simulation: dict | None = None   # the PyBullet walk of :func:`verify_walks`: fell, fall time, distance ratio
+    joints: tuple = ()               # the joints at a position limit where the IK stopped (names)
 
 
 @dataclass
@@ -417,7 +420,8 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
     # the generation path: the DMP walks (nominal and modulated) of the fitted gait, and in PyBullet
     rounds = sim_rounds = reach_rounds = 0
     narrowest = robot.foot_width_m + FOOT_GAP_M
-    sim_binding = None
+    sim_binding = lateral_binding = None
+    width_rounds = 0
     cad_before_sim = cad_fitted = cad    # the cadence before the last PyBullet round; before any
     while True:
         check = verify_walks(robot, scaled, size_of(fs, fc, cad), dt=dt, pelvis_offset_m=offset,
@@ -435,6 +439,14 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
             sim_rounds += 1
             cad_before_sim = cad
             width, cad, sim_binding = new_width, new_cad, check.binding
+            continue
+        if (check.kind == "position" and check.joints and all(_lateral(robot, j) for j in check.joints)
+                and width > narrowest + 1e-9 and width_rounds < SIM_ROUNDS):
+            # a roll joint (ankle or hip) at its limit in the DMP walk's weight shift: the step is too wide for
+            # it, and a narrower step, not a shorter one, is what it asks for
+            width_rounds += 1
+            width = max(narrowest, width * SIM_WIDTH)
+            lateral_binding = check.binding
             continue
         if check.kind == "reach" and reach_rounds < REACH_ROUNDS:
             # a leg a fraction of a millimetre short (the DMP walk's weight shift stretches the far leg further
@@ -460,9 +472,12 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
                          f"(not × {cad:.3f})")
             check, cad = faster, cad_before_sim
     if not check.ok:
-        notes.append(f"the walks still fail after {rounds + sim_rounds + reach_rounds} rounds: {check.binding}")
+        notes.append(f"the walks still fail after {rounds + sim_rounds + reach_rounds + width_rounds} rounds: "
+                     f"{check.binding}")
     elif rounds:
         notes.append(f"stride and clearance × {VERIFY_SHRINK ** rounds:.3f} for the DMP walks ({rounds} rounds)")
+    if lateral_binding:
+        width_binding = f"{lateral_binding}; narrowed ({width_rounds} rounds)"
     if sim_binding:
         width_binding = f"{sim_binding}; narrowed ({sim_rounds} rounds" + (
             ", with the cadence)" if cad < cad_fitted - 1e-9 else ")")
@@ -497,6 +512,24 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
     return GaitFit(size=size, scaled=full, fractions=fractions, adaptations=adaptations, evaluation=ev,
                    tests=n_tests, notes=notes, simulation=check.simulation, passed=bool(check.ok),
                    pelvis_offset_m=offset)
+
+
+def _lateral(robot: Robot, joint: str) -> bool:
+    """Whether ``joint`` turns about the forward axis (a roll joint: its axis within 45° of world x at the
+    nominal posture), from its column of the joint Jacobian."""
+    import pinocchio as pin
+
+    m = robot.model
+    if not m.existJointName(joint):
+        return False
+    jid = m.getJointId(joint)
+    if m.joints[jid].nv != 1:
+        return False
+    data = m.createData()
+    pin.computeJointJacobians(m, data, robot.q_nominal)
+    axis = pin.getJointJacobian(m, data, jid, pin.ReferenceFrame.WORLD)[3:, m.joints[jid].idx_v]
+    n = float(np.linalg.norm(axis))
+    return n > 0 and abs(float(axis[0])) / n > math.cos(math.pi / 4)
 
 
 def _walk_phase(gait, dt: float, task: dict, frame) -> str:
@@ -552,7 +585,8 @@ def verify_walks(robot: Robot, scaled: Demonstration, size: GaitSize, *, dt: flo
         except (IKError, ValueError) as e:
             where = _walk_phase(gait, dt, task, getattr(e, "frame", None))
             return Evaluation(False, f"the {name} walk cannot be generated{where} ({getattr(e, 'problem', e)})",
-                              "reach" if isinstance(e, UnreachableError) else "position")
+                              "reach" if isinstance(e, UnreachableError) else "position",
+                              joints=tuple(j[0] for j in getattr(e, "joints", []) or []))
         m = replay_metrics(robot, w.t, w.q, support=w.support)
         margin = float(m["zmp_margin_min_m"])
         if not margin > 0:

@@ -347,3 +347,29 @@ def test_a_fall_narrows_the_step_and_keeps_the_cadence_where_the_width_was_enoug
     ad = {a.parameter: a for a in fit.adaptations}
     assert ad["cadence"].binding is None and "narrowed (1 rounds)" in ad["step width"].binding
     assert any("narrowing alone walks" in n for n in fit.notes)
+
+
+def test_a_roll_joint_at_its_limit_narrows_the_step_not_the_stride(demos, g1, monkeypatch):
+    """The DMP walk stops with an ankle roll at its limit while the step is wider than 80 % of the scaled one
+    (model): the fit narrows the step and keeps the stride; a pitch joint would shrink the stride instead."""
+    from pipeline.transfer import fit as F
+
+    assert F._lateral(g1, "left_ankle_roll_joint") and F._lateral(g1, "right_hip_roll_joint")
+    assert not F._lateral(g1, "left_knee_joint") and not F._lateral(g1, "left_ankle_pitch_joint")
+    scaled = _scaled(demos["normal"], g1)
+    monkeypatch.setattr(F, "evaluate", lambda *a, **k: F.Evaluation(True, None, None, 0.05, 0.5))
+    first = {}
+
+    def walks(robot, demo, size, **kw):
+        first.setdefault("width", size.step_width_m)
+        first.setdefault("stride", size.stride_m)
+        if size.step_width_m > 0.8 * first["width"]:
+            return F.Evaluation(False, "the nominal walk cannot be generated (right_ankle_roll_joint +0.42 rad)",
+                                "position", joints=("right_ankle_roll_joint",))
+        return F.Evaluation(True, simulation={"fell": False})
+
+    monkeypatch.setattr(F, "verify_walks", walks)
+    fit = fit_gait(g1, scaled, demos["normal"])
+    assert fit.passed and fit.size.stride_m == pytest.approx(first["stride"])
+    assert fit.size.step_width_m <= 0.8 * first["width"]
+    assert "narrowed (1 rounds)" in {a.parameter: a for a in fit.adaptations}["step width"].binding

@@ -36,6 +36,7 @@ The search (:func:`fit_gait`), each fraction relative to the scaled value:
   ground needs little lift, and stride × cadence is the walk's speed; a heel-toe demonstration's clearance is
   its heel's peak (F_c), 15-20 cm on a human, and swinging a robot's foot that high at the human's rhythm is
   what binds its knee's and hip's speed (measured: Talos kept 55 % of the cadence at 81 % of the clearance);
+  then the pelvis' vertical oscillation the same way, down to none (the LIPM holds the CoG at one height);
 - the step width: the scaled one, widened only where the soles would come closer than
   :data:`FOOT_GAP_M`.
 
@@ -305,21 +306,25 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
     cache: dict = {}
     offset = pelvis_offset_m   # the hip height the tests run at (searched in step 2)
 
-    def size_of(fs, fc, cad):
-        return GaitSize(stride_m=full.stride_m * fs, clearance_m=full.clearance_m * fc, step_width_m=width,
-                        cycle_time_s=full.cycle_time_s / cad, bob=min(fs, 1.0))
+    bob_cap = None   # the pelvis oscillation's factor where step 4 lowered it (else it follows the stride)
 
-    def test(fs, fc, cad=1.0):
+    def size_of(fs, fc, cad, bob=None):
+        bob = min(fs, 1.0) if bob is None and bob_cap is None else (bob_cap if bob is None else bob)
+        return GaitSize(stride_m=full.stride_m * fs, clearance_m=full.clearance_m * fc, step_width_m=width,
+                        cycle_time_s=full.cycle_time_s / cad, bob=min(bob, fs, 1.0))
+
+    def test(fs, fc, cad=1.0, bob=None):
         """Evaluate at stride / clearance fractions (fs, fc), lowering the cadence from ``cad`` where a joint
         speed binds; returns (Evaluation, cadence fraction)."""
         nonlocal n_tests
-        key = (round(fs, 9), round(fc, 9), round(cad, 9), round(offset, 9))
+        key = (round(fs, 9), round(fc, 9), round(cad, 9), round(offset, 9),
+               None if bob is None and bob_cap is None else round(bob_cap if bob is None else bob, 9))
         if key in cache:
             return cache[key]
         ev = None
         for _ in range(4):
             n_tests += 1
-            ev = evaluate(robot, scaled, size_of(fs, fc, cad), strides=strides, dt=dt,
+            ev = evaluate(robot, scaled, size_of(fs, fc, cad, bob), strides=strides, dt=dt,
                           pelvis_offset_m=offset, zmp_margin_m=zmp_margin_m, headroom=headroom)
             log.debug("fit test stride ×%.3f clearance ×%.3f cadence ×%.3f: %s", fs, fc, cad,
                       "passes" if ev.ok else ev.binding)
@@ -413,6 +418,23 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
                                     f"{100 * before:.0f} % at {100 * fc:.0f} % of the clearance): joint speeds "
                                     "bind a higher swing")
             fc = x
+    bob_binding = None
+    if cad < 1.0 - 1e-9 and ev.ok:
+        # ... and the pelvis' vertical oscillation likewise (down to none: the LIPM of eq. 6.2 holds the CoG at
+        # one height; the human's bob is what the knee must follow at the human's rhythm)
+        bob_now = min(fs, 1.0)
+        r0 = test(fs, fc, bob=0.0)
+        if r0[0].ok and r0[1] > cad + 1e-9:
+            def bob_full_cadence(v):
+                e, c = test(fs, fc, bob=v)
+                return replace(e, ok=e.ok and c >= 1.0 - 1e-9), c
+
+            x = bisect(bob_full_cadence(0.0), 0.0, bob_now, bob_full_cadence)[0] if r0[1] >= 1.0 - 1e-9 else 0.0
+            before = cad
+            ev, cad = test(fs, fc, bob=x)
+            bob_cap = x
+            bob_binding = (f"lowered for the cadence ({100 * cad:.0f} % of the scaled one, against {100 * before:.0f} % "
+                           f"with the oscillation following the stride)")
     if fs < 1.0 and binding["stride"] is None and cap_s < 1.0:
         binding["stride"] = "the user's cap (stride_max_m / --max-stride)"
     if fc < 1.0 and binding["clearance"] is None and cap_c < 1.0:
@@ -501,7 +523,7 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
                    height_binding),
         Adaptation("hip height oscillation", "m", float(np.ptp(human.pelvis_height)), float(np.ptp(scaled.pelvis_height)),
                    float(np.ptp(scaled.pelvis_height)) * size.bob,
-                   "follows the stride" if size.bob < 1.0 else None),
+                   bob_binding or ("follows the stride" if size.bob < 1.0 else None)),
     ]
     if headroom != 1.0:
         notes.append(f"tested at {headroom:g} × the kept stride (room for the walk stage's modulated gait)")

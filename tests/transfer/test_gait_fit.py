@@ -373,3 +373,26 @@ def test_a_roll_joint_at_its_limit_narrows_the_step_not_the_stride(demos, g1, mo
     assert fit.passed and fit.size.stride_m == pytest.approx(first["stride"])
     assert fit.size.step_width_m <= 0.8 * first["width"]
     assert "narrowed (1 rounds)" in {a.parameter: a for a in fit.adaptations}["step width"].binding
+
+
+def test_the_pelvis_bob_gives_way_to_the_cadence(demos, g1, monkeypatch):
+    """Model: the worst joint speed ratio is 0.5 + the bob factor at the scaled cadence (times the cadence
+    fraction); clearance does not matter. The fit keeps the full cadence with the bob halved."""
+    from pipeline.transfer import fit as F
+
+    scaled = _scaled(demos["normal"], g1)
+    full = GaitSize.of(scaled)
+
+    def model(robot, demo, size, **kw):
+        ratio = (0.5 + size.bob) * full.cycle_time_s / size.cycle_time_s
+        if ratio > 1.0:
+            return F.Evaluation(False, "knee at its velocity limit", "velocity", velocity_ratio=ratio)
+        return F.Evaluation(True, None, None, 0.05, ratio)
+
+    monkeypatch.setattr(F, "evaluate", model)
+    monkeypatch.setattr(F, "verify_walks", lambda *a, **k: F.Evaluation(True))
+    fit = fit_gait(g1, scaled, demos["normal"], steps=8)
+    assert fit.fractions["cadence"] == pytest.approx(1.0)
+    assert fit.fractions["hip_height_oscillation"] == pytest.approx(0.5, abs=2 ** -7)
+    assert fit.fractions["stride"] == pytest.approx(1.0)
+    assert "lowered for the cadence" in {a.parameter: a for a in fit.adaptations}["hip height oscillation"].binding

@@ -35,7 +35,7 @@ The search (:func:`fit_gait`), each fraction relative to the scaled value:
   buys the cadence back (bisection, down to :data:`CLEARANCE_FLOOR_LEG` × the leg length): a flat sole on flat
   ground needs little lift, and stride × cadence is the walk's speed; a heel-toe demonstration's clearance is
   its heel's peak (F_c), 15-20 cm on a human, and swinging a robot's foot that high at the human's rhythm is
-  what binds its knee's and hip's speed (measured: Talos kept 55 % of the cadence at 81 % of the clearance);
+  what binds its knee's and hip's speed (measured on a 1.75 m robot: 55 % of the cadence at 81 % of the clearance);
   then the pelvis' vertical oscillation the same way, down to none (the LIPM holds the CoG at one height);
 - the step width: the scaled one, widened only where the soles would come closer than
   :data:`FOOT_GAP_M`.

@@ -44,6 +44,9 @@ SURVEY_JSON := processed/survey/survey.json
 SETTINGS := processed/.settings
 $(SETTINGS)/%.var: FORCE
 	@mkdir -p $(SETTINGS); echo '$($*)' | cmp -s - $@ || echo '$($*)' > $@
+# a setting's file and a trial's entry are prerequisites of pattern rules only: without this, make would take
+# them for intermediate files and delete them after the build, and the next build would redo every trial
+.PRECIOUS: $(SETTINGS)/%.var processed/.entries/%.json
 
 help: ## list the targets
 	@grep -hE '^[a-z_-]+:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{ printf "  %-8s %s\n", $$1, $$2 }'

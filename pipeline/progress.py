@@ -32,7 +32,7 @@ class Progress:
     def __init__(self, total: int, desc: str, logger: logging.Logger, unit: str = "run", stream=None):
         self.total, self.desc, self.unit, self.log = max(int(total), 1), desc, unit, logger
         self.n, self.t0, self._last = 0, time.perf_counter(), -LINE_EVERY_S
-        self.enabled = logger.isEnabledFor(logging.INFO)
+        self.enabled = logger.isEnabledFor(logging.INFO) and int(total) > 0   # no work, nothing to show
         self._owner = os.getpid()
         self._count = multiprocessing.get_context("fork").Value("q", 0)
         _OPEN.append(self)

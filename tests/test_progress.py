@@ -58,3 +58,10 @@ def test_forked_workers_count():
         P.poll()
         assert p.n == 6
     assert out.getvalue().strip().splitlines()[-1].startswith("runs: 6/6 runs")
+
+
+def test_no_work_shows_nothing():
+    out = io.StringIO()
+    with P.Progress(0, "survey", _logger(out), stream=out):
+        pass
+    assert out.getvalue() == ""

@@ -104,6 +104,7 @@ def run(lab: Lab, *, short: bool = False, jobs: int = 2) -> dict:
 
     by_direction = per_direction(lambda g: g["gain_n"] > 0)
     raised = sum(by_direction.values())
+    n_forward = sum(1 for g in gains if g["direction"] == "forward")
     # where no contact came early at the largest push survived with reset, the reset had nothing to act on
     no_early = per_direction(lambda g: g["early_contacts_with_reset"] == 0)
     # Δt sweep at the middle instant, forward
@@ -144,8 +145,11 @@ def run(lab: Lab, *, short: bool = False, jobs: int = 2) -> dict:
             "thesis": {"asti_mass_kg": ASTI_MASS_KG, "fig_7_21_force_n": CH7_PUSH_FORCE_N,
                        "fig_7_21_force_n_per_kg": CH7_PUSH_FORCE_N / ASTI_MASS_KG,
                        "phase_difference_peak_deg": CH7_PHASE_DIFFERENCE_PEAK_DEG,
-                       "shape": "phase resetting raises the tolerated force at most instants (Fig. 7.20)"},
-            "outcome": "ok" if raised > len(gains) / 2 and final_err is not None and final_err <= 5.0 else "failed",
+                       "shape": "phase resetting raises the tolerated forward push at most instants (Fig. 7.20; "
+                                "7.5.2 and 7.6 claim it for pushes in the direction of locomotion)"},
+            # the thesis' criterion (issue 21's decision): forward pushes; the backward gains are measured beside
+            "outcome": "ok" if by_direction["forward"] > n_forward / 2 and final_err is not None and final_err <= 5.0
+            else "failed",
             "series": {"with_reset": series(rw), "without_reset": series(runs["without_reset"])}}
 
 

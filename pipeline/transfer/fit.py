@@ -400,20 +400,30 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
         fc = x
         if uniform_fail and not binding["stride"] and fs < cap_s:
             binding["stride"] = uniform_fail
+    def trade_for_cadence(at, low, high, r_low, cad_now):
+        """Step 4's trade: where the test at ``low`` (its result ``r_low``) walks faster than ``cad_now``, the
+        largest value in [low, high] that walks at the scaled cadence (bisection), else ``low``; returns
+        (value, its (Evaluation, cadence)), or None where lowering buys nothing. ``at(v)`` is the test at v."""
+        if not (r_low[0].ok and r_low[1] > cad_now + 1e-9):
+            return None
+
+        def at_full_cadence(v):
+            e, c = at(v)
+            return replace(e, ok=e.ok and c >= 1.0 - 1e-9), c
+
+        x = bisect(at_full_cadence(low), low, high, at_full_cadence)[0] if r_low[1] >= 1.0 - 1e-9 else low
+        return x, at(x)
+
     if cad < 1.0 - 1e-9 and ev.ok and full.clearance_m > 0:
         # 4. speed before clearance: where joint speeds bind the cadence, a lower swing (the knee and hip flex
         # less, and less fast) buys it back; the largest clearance, down to CLEARANCE_FLOOR_LEG × the leg, that
         # walks at the scaled cadence, else the floor where that walks faster
         low = min(fc, CLEARANCE_FLOOR_LEG * float(robot.leg_length_m) / full.clearance_m)
-        r_low = test(fs, low) if low < fc - 1e-9 else (ev, cad)
-        if r_low[0].ok and r_low[1] > cad + 1e-9:
-            def at_full_cadence(v):
-                e, c = test(fs, v)
-                return replace(e, ok=e.ok and c >= 1.0 - 1e-9), c
-
-            x = bisect(at_full_cadence(low), low, fc, at_full_cadence)[0] if r_low[1] >= 1.0 - 1e-9 else low
+        traded = trade_for_cadence(lambda v: test(fs, v), low, fc,
+                                   test(fs, low) if low < fc - 1e-9 else (ev, cad), cad)
+        if traded is not None:
             before = cad
-            ev, cad = test(fs, x)
+            x, (ev, cad) = traded
             binding["clearance"] = (f"lowered for the cadence ({100 * cad:.0f} % of the scaled one, against "
                                     f"{100 * before:.0f} % at {100 * fc:.0f} % of the clearance): joint speeds "
                                     "bind a higher swing")
@@ -422,17 +432,10 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
     if cad < 1.0 - 1e-9 and ev.ok:
         # ... and the pelvis' vertical oscillation likewise (down to none: the LIPM of eq. 6.2 holds the CoG at
         # one height; the human's bob is what the knee must follow at the human's rhythm)
-        bob_now = min(fs, 1.0)
-        r0 = test(fs, fc, bob=0.0)
-        if r0[0].ok and r0[1] > cad + 1e-9:
-            def bob_full_cadence(v):
-                e, c = test(fs, fc, bob=v)
-                return replace(e, ok=e.ok and c >= 1.0 - 1e-9), c
-
-            x = bisect(bob_full_cadence(0.0), 0.0, bob_now, bob_full_cadence)[0] if r0[1] >= 1.0 - 1e-9 else 0.0
+        traded = trade_for_cadence(lambda v: test(fs, fc, bob=v), 0.0, min(fs, 1.0), test(fs, fc, bob=0.0), cad)
+        if traded is not None:
             before = cad
-            ev, cad = test(fs, fc, bob=x)
-            bob_cap = x
+            bob_cap, (ev, cad) = traded
             bob_binding = (f"lowered for the cadence ({100 * cad:.0f} % of the scaled one, against {100 * before:.0f} % "
                            f"with the oscillation following the stride)")
     if fs < 1.0 and binding["stride"] is None and cap_s < 1.0:

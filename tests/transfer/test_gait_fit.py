@@ -289,6 +289,19 @@ def test_a_real_capture_fits_talos(tmp_path):
     assert fit.size.stride_m > 0.3      # [m]: a real stride on a 1.75 m robot, not a shuffle
 
 
+def _speed_model(full, ratio_at_scaled_cadence):
+    """A model of :func:`pipeline.transfer.fit.evaluate` whose only limit is a joint speed: the worst ratio to
+    its limit is ``ratio_at_scaled_cadence(size)`` times the cadence fraction; above 1 the test fails."""
+    from pipeline.transfer import fit as F
+
+    def model(robot, demo, size, **kw):
+        ratio = ratio_at_scaled_cadence(size) * full.cycle_time_s / size.cycle_time_s
+        if ratio > 1.0:
+            return F.Evaluation(False, "a joint at its velocity limit", "velocity", velocity_ratio=ratio)
+        return F.Evaluation(True, None, None, 0.05, ratio)
+    return model
+
+
 def test_speed_before_clearance_where_joint_speeds_bind(demos, g1, monkeypatch):
     """Where the joint speeds bind the cadence, the fit lowers the clearance to buy the cadence back (step 4),
     never below CLEARANCE_FLOOR_LEG × the leg. Known truth from a model of the test: the worst joint speed
@@ -300,11 +313,7 @@ def test_speed_before_clearance_where_joint_speeds_bind(demos, g1, monkeypatch):
     full = GaitSize.of(scaled)
     assert full.clearance_m > 0.12        # the heel's peak: more than the model's 0.1 m
 
-    def model(robot, demo, size, **kw):
-        ratio = (0.6 + 4.0 * size.clearance_m) * full.cycle_time_s / size.cycle_time_s
-        if ratio > 1.0:
-            return F.Evaluation(False, "hip at its velocity limit", "velocity", velocity_ratio=ratio)
-        return F.Evaluation(True, None, None, 0.05, ratio)
+    model = _speed_model(full, lambda size: 0.6 + 4.0 * size.clearance_m)
 
     monkeypatch.setattr(F, "evaluate", model)
     monkeypatch.setattr(F, "verify_walks", lambda *a, **k: F.Evaluation(True))
@@ -383,11 +392,7 @@ def test_the_pelvis_bob_gives_way_to_the_cadence(demos, g1, monkeypatch):
     scaled = _scaled(demos["normal"], g1)
     full = GaitSize.of(scaled)
 
-    def model(robot, demo, size, **kw):
-        ratio = (0.5 + size.bob) * full.cycle_time_s / size.cycle_time_s
-        if ratio > 1.0:
-            return F.Evaluation(False, "knee at its velocity limit", "velocity", velocity_ratio=ratio)
-        return F.Evaluation(True, None, None, 0.05, ratio)
+    model = _speed_model(full, lambda size: 0.5 + size.bob)
 
     monkeypatch.setattr(F, "evaluate", model)
     monkeypatch.setattr(F, "verify_walks", lambda *a, **k: F.Evaluation(True))

@@ -56,18 +56,29 @@ def _quiet_c_output():
 class MeshScene:
     """A PyBullet DIRECT world with the floor, the robot's URDF (its visual meshes) and ``boxes`` (dicts of
     an experiment's ``boxes``: ``centre_m``, ``size_m`` full extents, ``terrain``; world frame [m]), for rendering
-    only."""
+    only.
+
+    The robot is loaded from a copy of its URDF in a temporary folder that lives as long as the scene, its Collada
+    meshes converted to coloured OBJ parts (:func:`pipeline.validate.meshes.write_render_urdf`: PyBullet's own
+    Collada importer drew iCub's Y_UP meshes out of place, in its URDF's black); STL and OBJ meshes are drawn from
+    their files."""
 
     def __init__(self, robot, size: tuple[int, int] = SIZE, boxes=()):
+        import tempfile
+
         import pybullet as p
         import pybullet_data
 
+        from pipeline.validate.meshes import write_render_urdf
+
         self.p, self.robot, self.size = p, robot, size
+        self._tmp = tempfile.TemporaryDirectory(prefix="render_")
+        urdf = write_render_urdf(robot.urdf_path, Path(self._tmp.name))
         self.cid = p.connect(p.DIRECT)
         p.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=self.cid)
         with _quiet_c_output():   # the URDF importer prints a warning per link without inertia, on the terminal
             p.loadURDF("plane.urdf", physicsClientId=self.cid)
-            self.body = p.loadURDF(str(robot.urdf_path), [0, 0, 1], physicsClientId=self.cid)
+            self.body = p.loadURDF(str(urdf), [0, 0, 1], physicsClientId=self.cid)
         self.joints = {}
         for j in range(p.getNumJoints(self.body, physicsClientId=self.cid)):
             info = p.getJointInfo(self.body, j, physicsClientId=self.cid)
@@ -94,6 +105,7 @@ class MeshScene:
 
     def close(self) -> None:
         self.p.disconnect(physicsClientId=self.cid)
+        self._tmp.cleanup()
 
     def __enter__(self) -> "MeshScene":
         return self

@@ -51,3 +51,28 @@ def test_same_walk_same_bytes(g1, tmp_path):
     frames = [np.asarray(f.convert("RGB")) for f in ImageSequence.Iterator(Image.open(tmp_path / "a.gif"))]
     assert len(frames) == 3
     assert len(np.unique(np.concatenate([f.reshape(-1, 3) for f in frames]), axis=0)) <= GIF_COLOURS
+
+
+def test_icub_upright_in_its_colours():
+    """iCub's Collada meshes are Y_UP and its URDF colours every link black: PyBullet's own importer drew it black
+    (every pixel of the robot below 50), in pieces out of place (the drawing 0.55 as wide as tall, its top below
+    0.9 m). Converted (pipeline.validate.meshes), the robot is drawn in the files' blue-greys from the floor to
+    the projection of its head (measured: 8 % of its pixels dark, 0.24 as wide as tall)."""
+    icub = load_robot("icub", robots_dir=ROOT / "robots")
+    q = icub.q_nominal
+    hidden = q.copy()
+    hidden[2] -= 5.0                                       # under the floor: the empty scene, the same camera
+    with MeshScene(icub) as scene:
+        img, bare = scene.image(q), scene.image(hidden)
+        view, proj = scene.camera(np.array([q[0], q[1], 0.55 * icub.height_m]))
+    robot = np.abs(img.astype(int) - bare.astype(int)).sum(axis=2) > 30
+    rows, cols = np.nonzero(robot.any(axis=1))[0], np.nonzero(robot.any(axis=0))[0]
+    assert robot.sum() > 5000
+    assert (img[robot].max(axis=1) < 50).mean() < 0.3                  # coloured, not black
+    to_px = _projector(view, proj, *SIZE)
+    # its top between the projections of 0.95 and 1.05 of its height above the pelvis (bent knees: 0.987),
+    # its bottom at the soles' (the feet reach forward, towards the camera: a few pixels lower)
+    assert to_px((q[0], q[1], 1.05 * icub.height_m))[1] < rows.min() < to_px((q[0], q[1], 0.95 * icub.height_m))[1]
+    soles = [to_px(M.translation)[1] for M in icub.sole_placements(q).values()]
+    assert max(soles) - 2 <= rows.max() <= max(soles) + 15
+    assert np.ptp(cols) < 0.4 * np.ptp(rows)

@@ -9,12 +9,15 @@ page embeds meshcat's bundled ``main.min.js`` and replays the packets (base64 ms
 ``viewer.handle_command_bytearray``), as meshcat's own ``static_html`` does. The animation controls (play, time
 scrubbing) are meshcat's; the multibody ZMP, where given, is a red dot on the floor.
 
-Size: each mesh is embedded once, an STL/OBJ mesh as an indexed triangle mesh decimated to :data:`MAX_FACES`
-triangles (quadric error decimation, fast-simplification; it stops earlier on a mesh of many small pieces: the default robot's
-pelvis contour keeps 8.9 k of 19 k; the default robot's 35 meshes: 290 k triangles, 14.5 MB of STL → 126 k triangles, 2.3 MB); a
-Collada mesh as its file. The animation holds only transforms, at most :data:`FPS` frames per second of the walk,
-in single-precision floats. Same walk, same bytes: meshcat's random object UUIDs are renumbered in order of
-appearance.
+Size: each mesh is embedded once, as an indexed triangle mesh decimated to :data:`MAX_FACES` triangles
+(quadric error decimation, fast-simplification; it stops earlier on a mesh of many small pieces: the default robot's
+pelvis contour keeps 8.9 k of 19 k; the default robot's 35 meshes: 290 k triangles, 14.5 MB of STL → 126 k triangles,
+2.3 MB). An STL/OBJ mesh takes its URDF colour; a Collada mesh is first read as coloured parts, its own node
+transforms, unit and up axis applied (:mod:`pipeline.validate.meshes`; embedded as their files, meshcat's three.js
+loader drew iCub's Y_UP meshes tiny and turned), and keeps the file's colours as vertex colours (Romeo's 16 s
+walk: 20.8 → 5.7 MB). The animation holds only transforms, at
+most :data:`FPS` frames per second of the walk, in single-precision floats. Same walk, same bytes: meshcat's random
+object UUIDs are renumbered in order of appearance.
 
 Frame: world of DESIGN §3 (x forward, y left, z up, floor z = 0, meshcat's own convention); lengths [m], time [s].
 """
@@ -29,6 +32,7 @@ import numpy as np
 import pinocchio as pin
 
 from pipeline.io.artifacts import write_text
+from pipeline.validate.meshes import collada_parts, decimate, decimated_parts
 
 FPS = 25.0                  # animation frames per walk second, at most
 MAX_FACES = 4000            # triangles per embedded mesh, at most: a link still reads as itself when turned
@@ -91,26 +95,39 @@ def visual_model(robot) -> pin.GeometryModel:
 def decimated_mesh(path: str, max_faces: int = MAX_FACES):
     """The mesh file at ``path`` (STL, OBJ) as a meshcat triangle mesh decimated towards ``max_faces`` triangles,
     its vertices merged (indexed: about a third of an STL's bytes before any decimation)."""
-    import fast_simplification
     import meshcat.geometry as mg
     import trimesh
 
     mesh = trimesh.load(path, force="mesh")
-    v, f = np.asarray(mesh.vertices, np.float32), np.asarray(mesh.faces, np.int64)
-    if len(f) > max_faces:
-        v, f = fast_simplification.simplify(v, f, target_reduction=1.0 - max_faces / len(f))
-    return mg.TriangularMeshGeometry(v, f)
+    return mg.TriangularMeshGeometry(*decimate(mesh.vertices, mesh.faces, max_faces))
+
+
+def decimated_collada(path: str, max_faces: int = MAX_FACES):
+    """The Collada file at ``path`` as a meshcat mesh (geometry and material) in the file's frame with z up [m]:
+    its coloured parts (:func:`~pipeline.validate.meshes.collada_parts`) decimated towards ``max_faces`` triangles
+    in all and drawn in their colours (per-vertex colours, Phong shading)."""
+    import meshcat.geometry as mg
+
+    parts = decimated_parts(collada_parts(path), max_faces)
+    offsets = np.cumsum([0] + [len(p.vertices) for p in parts])[:-1]
+    v = np.concatenate([p.vertices for p in parts]).astype(np.float32)
+    f = np.concatenate([p.faces + o for p, o in zip(parts, offsets)])
+    rgb = np.concatenate([np.tile(np.asarray(p.rgba[:3], np.float32), (len(p.vertices), 1)) for p in parts])
+    return mg.Mesh(mg.TriangularMeshGeometry(v, f, color=rgb), mg.MeshPhongMaterial(vertexColors=True))
 
 
 def _visualizer(robot, vmodel: pin.GeometryModel, max_faces: int):
-    """Pinocchio's MeshcatVisualizer, but an STL/OBJ mesh goes in decimated (:func:`decimated_mesh`) rather than
-    as its file's bytes."""
+    """Pinocchio's MeshcatVisualizer, but a mesh goes in decimated (:func:`decimated_mesh`,
+    :func:`decimated_collada`) rather than as its file's bytes."""
     from pinocchio.visualize import MeshcatVisualizer
 
     class Decimating(MeshcatVisualizer):
         def loadMeshFromFile(self, geometry_object):
-            if Path(geometry_object.meshPath).suffix.lower() in (".stl", ".obj"):
+            suffix = Path(geometry_object.meshPath).suffix.lower()
+            if suffix in (".stl", ".obj"):
                 return decimated_mesh(geometry_object.meshPath, max_faces)
+            if suffix == ".dae":
+                return decimated_collada(geometry_object.meshPath, max_faces)
             return super().loadMeshFromFile(geometry_object)
     return Decimating(robot.model, None, vmodel)
 

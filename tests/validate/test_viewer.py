@@ -116,3 +116,47 @@ def test_chromium_offline_draws_the_robot(page, tmp_path):
     scene = img[30:]                                                 # below meshcat's "Open Controls" bar
     light_grey = (scene.min(axis=2) > 150) & (np.ptp(scene, axis=2) < 30)
     assert light_grey.sum() > 200, light_grey.sum()
+
+
+def _first_frame_points(cmds: list[dict]) -> np.ndarray:
+    """World points of every embedded visual mesh at the animation's first key (its position, quaternion and
+    scale tracks, as three.js composes them)."""
+    from scipy.spatial.transform import Rotation
+
+    (anim,) = [c for c in cmds if c["type"] == "set_animation"]
+    clips = {a["path"]: a["clip"] for a in anim["animations"]}
+    pts = []
+    for c in cmds:
+        if c["type"] == "set_object" and "/visuals/" in c["path"]:
+            (geom,) = c["object"]["geometries"]
+            v = np.frombuffer(geom["data"]["attributes"]["position"]["array"].data, np.float32).reshape(-1, 3)
+            key = {tr["name"]: tr["keys"][0]["value"] for tr in clips[c["path"]]["tracks"]}
+            v = v * np.asarray(key.get(".scale", [1.0, 1.0, 1.0]))
+            pts.append(v @ Rotation.from_quat(key[".quaternion"]).as_matrix().T + np.asarray(key[".position"]))
+    return np.concatenate(pts)
+
+
+@pytest.mark.parametrize("name", ["icub", "romeo"])
+def test_collada_robots_embedded_upright_in_their_colours(name, tmp_path):
+    """iCub's and Romeo's meshes are Collada files. Embedded as their files, meshcat's three.js loader drew iCub
+    (Y_UP) tiny and turned, and Romeo's page was 20.8 MB (a 16 s walk). Now each is an indexed mesh with the
+    file's colours per vertex, decimated like an STL: the robot at its first key stands on the floor at its
+    height (bent knees: iCub 1.026 of 1.04 m, Romeo 1.363 of 1.40), and the page is small (measured on a 16 s
+    walk: iCub 10.3 → 3.6 MB, Romeo 20.8 → 5.7 MB)."""
+    robot = load_robot(name, robots_dir=ROOT / "robots")
+    t, q = _walk(robot)
+    path = tmp_path / f"{name}_viewer.html"
+    write_viewer(robot, t, q, path)
+    cmds = _packets(path.read_text(encoding="utf-8"))
+    meshes = [c for c in cmds if c["type"] == "set_object" and "/visuals/" in c["path"]]
+    assert len(meshes) == len(visual_model(robot).geometryObjects)
+    for c in meshes:
+        (geom,) = c["object"]["geometries"]
+        (mat,) = c["object"]["materials"]
+        assert geom["type"] == "BufferGeometry" and "color" in geom["data"]["attributes"] and mat["vertexColors"]
+        rgb = np.frombuffer(geom["data"]["attributes"]["color"]["array"].data, np.float32)
+        assert rgb.min() >= 0.0 and rgb.max() <= 1.0
+    pts = _first_frame_points(cmds)
+    assert pts[:, 2].min() == pytest.approx(0.0, abs=0.005)
+    assert 0.96 * robot.height_m < np.ptp(pts[:, 2]) < 1.01 * robot.height_m
+    assert path.stat().st_size < 8_000_000

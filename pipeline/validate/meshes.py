@@ -2,10 +2,9 @@
 geometry (issue 20): PyBullet's renderer (:mod:`pipeline.validate.render`) and the meshcat viewer
 (:mod:`pipeline.validate.viewer`).
 
-Why: a Collada file carries a node tree, a unit and an up axis, and each consumer reads them its own way; IIT
-iCub's UPMC meshes are ``Y_UP``: read as files, PyBullet's importer drew them out of place and in iCub's URDF
-material (black on every link) instead of the files' colours, and meshcat's three.js loader drew them tiny and
-turned. Here trimesh (pycollada
+Why: a Collada file carries a node tree, a unit and an up axis, and each consumer reads them its own way; read
+as files, a robot's ``Y_UP`` meshes were drawn out of place by PyBullet's importer, in its URDF material (black on
+every link) instead of the files' colours, and tiny and turned by meshcat's three.js loader. Here trimesh (pycollada
 underneath) reads the file with its nodes' transforms applied, :func:`up_axis_to_z` turns it to ``Z_UP`` as ROS
 tools do (``Y_UP``: +90° about x) and its ``<unit>`` scales it to metres; the triangles are grouped by their
 material's diffuse colour. A Collada mesh keeps its own colours whatever its URDF ``<material>`` says, as rviz

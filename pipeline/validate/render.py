@@ -60,8 +60,8 @@ class MeshScene:
 
     The robot is loaded from a copy of its URDF in a temporary folder that lives as long as the scene, its Collada
     meshes converted to coloured OBJ parts (:func:`pipeline.validate.meshes.write_render_urdf`: PyBullet's own
-    Collada importer drew iCub's Y_UP meshes out of place, in its URDF's black); STL and OBJ meshes are drawn from
-    their files."""
+    Collada importer drew Y_UP meshes out of place, in their URDF colour over the files' own); STL and OBJ meshes
+    are drawn from their files."""
 
     def __init__(self, robot, size: tuple[int, int] = SIZE, boxes=()):
         import tempfile

@@ -14,10 +14,10 @@ Size: each mesh is embedded once, as an indexed triangle mesh decimated to :data
 pelvis contour keeps 8.9 k of 19 k; the default robot's 35 meshes: 290 k triangles, 14.5 MB of STL → 126 k triangles,
 2.3 MB). An STL/OBJ mesh takes its URDF colour; a Collada mesh is first read as coloured parts, its own node
 transforms, unit and up axis applied (:mod:`pipeline.validate.meshes`; embedded as their files, meshcat's three.js
-loader drew iCub's Y_UP meshes tiny and turned), and keeps the file's colours as vertex colours (Romeo's 16 s
-walk: 20.8 → 5.7 MB). The animation holds only transforms, at
-most :data:`FPS` frames per second of the walk, in single-precision floats. Same walk, same bytes: meshcat's random
-object UUIDs are renumbered in order of appearance.
+loader drew Y_UP meshes tiny and turned), and keeps the file's colours as vertex colours (a robot with 30
+Collada files, 16 s walk: 20.8 → 5.7 MB). The animation holds only transforms, at most :data:`FPS` frames per
+second of the walk, in single-precision floats. Same walk, same bytes: meshcat's random object UUIDs are
+renumbered in order of appearance.
 
 Frame: world of DESIGN §3 (x forward, y left, z up, floor z = 0, meshcat's own convention); lengths [m], time [s].
 """

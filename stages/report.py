@@ -19,8 +19,8 @@ from pathlib import Path
 from pipeline.io import layout
 from pipeline.io.artifacts import write_bytes, write_text
 from pipeline.io.layout import RobotFolder
-from pipeline.report.html import render_html
-from pipeline.report.pdf import render_pdf
+from pipeline.report.html import DPI, FigureImages, render_html
+from pipeline.report.pdf import PRINT_DPI, render_pdf
 from pipeline.report.sections import ReportContext, build_sections
 from stages._cli import parser, run
 
@@ -39,8 +39,9 @@ def main(args) -> int:
     sections = build_sections(ctx)
     n_fig = sum(len(s.figures) for s in sections)
     log.info("report: %d sections, %d figures", len(sections), n_fig)
-    html = render_html(sections, title=TITLE, subtitle=SUBTITLE)
-    pdf = render_pdf(sections, title=TITLE, subtitle=SUBTITLE)
+    images = FigureImages((DPI, PRINT_DPI))      # each figure drawn once for the page and the PDF
+    html = render_html(sections, title=TITLE, subtitle=SUBTITLE, images=images)
+    pdf = render_pdf(sections, title=TITLE, subtitle=SUBTITLE, images=images)
     html_path, pdf_path = layout.report_files(Path(args.out))
     write_text(html_path, html)
     write_bytes(pdf_path, pdf)

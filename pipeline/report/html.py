@@ -52,28 +52,70 @@ DPI = 110
 PNG_COLOURS = 256   # a line plot holds few colours: a 256-colour palette PNG looks the same at ~40 % of the bytes
 
 
-def figure_png(block: Figure, dpi: int = DPI, colours: int | None = PNG_COLOURS) -> bytes:
-    """The figure block drawn on a fresh canvas, as PNG bytes without a timestamp or software tag: a palette
-    PNG of ``colours`` (median cut, no dither), or full colour with ``colours=None``."""
-    from PIL import Image
-
+def _drawn(block: Figure) -> MplFigure:
+    """The figure block drawn on a fresh canvas, its layout frozen (:func:`freeze_layout`)."""
     with render_style():
         fig = MplFigure(figsize=block.size, layout="constrained")
         block.draw(fig=fig)
         freeze_layout(fig)
+    return fig
+
+
+def _png(fig: MplFigure, dpi: int, colours: int | None) -> bytes:
+    """``fig`` at ``dpi`` as PNG bytes without a timestamp or software tag: a palette PNG of ``colours`` (median
+    cut, no dither), or full colour with ``colours=None``."""
+    from PIL import Image
+
+    with render_style():
+        if colours is None:
+            buf = io.BytesIO()
+            fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None}, facecolor="white")
+            return buf.getvalue()
+        # the raw pixels, not an intermediate PNG: the same pixels without a compression and decompression
         buf = io.BytesIO()
-        fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None}, facecolor="white")
-    if colours is None:
-        return buf.getvalue()
-    img = Image.open(io.BytesIO(buf.getvalue())).convert("RGB")
+        fig.savefig(buf, format="rgba", dpi=dpi, facecolor="white")
+    w, h = (int(round(v * dpi)) for v in fig.get_size_inches())
+    img = Image.frombuffer("RGBA", (w, h), buf.getvalue(), "raw", "RGBA", 0, 1).convert("RGB")
     out = io.BytesIO()
     img.quantize(colors=colours, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE).save(
         out, format="PNG", optimize=True)
     return out.getvalue()
 
 
-def _figure_html(block: Figure, number: int, dpi: int) -> str:
-    b64 = base64.b64encode(figure_png(block, dpi)).decode("ascii")
+def figure_png(block: Figure, dpi: int = DPI, colours: int | None = PNG_COLOURS) -> bytes:
+    """The figure block drawn on a fresh canvas, as PNG bytes (:func:`_png`)."""
+    return _png(_drawn(block), dpi, colours)
+
+
+class FigureImages:
+    """The PNGs of a report's figure blocks at the resolutions ``dpis`` (the page's and the print's), each figure
+    drawn and laid out once and saved at every resolution the first time one is asked for: drawing is most of a
+    report's time, and the page and the PDF show the same figures. ``png(block, dpi)`` gives the bytes of
+    :func:`figure_png` for a resolution in ``dpis``, and draws afresh for any other."""
+
+    def __init__(self, dpis: Sequence[int] = (DPI,)):
+        self.dpis = tuple(dpis)
+        self._png: dict[tuple[int, int], bytes] = {}
+        self._blocks: dict[int, Figure] = {}     # held, so that no other block takes a cached one's id
+
+    def png(self, block: Figure, dpi: int) -> bytes:
+        if dpi not in self.dpis:
+            return figure_png(block, dpi)
+        key = id(block)
+        if (key, dpi) not in self._png:
+            import matplotlib.pyplot as plt
+
+            fig = _drawn(block)
+            for d in self.dpis:
+                self._png[key, d] = _png(fig, d, PNG_COLOURS)
+            plt.close(fig)
+            self._blocks[key] = block
+        return self._png[key, dpi]
+
+
+def _figure_html(block: Figure, number: int, dpi: int, images: FigureImages | None) -> str:
+    png = figure_png(block, dpi) if images is None else images.png(block, dpi)
+    b64 = base64.b64encode(png).decode("ascii")
     w, h = (int(round(v * dpi)) for v in block.size)
     ref = f' <span class="ref">(mirrors thesis {html.escape(block.ref)})</span>' if block.ref else ""
     title = html.escape(block.title or block.ref or "Figure")
@@ -82,8 +124,10 @@ def _figure_html(block: Figure, number: int, dpi: int) -> str:
             f'{html.escape(block.caption)}</figcaption>\n</figure>')
 
 
-def render_html(sections: Sequence[Section], *, title: str = "Report", subtitle: str = "", dpi: int = DPI) -> str:
-    """One HTML document holding every section; figures numbered in order across sections."""
+def render_html(sections: Sequence[Section], *, title: str = "Report", subtitle: str = "", dpi: int = DPI,
+                images: FigureImages | None = None) -> str:
+    """One HTML document holding every section; figures numbered in order across sections (their PNGs from
+    ``images`` when given: a page and its print share one drawing of each figure)."""
     out = ["<!DOCTYPE html>", '<html lang="en">', "<head>", '<meta charset="utf-8">',
            '<meta name="viewport" content="width=device-width, initial-scale=1">',
            f"<title>{html.escape(title)}</title>", f"<style>{CSS}</style>", "</head>", "<body>", "<main>",
@@ -107,7 +151,7 @@ def render_html(sections: Sequence[Section], *, title: str = "Report", subtitle:
         for b in s.blocks:
             if isinstance(b, Figure):
                 number += 1
-                out.append(_figure_html(b, number, dpi))
+                out.append(_figure_html(b, number, dpi, images))
             elif isinstance(b, (Text, Html, Table)):
                 out.append(b.to_html())
             else:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from typing import Sequence
 
-from pipeline.report.html import render_html
+from pipeline.report.html import FigureImages, render_html
 from pipeline.report.sections import Section
 
 PRINT_DPI = 150
@@ -31,14 +31,17 @@ details > summary { display: none; }
 """
 
 
-def print_html(sections: Sequence[Section], *, title: str, subtitle: str = "") -> str:
-    """The page of :func:`pipeline.report.html.render_html` made for print (module docstring)."""
-    page = render_html(sections, title=title, subtitle=subtitle, dpi=PRINT_DPI)
+def print_html(sections: Sequence[Section], *, title: str, subtitle: str = "",
+               images: FigureImages | None = None) -> str:
+    """The page of :func:`pipeline.report.html.render_html` made for print (module docstring); ``images``: the
+    figures' PNGs shared with the screen page's rendering."""
+    page = render_html(sections, title=title, subtitle=subtitle, dpi=PRINT_DPI, images=images)
     return page.replace("<details>", "<details open>").replace("</style>", PRINT_CSS + "</style>", 1)
 
 
-def render_pdf(sections: Sequence[Section], *, title: str = "Report", subtitle: str = "") -> bytes:
-    """The PDF of ``sections`` (module docstring)."""
+def render_pdf(sections: Sequence[Section], *, title: str = "Report", subtitle: str = "",
+               images: FigureImages | None = None) -> bytes:
+    """The PDF of ``sections`` (module docstring); ``images`` as :func:`print_html`'s."""
     import logging
 
     import weasyprint
@@ -46,4 +49,4 @@ def render_pdf(sections: Sequence[Section], *, title: str = "Report", subtitle: 
     # WeasyPrint logs every CSS property it does not support (the screen-only ones) as a warning
     logging.getLogger("weasyprint").setLevel(logging.ERROR)
     logging.getLogger("fontTools").setLevel(logging.ERROR)
-    return weasyprint.HTML(string=print_html(sections, title=title, subtitle=subtitle)).write_pdf()
+    return weasyprint.HTML(string=print_html(sections, title=title, subtitle=subtitle, images=images)).write_pdf()

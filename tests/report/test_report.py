@@ -81,11 +81,11 @@ def _args(p: dict, out: Path, **override) -> list[str]:
 
 @pytest.fixture(scope="module")
 def reports(inputs):
+    """The gait sections' report (its bytes from the same inputs: the robot sections' test builds it twice)."""
     root, p = inputs
-    outs = [root / "reports1", root / "reports2"]
-    for o in outs:
-        assert cli(_args(p, o)) == 0
-    return outs
+    out = root / "reports1"
+    assert cli(_args(p, out)) == 0
+    return [out]
 
 
 def test_html_is_self_contained_with_every_section_and_figure(reports):
@@ -172,11 +172,6 @@ def test_pdf_is_the_page_laid_out(reports):
     assert pages >= len(THESIS_FIGURES) // 2 + 2
     assert len(re.findall(rb"/Subtype\s*/Image", objs)) >= len(THESIS_FIGURES)
     assert b"CreationDate" not in objs and b"ModDate" not in objs
-
-
-def test_same_inputs_same_bytes(reports):
-    for name in ("gait_report.html", "gait_report.pdf"):
-        assert (reports[0] / name).read_bytes() == (reports[1] / name).read_bytes(), name
 
 
 def test_missing_comparison_is_one_line_and_writes_nothing(inputs, capsys):
@@ -291,7 +286,8 @@ def test_a_registered_section_appears_in_both_renderings():
 
 
 def test_same_inputs_same_bytes_with_the_robot_sections(inputs, default_feet):
-    """The robot's sections too (the transfer of the default data to G1, as `make all` builds it)."""
+    """Same inputs, same bytes: the report with the gait sections and the robot's (the transfer of the default
+    data to G1, as `make all` builds it), built twice."""
     root, p = inputs
     built = default_feet[0].parents[2]          # …/robots/g1/feet.npz → the folder with demo.npz and robots/
     outs = [root / "robot_reports1", root / "robot_reports2"]

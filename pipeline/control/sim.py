@@ -268,8 +268,13 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
 
     ``checkpoints``: controller times [s]; the run pauses a copy of itself (:class:`Checkpoint`, in the result's
     ``checkpoints``, keyed by the time) at the start of the control step whose physics steps reach each time,
-    while it has not fallen; ``resume``: a checkpoint of a run with the same prelude, settings and no boxes, to
-    continue from (``controller`` then only supplies the settings, which must be the checkpoint's).
+    while it has not fallen (in a run without boxes); ``resume``: a checkpoint of a run with the same prelude and
+    settings, to continue from (``controller`` then only supplies the settings, which must be the checkpoint's).
+    A resumed run may add ``boxes`` and a ``planner``: the boxes enter the world at the checkpoint, and the planner
+    takes over the checkpoint run's planner's record of the phases and contacts it has seen
+    (:class:`~pipeline.control.lab.Planner`). It is the run with those boxes and that planner from the hand-over
+    only when neither acts before the checkpoint: nothing touches the boxes, and the planner issues nothing or what
+    leaves the controller as it is (the terrain experiments' shared approach to their obstacle: test).
     """
     import copy
     import pybullet as p
@@ -292,8 +297,8 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
     cid, body, plane = world.cid, world.body, world.plane
     foot_side, foot_idx = world.foot_side, prelude.foot_idx
     if resume is not None:
-        if resume.prelude is not prelude or boxes or resume.controller.settings != controller.settings:
-            raise ValueError("simulate: a checkpoint resumes only in its own prelude, with its settings, no boxes")
+        if resume.prelude is not prelude or resume.controller.settings != controller.settings:
+            raise ValueError("simulate: a checkpoint resumes only in its own prelude, with its settings")
     elif checkpoints and boxes:
         raise ValueError("simulate: checkpoints are for runs without boxes")
     p.restoreState(prelude.state if resume is None else resume.state, physicsClientId=cid)
@@ -354,6 +359,8 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
                                                                                   "v_prev", "obs", "R")])
             rec = {x: list(v) for x, v in resume.loop["rec"].items()}
             touched = list(resume.loop["touched"])
+            if planner is not None and resume.loop.get("planner") is not None:
+                planner.prev, planner.n_contacts = keep(resume.loop["planner"])
         # the control step at whose start each checkpoint is taken: its physics steps reach the time
         pause = {max(int(math.floor((tc - 0.5 * h) / st.dt)), 0): tc for tc in checkpoints}
         saved = {}
@@ -363,8 +370,9 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
                 saved[pause[k]] = Checkpoint(k, t, prelude, p.saveState(physicsClientId=cid),
                                              keep(controller, _shared(robot)),
                                              keep({"k": k, "next_log": next_log, "q_prev": q_prev, "v_prev": v_prev,
-                                                   "obs": obs, "R": R, "rec": rec, "touched": touched},
-                                                  _shared(robot)))
+                                                   "obs": obs, "R": R, "rec": rec, "touched": touched,
+                                                   "planner": None if planner is None else
+                                                   (planner.prev, planner.n_contacts)}, _shared(robot)))
             controller.sense(obs.fz)
             if planner is not None:
                 planner(obs, controller)

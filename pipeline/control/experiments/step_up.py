@@ -6,8 +6,8 @@ from __future__ import annotations
 import logging
 from pathlib import Path
 
-from pipeline.control.experiments.common import (Experiment, block_on_landing, fork_map, plot_walk,
-                                                    render_track, run_terrain, series)
+from pipeline.control.experiments.common import (Experiment, approach_checkpoint, block_on_landing, fork_map,
+                                                    plot_walk, render_track, run_terrain, series)
 from pipeline.control.lab import Lab
 from pipeline.thesis_reference import ASTI_FOOT_M, CH7_STEP_UP_FOOTPRINT_M, CH7_STEP_UP_MAX_HEIGHT_M
 from pipeline.validate.sweep import bisect
@@ -17,16 +17,21 @@ STRATEGIES = ("none", "rhythmic", "discrete")      # ranked as in the thesis (7.
 VARIANTS = ("rhythmic_flat",)                       # measured beside them (TerrainPlanner)
 
 
-def _search(lab: Lab, kind: str, strategy: str | None, iters: int) -> dict:
+BLOCK_LANDING = ("left", 2)     # the nominal landing the block lies under: (side, index among that side's)
+
+
+def _search(lab: Lab, kind: str, strategy: str | None, iters: int, resume=None) -> dict:
     """One bisection of :func:`run`: the largest block height a strategy walks over (``kind="height"``) or the
-    smallest footprint of the discrete one on a 2 cm block (``kind="footprint"``, ``strategy`` None)."""
+    smallest footprint of the discrete one on a 2 cm block (``kind="footprint"``, ``strategy`` None); each run
+    continues the flat walk's checkpoint ``resume`` (:func:`approach_checkpoint`) when given."""
     trials = []
     if kind == "height":
         # the bisection range of each strategy: 4 × the thesis' figure on Asti (0.5, 2.5, 5 cm), 2 mm up
         ranges = {"none": 0.02, "rhythmic": 0.10, "rhythmic_flat": 0.10, "discrete": 0.20}
 
         def ok(h):
-            res, _, good = run_terrain(lab, [block_on_landing(lab, "left", 2, h)], strategy, reset=False)
+            res, _, good = run_terrain(lab, [block_on_landing(lab, *BLOCK_LANDING, h)], strategy, reset=False,
+                                       resume=resume)
             trials.append({"height_m": h, "ok": good, "fell": res.fell, "fall_time_s": res.fall_time_s})
             log.info("step_up %s: %.1f cm %s", strategy, 100 * h, "ok" if good else "failed")
             return good
@@ -36,8 +41,8 @@ def _search(lab: Lab, kind: str, strategy: str | None, iters: int) -> dict:
 
     def ok_fp(s):
         # scale of the foot's support rectangle, no margin
-        res, _, good = run_terrain(lab, [block_on_landing(lab, "left", 2, 0.02, scale=s, margin=0.0)],
-                                    "discrete", reset=False)
+        res, _, good = run_terrain(lab, [block_on_landing(lab, *BLOCK_LANDING, 0.02, scale=s, margin=0.0)],
+                                    "discrete", reset=False, resume=resume)
         trials.append({"scale": s, "ok": good})
         return good
 
@@ -54,23 +59,31 @@ def _tasks(short: bool) -> list[tuple]:
 
 
 def runs(lab: Lab, short: bool) -> int:
-    """Simulations of :func:`run` at most: each bisection's two ends and steps, then the series' walk."""
-    return sum(2 + iters for _, _, iters in _tasks(short)) + 1
+    """Simulations of :func:`run` at most: the flat walk up to the block, each bisection's two ends and steps,
+    then the series' walk."""
+    return 1 + sum(2 + iters for _, _, iters in _tasks(short)) + 1
 
 
 def run(lab: Lab, *, short: bool = False, jobs: int = 2) -> dict:
     """7.3.1-7.3.2: a block under one nominal left landing; the largest height walked over per strategy, and
     the smallest footprint with the discrete strategy. The searches are independent: they run on ``jobs``
-    processes."""
+    processes. Every run walks the same flat walk up to the double support before the swing onto the block: it
+    is walked once, and each run continues from there (:func:`approach_checkpoint`)."""
     tasks = _tasks(short)
     strategies = tuple(st for kind, st, _ in tasks if kind == "height")
-    found = fork_map(lambda task: _search(lab, *task), tasks, jobs)
-    out = {"strategies": dict(zip(strategies, found[:-1])), "footprint": found[-1]}
+    side, index = BLOCK_LANDING
+    cp = approach_checkpoint(lab, lab.landings(side)[index], reset=False)
+    try:
+        found = fork_map(lambda task: _search(lab, *task, resume=cp), tasks, jobs)
+        out = {"strategies": dict(zip(strategies, found[:-1])), "footprint": found[-1]}
+        # series of the discrete strategy at its largest height (Fig. 7.5)
+        hmax = out["strategies"]["discrete"]["max_height_m"] or 0.0
+        top = block_on_landing(lab, *BLOCK_LANDING, hmax)
+        res, planner, good = run_terrain(lab, [top], "discrete", reset=False, resume=cp)
+    finally:
+        if cp is not None:
+            cp.release()
     s = out["footprint"]["scale"]
-    # series of the discrete strategy at its largest height (Fig. 7.5)
-    hmax = out["strategies"]["discrete"]["max_height_m"] or 0.0
-    top = block_on_landing(lab, "left", 2, hmax)
-    res, planner, good = run_terrain(lab, [top], "discrete", reset=False)
     m = {k: v["max_height_m"] for k, v in out["strategies"].items()}
     order = all(m[a] is not None and m[b_] is not None and m[a] < m[b_]
                 for a, b_ in (("none", "rhythmic"), ("rhythmic", "discrete")))

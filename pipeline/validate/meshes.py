@@ -1,6 +1,7 @@
-"""A Collada (.dae) visual mesh as plain coloured triangles, for the two drawings of a walk with the robot's own
+"""A Collada (.dae) mesh as plain coloured triangles, for the two drawings of a walk with the robot's own
 geometry (issue 20): PyBullet's renderer (:mod:`pipeline.validate.render`) and the meshcat viewer
-(:mod:`pipeline.validate.viewer`).
+(:mod:`pipeline.validate.viewer`); and, as one OBJ, for the simulation's collision shapes
+(:mod:`pipeline.validate.pybullet_check.urdf`).
 
 Why: a Collada file carries a node tree, a unit and an up axis, and each consumer reads them its own way; read
 as files, a robot's ``Y_UP`` meshes were drawn out of place by PyBullet's importer, in its URDF material (black on
@@ -56,13 +57,11 @@ def collada_parts(path: str | Path) -> tuple[MeshPart, ...]:
 
 @functools.lru_cache(maxsize=256)
 def _collada_parts(digest: str, path: str) -> tuple[MeshPart, ...]:
-    import collada
     import trimesh
 
-    del digest  # the cache key: the same bytes at another path, or new bytes at this one, are told apart
-    asset = collada.Collada(path, ignore=[collada.common.DaeError]).assetInfo
     # the unit and the up axis as one linear map after the nodes' transforms (trimesh applies neither)
-    A = float(asset.unitmeter or 1.0) * up_axis_to_z(str(asset.upaxis or "Y_UP"))
+    unit, up = _asset(digest, path)
+    A = unit * up_axis_to_z(up)
     scene = trimesh.load(path, force="scene")
     groups: dict[tuple, list[tuple[np.ndarray, np.ndarray]]] = {}
     for node in sorted(scene.graph.nodes_geometry):
@@ -82,6 +81,41 @@ def _collada_parts(digest: str, path: str) -> tuple[MeshPart, ...]:
                                  np.concatenate([f + o for (_, f), o in zip(pieces, offsets)]), process=True)
         parts.append(MeshPart(rgba, np.asarray(merged.vertices, float), np.asarray(merged.faces, np.int64)))
     return tuple(parts)
+
+
+def collada_up_axis(path: str | Path) -> str:
+    """The Collada file's ``<up_axis>`` (``X_UP``, ``Y_UP`` or ``Z_UP``; COLLADA's default ``Y_UP`` when it has
+    none), cached by the file's sha256."""
+    return _asset(sha256_file(path), str(path))[1]
+
+
+@functools.lru_cache(maxsize=256)
+def _asset(digest: str, path: str) -> tuple[float, str]:
+    """The Collada file's unit [m per file unit] and up axis (pycollada reads its ``<asset>``)."""
+    import collada
+
+    del digest  # the cache key: the same bytes at another path, or new bytes at this one, are told apart
+    asset = collada.Collada(path, ignore=[collada.common.DaeError]).assetInfo
+    return float(asset.unitmeter or 1.0), str(asset.upaxis or "Y_UP")
+
+
+def write_collision_obj(path: str | Path, folder: Path) -> Path:
+    """The Collada file at ``path`` as one OBJ in ``folder`` (which the caller owns), for a collision shape: all
+    the triangles of :func:`collada_parts` (the file's frame, z up, [m]) as one object without colours or
+    normals, so that PyBullet, which makes one convex hull per OBJ object, makes one hull of them all, as it does
+    of a Collada file's triangles. Named by the file's sha256 (its first 16 hex digits, ``<digest>.obj``),
+    written once per folder; same file bytes, same OBJ bytes. Returns its path."""
+    import trimesh
+
+    full = sha256_file(path)
+    obj = Path(folder) / f"{full[:16]}.obj"
+    if not obj.is_file():
+        parts = _collada_parts(full, str(path))
+        offsets = np.cumsum([0] + [len(p.vertices) for p in parts])[:-1]
+        mesh = trimesh.Trimesh(np.concatenate([p.vertices for p in parts]),
+                               np.concatenate([p.faces + o for p, o in zip(parts, offsets)]), process=False)
+        mesh.export(obj, file_type="obj", include_normals=False)
+    return obj
 
 
 def _rgba(geom) -> tuple[float, float, float, float]:

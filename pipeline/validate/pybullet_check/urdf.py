@@ -1,6 +1,15 @@
 """The simulation copy of a robot's URDF (see :mod:`pipeline.validate.pybullet_check`, "URDF copy"): mesh paths
-made absolute, massless links given a tiny mass, unphysical inertia tensors replaced by a sphere's, and, with box
-soles, each foot's collision geometry replaced by one box on the sole plane.
+made absolute, massless links given a tiny mass, unphysical inertia tensors replaced by a sphere's, with box
+soles each foot's collision geometry replaced by one box on the sole plane, and each Collada collision mesh whose
+up axis is not ``Z_UP`` replaced by an OBJ of it turned to ``Z_UP`` (:func:`pipeline.validate.meshes.
+write_collision_obj`) beside the copy.
+
+Why the OBJ: PyBullet's importer reads a Collada collision mesh with its nodes' transforms and its unit but not
+its up axis (the up-axis matrix is left out in Bullet's ``BulletUrdfImporter``): a ``Y_UP`` file's shape lies
+turned by 90° about x in its link; measured on a robot of such files, its head's and chest's shapes 9-10 cm too
+low. ``Z_UP`` files are read right (measured: every link's extents within the 1 mm collision margin of the
+meshes placed by FK) and are kept, as STL and OBJ files are, so those robots' copies do not change. The hull is
+the same kind: one convex hull of all the file's triangles (PyBullet makes one per OBJ object; the OBJ has one).
 
 Units: [m], [kg], [kg m²]; the sole frame is the robot file's ``[feet].<side>`` placement in its foot link.
 """
@@ -13,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
+
+from pipeline.validate.meshes import collada_up_axis, write_collision_obj
 
 log = logging.getLogger(__name__)
 TINY_MASS_KG = 1e-3          # mass given to URDF links without inertia (PyBullet would give them 1 kg)
@@ -144,6 +155,13 @@ def _write_sim_urdf(robot, folder: Path, *, box_soles: bool, sole_size) -> tuple
             col = ET.SubElement(ln, "collision", name=f"{side}_box_sole")
             ET.SubElement(col, "origin", xyz=_fmt(M.translation), rpy=_fmt(rpy))
             ET.SubElement(ET.SubElement(col, "geometry"), "box", size=_fmt([L, W, SOLE_THICKNESS_M]))
+    for ln in links.values():
+        for col in ln.findall("collision"):
+            mesh = col.find("geometry/mesh")
+            if mesh is not None and Path(mesh.attrib.get("filename", "")).suffix.lower() == ".dae" \
+                    and collada_up_axis(mesh.attrib["filename"]) != "Z_UP":
+                # named relative to the copy (it lies beside it): the copy's text does not depend on the folder
+                mesh.attrib["filename"] = write_collision_obj(mesh.attrib["filename"], Path(folder)).name
     out = Path(folder) / (urdf.stem + "_sim.urdf")
     tree.write(out, encoding="utf-8", xml_declaration=True)
     return out, tiny, feet, reshaped

@@ -19,6 +19,8 @@ Modelling choices
   ``[feet] contact_size_m`` (default its support rectangle ``length_m × width_m``; or ``sole_size``),
   :data:`SOLE_THICKNESS_M` thick, its bottom face on the sole plane, centred on the sole frame.
   Measured on the default robot: its four 5 mm contact spheres let the stance foot yaw; a box of the same extent holds.
+  A Collada collision mesh whose up axis is not ``Z_UP`` is handed to PyBullet as an OBJ turned to ``Z_UP``
+  beside the copy: PyBullet's importer ignores a Collada file's up axis (:mod:`.urdf`).
   Loaded with ``URDF_USE_INERTIA_FROM_FILE``; self-collision off (PyBullet's default).
 - **Control.** Every one-DoF joint (legs and locked joints alike) is a PyBullet ``POSITION_CONTROL`` servo
   tracking ``q(t)`` linearly interpolated at the simulation rate, with the feed-forward velocity of the

@@ -197,16 +197,24 @@ def support_polygon(robot, q: np.ndarray, support: str) -> np.ndarray:
 
 
 def render_walk(robot, q: np.ndarray, frames, *, support=None, zmp=None, size: tuple[int, int] = SIZE,
-                boxes=(), push=None, com=None) -> list[np.ndarray]:
-    """The images of the walk ``q`` at frame indices ``frames``, each with its support polygon (from the
-    per-frame ``support`` labels) and ``zmp`` (N × 2) where given, among the ``boxes`` (:class:`MeshScene`),
-    with the ``push`` (N × 2) [N] at the ``com`` (N × 3) where given and not zero."""
+                boxes=(), push=None, com=None, scene: MeshScene | None = None) -> list[np.ndarray]:
+    """The images of the walk ``q`` at frame indices ``frames`` (``size`` pixels), each with its support polygon
+    (from the per-frame ``support`` labels) and ``zmp`` (N × 2) where given, among the ``boxes``
+    (:class:`MeshScene`), with the ``push`` (N × 2) [N] at the ``com`` (N × 3) where given and not zero.
+    ``scene``: a scene of this robot with these boxes already loaded, drawn in instead of a new one."""
+    if scene is None:
+        with MeshScene(robot, size, boxes) as own:
+            return render_walk(robot, q, frames, support=support, zmp=zmp, size=size, push=push, com=com,
+                               scene=own)
     out = []
-    with MeshScene(robot, size, boxes) as scene:
+    kept, scene.size = scene.size, size
+    try:
         for k in frames:
             poly = support_polygon(robot, q[k], str(support[k])) if support is not None else None
             out.append(scene.image(q[k], polygon=poly, zmp=None if zmp is None else zmp[k],
                                    push=None if push is None else push[k], com=None if com is None else com[k]))
+    finally:
+        scene.size = kept
     return out
 
 
@@ -262,6 +270,9 @@ def write_walk_renders(robot, t: np.ndarray, q: np.ndarray, png: Path, gif: Path
         picks[np.argmin(np.abs(picks - on[0]))] = on[0]
         picks = np.unique(picks)
     anim = np.arange(first, len(t), every)[:max_frames]
-    extra = {"boxes": boxes, "push": push, "com": com}
-    write_snapshots(render_walk(robot, q, picks, support=support, zmp=zmp, **extra), png)
-    write_gif(render_walk(robot, q, anim, support=support, zmp=zmp, size=GIF_SIZE, **extra), gif, fps)
+    with MeshScene(robot, SIZE, boxes) as scene:        # one scene for both: loading the robot takes ~0.8 s
+        extra = {"push": push, "com": com, "scene": scene}
+        shots_img = render_walk(robot, q, picks, support=support, zmp=zmp, **extra)
+        anim_img = render_walk(robot, q, anim, support=support, zmp=zmp, size=GIF_SIZE, **extra)
+    write_snapshots(shots_img, png)
+    write_gif(anim_img, gif, fps)

@@ -24,6 +24,7 @@ Frame: world of DESIGN §3 (x forward, y left, z up, floor z = 0, meshcat's own 
 from __future__ import annotations
 
 import base64
+import functools
 import json
 import uuid
 from pathlib import Path
@@ -31,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from pipeline.io.artifacts import write_text
+from pipeline.io.artifacts import sha256_file, write_text
 from pipeline.validate.meshes import collada_parts, decimate, decimated_parts
 
 FPS = 25.0                  # animation frames per walk second, at most
@@ -86,20 +87,42 @@ class Recorder:
 
 def visual_model(robot) -> pin.GeometryModel:
     """The robot's visual geometry (its URDF ``<visual>`` elements), mesh files resolved below the URDF's
-    ancestors (``package://<pkg>/...`` where ``<pkg>`` is one of them)."""
-    urdf = Path(robot.urdf_path)
-    return pin.buildGeomFromUrdf(robot.model, str(urdf), pin.GeometryType.VISUAL,
-                                 package_dirs=[str(p) for p in urdf.parents])
+    ancestors (``package://<pkg>/...`` where ``<pkg>`` is one of them); a copy of the one read first in this
+    process for the same model and URDF file (a stage draws several walks of one robot)."""
+    return _visual_model(robot.model, str(robot.urdf_path), sha256_file(robot.urdf_path)).copy()
+
+
+_VISUAL_MODELS: dict = {}
+
+
+def _visual_model(model: pin.Model, urdf: str, digest: str) -> pin.GeometryModel:
+    key = (id(model), urdf, digest)
+    got = _VISUAL_MODELS.get(key)
+    if got is None or got[0] is not model:        # held with its model, so that its id is not another's
+        got = _VISUAL_MODELS[key] = (model, pin.buildGeomFromUrdf(model, urdf, pin.GeometryType.VISUAL,
+                                                                  package_dirs=[str(p) for p in Path(urdf).parents]))
+    return got[1]
 
 
 def decimated_mesh(path: str, max_faces: int = MAX_FACES):
     """The mesh file at ``path`` (STL, OBJ) as a meshcat triangle mesh decimated towards ``max_faces`` triangles,
     its vertices merged (indexed: about a third of an STL's bytes before any decimation)."""
     import meshcat.geometry as mg
+
+    return mg.TriangularMeshGeometry(*_decimated_file(sha256_file(path), str(path), max_faces))
+
+
+@functools.lru_cache(maxsize=512)
+def _decimated_file(digest: str, path: str, max_faces: int) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`decimated_mesh`'s arrays, cached by the file's sha256 (``digest``): every walk a stage draws shares
+    them (read-only)."""
     import trimesh
 
+    del digest  # the cache key
     mesh = trimesh.load(path, force="mesh")
-    return mg.TriangularMeshGeometry(*decimate(mesh.vertices, mesh.faces, max_faces))
+    v, f = decimate(mesh.vertices, mesh.faces, max_faces)
+    v.flags.writeable = f.flags.writeable = False
+    return v, f
 
 
 def decimated_collada(path: str, max_faces: int = MAX_FACES):
@@ -108,12 +131,22 @@ def decimated_collada(path: str, max_faces: int = MAX_FACES):
     in all and drawn in their colours (per-vertex colours, Phong shading)."""
     import meshcat.geometry as mg
 
+    v, f, rgb = _decimated_collada(sha256_file(path), str(path), max_faces)
+    return mg.Mesh(mg.TriangularMeshGeometry(v, f, color=rgb), mg.MeshPhongMaterial(vertexColors=True))
+
+
+@functools.lru_cache(maxsize=512)
+def _decimated_collada(digest: str, path: str, max_faces: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`decimated_collada`'s vertices, faces and vertex colours, cached by the file's sha256 (read-only)."""
+    del digest  # the cache key
     parts = decimated_parts(collada_parts(path), max_faces)
     offsets = np.cumsum([0] + [len(p.vertices) for p in parts])[:-1]
     v = np.concatenate([p.vertices for p in parts]).astype(np.float32)
     f = np.concatenate([p.faces + o for p, o in zip(parts, offsets)])
     rgb = np.concatenate([np.tile(np.asarray(p.rgba[:3], np.float32), (len(p.vertices), 1)) for p in parts])
-    return mg.Mesh(mg.TriangularMeshGeometry(v, f, color=rgb), mg.MeshPhongMaterial(vertexColors=True))
+    for a in (v, f, rgb):
+        a.flags.writeable = False
+    return v, f, rgb
 
 
 def _visualizer(robot, vmodel: pin.GeometryModel, max_faces: int):

@@ -38,12 +38,15 @@ def joint_velocities(model: pin.Model, q: np.ndarray, dt: float) -> tuple[np.nda
 
 
 def multibody_zmp(model: pin.Model, q: np.ndarray, dt: float, data: pin.Data | None = None,
-                  on_sample=None) -> dict:
+                  on_sample=None, frames=()) -> dict:
     """ZMP ``[N, 2]`` and CoM ``[N, 3]`` of the multibody model along ``q`` ``[N, nq]`` sampled every ``dt`` [s].
 
-    ``on_sample(k, data)`` (optional) is called after the forward kinematics of sample ``k`` (placements valid),
-    so a caller can read frames without a second pass. Returns ``{"zmp", "com", "v", "a"}``; NaN ZMP where
-    ``f_z ≤ 0`` (free fall).
+    One pass over the samples: ``pin.computeCentroidalMomentumTimeVariation(model, data, q, v, a)`` runs the
+    forward kinematics of (q, v, a) itself (``data.oMi`` is then valid) and gives the centroidal momentum rate.
+    ``frames`` (optional frame ids): their world placements are returned as ``"frames"`` ``[N, len(frames), 4, 4]``
+    (homogeneous matrices, the same numbers as ``data.oMf``). ``on_sample(k, data)`` (optional) is called after
+    ``pin.updateFramePlacements`` of sample ``k`` (every placement valid), so a caller can read frames without a
+    second pass. Returns ``{"zmp", "com", "v", "a"}`` (and ``"frames"``); NaN ZMP where ``f_z ≤ 0`` (free fall).
     """
     q = np.asarray(q, dtype=float)
     n = len(q)
@@ -52,21 +55,28 @@ def multibody_zmp(model: pin.Model, q: np.ndarray, dt: float, data: pin.Data | N
     mass = float(pin.computeTotalMass(model))
     gz = -float(model.gravity.linear[2])
     com = np.empty((n, 3))
-    dh_lin, dh_ang = np.empty((n, 3)), np.empty((n, 3))
+    dh = np.empty((n, 6))   # m c̈, L̇_G per sample
+    frames = list(frames)
+    placements = np.empty((n, len(frames), 4, 4))
+    cmtv, upd_frame, upd_frames = (pin.computeCentroidalMomentumTimeVariation, pin.updateFramePlacement,
+                                   pin.updateFramePlacements)
+    com0 = data.com[0]      # a view of the whole-body CoM in data (the algorithm rewrites it in place)
     for k in range(n):
-        # forward kinematics first: the centroidal algorithms do not refresh data.oMi (DESIGN §8 pitfall)
-        pin.forwardKinematics(model, data, q[k], v[k], a[k])
+        dh[k] = cmtv(model, data, q[k], v[k], a[k]).vector
+        com[k] = com0
+        for i, fid in enumerate(frames):
+            placements[k, i] = upd_frame(model, data, fid).homogeneous
         if on_sample is not None:
-            pin.updateFramePlacements(model, data)
+            upd_frames(model, data)
             on_sample(k, data)
-        dh = pin.computeCentroidalMomentumTimeVariation(model, data, q[k], v[k], a[k])
-        com[k] = data.com[0]
-        dh_lin[k], dh_ang[k] = dh.linear, dh.angular
     # the wrench's arithmetic on every sample at once (the same operations, element by element, as per sample)
-    f = dh_lin + mass * gz * np.array([0.0, 0.0, 1.0])
-    n_o = dh_ang + np.cross(com, f)
+    f = dh[:, :3] + mass * gz * np.array([0.0, 0.0, 1.0])
+    n_o = dh[:, 3:] + np.cross(com, f)
     zmp = np.full((n, 2), np.nan)
     up = f[:, 2] > 0
     zmp[up, 0] = -n_o[up, 1] / f[up, 2]
     zmp[up, 1] = n_o[up, 0] / f[up, 2]
-    return {"zmp": zmp, "com": com, "v": v, "a": a}
+    out = {"zmp": zmp, "com": com, "v": v, "a": a}
+    if frames:
+        out["frames"] = placements
+    return out

@@ -9,7 +9,7 @@ targets → LIPM → IK, ch. 6.1.2), whose dynamics filter uses the full model's
 Units SI throughout (lengths [m], angles [rad], time [s]); world frame x forward, y left, z up, floor z = 0.
 """
 from pipeline.validate.replay import (CONTACT_TOL_M, ReplayError, draw_snapshots, joint_velocities,
-                                      read_joints_csv, replay_metrics, summary, support_margin)
+                                      read_joints_csv, replay_metrics, summary, support_margin, support_margins)
 
 __all__ = ["CONTACT_TOL_M", "ReplayError", "draw_snapshots", "joint_velocities", "read_joints_csv",
-           "replay_metrics", "summary", "support_margin"]
+           "replay_metrics", "summary", "support_margin", "support_margins"]

@@ -42,9 +42,11 @@ Support polygon margin: the signed distance from the ZMP to the convex hull of t
 floor (their current placements), positive inside (distance to the nearest edge), negative outside (distance to
 the polygon).
 
-Pitfall: Pinocchio's dynamics algorithms do not refresh ``data.oMi`` / ``data.oMf``; here every sample runs
-``pin.forwardKinematics`` and ``pin.updateFramePlacements`` on a private ``model.createData()`` before reading
-placements.
+Pitfall: Pinocchio's dynamics algorithms do not refresh ``data.oMf`` (nor ``data.oMi``, in their forms without
+``q``); here every sample runs ``pin.computeCentroidalMomentumTimeVariation(model, data, q, v, a)``, which runs the
+forward kinematics of (q, v, a) itself, then ``pin.updateFramePlacement`` of the two soles, on a private
+``model.createData()``, in one pass over the samples (:func:`pipeline.transfer.multibody.multibody_zmp`).
+The support polygons and their margins are computed for all samples at once (:func:`support_margins`).
 """
 from __future__ import annotations
 
@@ -59,9 +61,9 @@ from pipeline.errors import PipelineError
 from pipeline.runs import run_list
 from pipeline.transfer.ik import IKTargets
 from pipeline.transfer.multibody import joint_velocities, multibody_zmp
-from pipeline.transfer.robot import SIDES, Robot, _convex_hull
+from pipeline.transfer.robot import SIDES, Robot
 
-__all__ = ["ReplayError", "replay_metrics", "read_joints_csv", "support_margin", "joint_velocities",
+__all__ = ["ReplayError", "replay_metrics", "read_joints_csv", "support_margin", "support_margins", "joint_velocities",
            "draw_snapshots", "summary", "CONTACT_TOL_M"]
 
 CONTACT_TOL_M = 1e-3  # a foot counts as on the floor (when no support is given) if all its corners are below this
@@ -97,6 +99,58 @@ def support_margin(point: np.ndarray, polygon: np.ndarray) -> float:
         return float(d_line.min())
     tt = np.clip(np.einsum("ij,ij->i", p - A, E) / L**2, 0.0, 1.0)
     return -float(np.min(np.linalg.norm(A + tt[:, None] * E - p, axis=1)))
+
+
+def support_margins(points: np.ndarray, corners: np.ndarray) -> np.ndarray:
+    """:func:`support_margin` of many points at once: ``[N]`` signed distances [m] of ``points`` ``[N, 2]`` to the
+    convex hulls of ``corners`` ``[N, P, 2]`` (one point set per row), positive inside.
+
+    The hull's edges are the ordered pairs of corners (i, j) with every corner on the left of i → j or on its
+    line (cross product ≥ −1e-12 · |ij|², which keeps collinear corners on an edge: they give the same line and
+    the same segments). Inside, the distance is the smallest distance to an edge's line, outside the smallest
+    distance to an edge's segment, computed as :func:`support_margin` does on the hull of
+    :func:`pipeline.transfer.robot._convex_hull`. NaN where fewer than three corners span a polygon or the point
+    is not finite.
+    """
+    points = np.asarray(points, dtype=float)
+    corners = np.asarray(corners, dtype=float)
+    n, P = corners.shape[:2]
+    out = np.empty(n)
+    chunk = min(n, _CHUNK)
+    work = (np.empty((P, P, P, chunk)), np.empty((P, P, P, chunk)), np.empty((P, P, P, chunk), dtype=bool))
+    for k in range(0, n, chunk):      # work arrays [P, P, P, chunk], reused: bounded memory, no page faults
+        out[k:k + chunk] = _margins(points[k:k + chunk, :2], corners[k:k + chunk], work)
+    return out
+
+
+_CHUNK = 128
+
+
+def _margins(p, C, work):
+    # every array has the frames last (long contiguous inner loops): x[i, n], E[i, j, n], side[i, j, k, n]
+    n = len(p)
+    M, side, ok3 = (w[..., :n] for w in work)
+    Cx, Cy = np.ascontiguousarray(C[:, :, 0].T), np.ascontiguousarray(C[:, :, 1].T)   # [P, N]
+    px, py = p[:, 0], p[:, 1]
+    Ex, Ey = Cx[None, :, :] - Cx[:, None, :], Cy[None, :, :] - Cy[:, None, :]        # edge i → j: C_j - C_i
+    L2 = Ex * Ex + Ey * Ey
+    # corner k against edge i → j: cross(C_j - C_i, C_k - C_i) = M[i, j, k] - M[i, k, j], M = E_x,ij E_y,ik
+    np.multiply(Ex[:, :, None, :], Ey[:, None, :, :], out=M)
+    np.subtract(M, M.transpose(0, 2, 1, 3), out=side)
+    np.greater_equal(side, -1e-12 * L2[:, :, None, :], out=ok3)
+    edge = ok3.all(axis=2) & (L2 > 0)                                                   # [P, P, N]
+    ax, ay = px - Cx[:, None, :], py - Cy[:, None, :]                                   # point from C_i
+    with np.errstate(divide="ignore", invalid="ignore"):
+        L = np.sqrt(L2)
+        d_line = ax * (-Ey / L) + ay * (Ex / L)
+        tt = np.clip((ax * Ex + ay * Ey) / L**2, 0.0, 1.0)
+        sx, sy = Cx[:, None, :] + tt * Ex - px, Cy[:, None, :] + tt * Ey - py
+        d_seg = np.sqrt(sx * sx + sy * sy)
+    inside = np.all(~edge | (d_line >= 0), axis=(0, 1))
+    m_in = np.where(edge, d_line, np.inf).min(axis=(0, 1))
+    m_out = -np.where(edge, d_seg, np.inf).min(axis=(0, 1))
+    ok = (edge.sum(axis=(0, 1)) >= 3) & np.isfinite(px) & np.isfinite(py)
+    return np.where(ok, np.where(inside, m_in, m_out), np.nan)
 
 
 def _on_floor(support: np.ndarray) -> np.ndarray:
@@ -158,16 +212,10 @@ def replay_metrics(robot: Robot, t: np.ndarray, q: np.ndarray, targets=None, sup
         support = targets.support
     fids = [robot.sole_frame_ids[s] for s in SIDES]
     local = np.column_stack([robot.foot_polygon, np.zeros(4)])  # corners in the sole frame
-    sole_p = np.empty((n, 2, 3))
-    sole_R = np.empty((n, 2, 3, 3))
-
-    def soles(k, data):
-        for i, fid in enumerate(fids):
-            M = data.oMf[fid]
-            sole_p[k, i], sole_R[k, i] = M.translation, M.rotation
-
-    mb = multibody_zmp(model, q, dt, on_sample=soles)
+    mb = multibody_zmp(model, q, dt, frames=fids)
     v, com, zmp = mb["v"], mb["com"], mb["zmp"]
+    sole_p = mb["frames"][:, :, :3, 3]          # [N, 2, 3] sole centres (left, right)
+    sole_R = mb["frames"][:, :, :3, :3]         # [N, 2, 3, 3] sole orientations
 
     corners = np.einsum("nsij,cj->nsci", sole_R, local) + sole_p[:, :, None, :]  # [N, 2, 4, 3]
     if support is None:
@@ -252,10 +300,12 @@ def replay_metrics(robot: Robot, t: np.ndarray, q: np.ndarray, targets=None, sup
     out["v"] = v
 
     # --- ZMP margin to the support polygon of the feet on the floor
-    margin = np.empty(n)
-    for k in range(n):
-        pts = corners[k, on[k]][..., :2].reshape(-1, 2)
-        margin[k] = support_margin(zmp[k], _convex_hull(pts)) if len(pts) else np.nan
+    margin = np.full(n, np.nan)
+    xy = corners[..., :2]                          # [N, 2, 4, 2]
+    for feet in ([True, False], [False, True], [True, True]):   # frames on the left, right, both feet
+        rows = np.flatnonzero(np.all(on == feet, axis=1))
+        if rows.size:
+            margin[rows] = support_margins(zmp[rows], xy[rows][:, feet].reshape(rows.size, -1, 2))
     out.update(zmp_margin=margin, zmp_margin_min_m=float(np.nanmin(margin)) if np.isfinite(margin).any() else
                float("nan"), zmp_outside_frames=int(np.sum(~(margin > 0))))
     return out

@@ -106,6 +106,51 @@ def test_support_margin_signs():
     assert support_margin([2.0, 2.0], sq) == pytest.approx(-np.sqrt(2))
 
 
+def test_support_margins_match_the_hull_of_each_set():
+    """The vectorised margins (all pairs of corners as candidate hull edges) are the per-set ones on the hull of
+    Andrew's monotone chain: random quadrilaterals and pairs of rectangles, points inside and outside, a
+    collinear heel line and a repeated corner."""
+    from pipeline.transfer.robot import _convex_hull
+    from pipeline.validate import support_margins
+
+    rng = np.random.default_rng(7)
+    n = 300
+    rect = np.array([[0.1, 0.05], [-0.1, 0.05], [-0.1, -0.05], [0.1, -0.05]])
+    sets = []
+    for _ in range(n):
+        ang = rng.uniform(-0.5, 0.5, 2)
+        off = np.array([[0.0, 0.1], [0.0, -0.1]]) + rng.normal(0, 0.05, (2, 2))
+        R = [np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]]) for a in ang]
+        sets.append(np.vstack([rect @ R[i].T + off[i] for i in range(2)]))
+    C8 = np.array(sets)
+    C8[0] = np.vstack([rect + [0, 0.1], rect + [0, -0.1]])       # side by side: heel and toe lines collinear
+    C8[1, 5] = C8[1, 4]                                           # a repeated corner
+    pts = rng.normal(0, 0.15, (n, 2))
+    got8 = support_margins(pts, C8)
+    got4 = support_margins(pts, C8[:, :4])
+    ref8 = np.array([support_margin(p, _convex_hull(c)) for p, c in zip(pts, C8)])
+    ref4 = np.array([support_margin(p, _convex_hull(c)) for p, c in zip(pts, C8[:, :4])])
+    assert (ref8 > 0).sum() > 30 and (ref8 < 0).sum() > 30          # both signs are exercised
+    np.testing.assert_allclose(got8, ref8, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(got4, ref4, rtol=1e-12, atol=1e-15)
+    assert np.isnan(support_margins(np.array([[np.nan, 0.0]]), C8[:1]))[0]
+
+
+def test_replay_margins_are_the_per_frame_hull_margins():
+    """replay_metrics' ZMP margin, frame by frame, against the hull of the corners of the feet on the floor."""
+    from pipeline.transfer.robot import _convex_hull
+
+    r, tg, res, m = _walk()
+    local = np.column_stack([r.foot_polygon, np.zeros(4)])
+    ref = np.empty(tg.n)
+    for k in range(tg.n):
+        soles = r.sole_placements(res.q[k])
+        pts = np.vstack([(soles[s].rotation @ local.T).T[:, :2] + soles[s].translation[:2]
+                         for i, s in enumerate(("left", "right")) if m["on_floor"][k, i]])
+        ref[k] = support_margin(m["zmp"][k], _convex_hull(pts))
+    np.testing.assert_allclose(m["zmp_margin"], ref, rtol=1e-9, atol=1e-12)
+
+
 def test_violations_are_caught():
     r, tg, res, _ = _walk()
     q = res.q.copy()

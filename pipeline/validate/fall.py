@@ -29,7 +29,7 @@ CONTROLLER_AFTER_FALL_S = 0.3  # [s] simulated after a fall by the controller's 
 
 def trunk_tilt_deg(R: np.ndarray) -> float:
     """Angle [deg] between the z axis of the rotation ``R`` (root frame in the world) and the world's vertical."""
-    return math.degrees(math.acos(float(np.clip(R[2, 2], -1.0, 1.0))))
+    return math.degrees(math.acos(min(max(float(R[2, 2]), -1.0), 1.0)))
 
 
 def fall_reason(pelvis_z: float, standing_z: float, tilt_deg: float, non_foot_contact: bool) -> str | None:

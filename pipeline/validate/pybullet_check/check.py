@@ -108,17 +108,28 @@ class _Servos:
     kd: float
     spinning_friction: float
 
+    def __post_init__(self):
+        # the arguments of every command that do not change (lists, as PyBullet takes them)
+        n = len(self.pb_idx)
+        self._fixed = dict(forces=self.forces.tolist(), positionGains=[self.kp] * n, velocityGains=[self.kd] * n,
+                           physicsClientId=self.world.cid)
+
     def command(self, qt, vt) -> None:
         p, w = self.world.p, self.world
         p.setJointMotorControlArray(w.body, self.pb_idx, p.POSITION_CONTROL, targetPositions=qt.tolist(),
-                                    targetVelocities=vt.tolist(), forces=self.forces.tolist(),
-                                    positionGains=[self.kp] * len(self.pb_idx),
-                                    velocityGains=[self.kd] * len(self.pb_idx), physicsClientId=w.cid)
+                                    targetVelocities=vt.tolist(), **self._fixed)
 
     def sole_pose(self, side, sole_local) -> pin.SE3:
         p, w = self.world.p, self.world
         st = p.getLinkState(w.body, self.foot_idx[side], computeForwardKinematics=True, physicsClientId=w.cid)
         return _se3(st[4], st[5]) * sole_local[side]
+
+    def sole_poses(self, sole_local) -> list:
+        """Both soles' world poses (left, right), as :meth:`sole_pose` gives them, from one PyBullet query."""
+        p, w = self.world.p, self.world
+        sts = p.getLinkStates(w.body, [self.foot_idx[s] for s in SIDES], computeForwardKinematics=True,
+                              physicsClientId=w.cid)
+        return [_se3(st[4], st[5]) * sole_local[s] for st, s in zip(sts, SIDES)]
 
 
 def _servos(world: SimWorld, robot, joints, *, friction, spinning_friction, sole_size, kp, kd) -> _Servos:
@@ -146,9 +157,8 @@ def _servos(world: SimWorld, robot, joints, *, friction, spinning_friction, sole
 def _settle(servos: _Servos, traj: _Trajectory, settle_s: float, dt: float) -> float:
     """Hold the first pose for ``settle_s`` [s]; the pelvis (root) height after it [m]."""
     p, cid = servos.world.p, servos.world.cid
-    zero_v = np.zeros(len(traj.joints))
+    servos.command(traj.Qj[0], np.zeros(len(traj.joints)))   # the servos keep their targets from step to step
     for _ in range(int(round(settle_s / dt))):
-        servos.command(traj.Qj[0], zero_v)
         p.stepSimulation(physicsClientId=cid)
     return float(servos.world.root_pose().translation[2])
 
@@ -208,6 +218,7 @@ def _simulate(servos: _Servos, traj: _Trajectory, robot, h0: float, dt: float, s
     qidx = [robot.model.joints[robot.model.getJointId(n)].idx_q for n in traj.joints]
     base_from_root = world.root_local.inverse()
     per_s = max(int(round(1.0 / dt)), 1)
+    pb_idx, matrixToRpy, toXYZQUAT = servos.pb_idx, pin.rpy.matrixToRpy, pin.SE3ToXYZQUAT
     layer = None
     if balance is not None:
         layer = BalanceState(balance, robot, t_rel, q, traj.joints, SIDES, dt)
@@ -223,31 +234,37 @@ def _simulate(servos: _Servos, traj: _Trajectory, robot, h0: float, dt: float, s
             progress.update()
 
         Mr = world.root_pose()
+        R = Mr.rotation
         rec.root[k] = Mr.translation
-        rec.rpy[k] = pin.rpy.matrixToRpy(Mr.rotation)
-        rec.tilt[k] = trunk_tilt_deg(Mr.rotation)
-        js = p.getJointStates(body, servos.pb_idx, physicsClientId=cid)
-        rec.qerr[k] = Qc[k] - np.array([s_[0] for s_ in js])
+        rec.rpy[k] = matrixToRpy(R)
+        rec.tilt[k] = tilt = trunk_tilt_deg(R)
+        js = p.getJointStates(body, pb_idx, physicsClientId=cid)
+        qj = [s_[0] for s_ in js]
+        rec.qerr[k] = Qc[k] - np.array(qj)
         rec.tau[k] = [s_[3] for s_ in js]
-        rec.qsim[k, :7] = pin.SE3ToXYZQUAT(Mr * base_from_root)   # the free flyer is the base link's frame
-        rec.qsim[k, qidx] = [s_[0] for s_ in js]
-        num, fz_tot, non_foot = np.zeros(2), 0.0, False
+        rec.qsim[k, :7] = toXYZQUAT(Mr * base_from_root)   # the free flyer is the base link's frame
+        rec.qsim[k, qidx] = qj
+        # the foot contacts' Σ f_n·(x, y) (added per contact as a pair, in the same order), Σ f_n, per foot f_n
+        mx = my = fz_tot = 0.0
+        non_foot = False
+        fz_k = rec.fz[k]
         for c in p.getContactPoints(bodyA=body, bodyB=plane, physicsClientId=cid):
             link, fn, pos = c[3], c[9], c[6]
             if link in foot_set:
-                num += fn * np.array(pos[:2])
+                mx += fn * pos[0]
+                my += fn * pos[1]
                 fz_tot += fn
-                rec.fz[k, foot_side[link]] += fn
+                fz_k[foot_side[link]] += fn
             elif fn > 0.0 or c[8] < 0.0:
                 non_foot = True
+        num = np.array((mx, my))
         rec.mom[k], rec.fzt[k] = num, fz_tot
-        for i, s in enumerate(SIDES):
-            Ms = servos.sole_pose(s, sole_local)
+        for i, Ms in enumerate(servos.sole_poses(sole_local)):
             rec.sole[k, i] = (*Ms.translation[:2], _yaw(Ms.rotation))
         if layer is not None:
             layer.measure(num, fz_tot, rec.qsim[k], rec.sole[k, :, :2])
         if not rec.fell:
-            why = fall_reason(Mr.translation[2], h0, rec.tilt[k], non_foot)
+            why = fall_reason(Mr.translation[2], h0, tilt, non_foot)
             if why:
                 rec.fell, rec.fall_k, rec.reason = True, k, why
                 if stop_on_fall:

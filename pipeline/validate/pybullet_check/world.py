@@ -42,10 +42,13 @@ class SimWorld:
     base_inertial: pin.SE3
     root_local: pin.SE3
     mass_kg: float
+    _inertial_inv: pin.SE3 | None = None      # base_inertial.inverse(), computed once
 
     def root_pose(self) -> pin.SE3:
         pos, orn = self.p.getBasePositionAndOrientation(self.body, physicsClientId=self.cid)
-        return _se3(pos, orn) * self.base_inertial.inverse() * self.root_local
+        if self._inertial_inv is None:
+            self._inertial_inv = self.base_inertial.inverse()
+        return _se3(pos, orn) * self._inertial_inv * self.root_local
 
     def place(self, M_root: pin.SE3) -> None:
         """Put the robot's root frame at ``M_root`` (world)."""

@@ -19,7 +19,7 @@ from pipeline.runs import run_list
 from pipeline.validate.pybullet_check.balance import Balance, BalanceState
 from pipeline.validate.fall import REPLAY_AFTER_FALL_S, fall_reason, trunk_tilt_deg
 from pipeline.validate.pybullet_check.urdf import SIDES, _sole_local
-from pipeline.validate.pybullet_check.world import SimWorld, _se3, _yaw, patch_radius, sim_world
+from pipeline.validate.pybullet_check.world import SimWorld, _se3, patch_radius, sim_world
 
 AFTER_FALL_S = REPLAY_AFTER_FALL_S   # how long the simulation goes on after a fall (pipeline.validate.fall)
 COP_LOWPASS_HZ = 10.0       # zero-lag low-pass applied to measured and reference CoP for cop_rms_filtered_m
@@ -215,7 +215,7 @@ def _simulate(servos: _Servos, traj: _Trajectory, robot, h0: float, dt: float, s
                   mom=np.zeros((n_steps, 2)), fzt=np.zeros(n_steps), fz=np.zeros((n_steps, 2)),
                   sole=np.full((n_steps, 2, 3), np.nan), rpy=np.full((n_steps, 3), np.nan),
                   qsim=np.tile(q[0], (n_steps, 1)), last=n_steps - 1)
-    qidx = [robot.model.joints[robot.model.getJointId(n)].idx_q for n in traj.joints]
+    qidx = np.array([robot.model.joints[robot.model.getJointId(n)].idx_q for n in traj.joints], dtype=int)
     base_from_root = world.root_local.inverse()
     per_s = max(int(round(1.0 / dt)), 1)
     pb_idx, matrixToRpy, toXYZQUAT = servos.pb_idx, pin.rpy.matrixToRpy, pin.SE3ToXYZQUAT
@@ -238,12 +238,13 @@ def _simulate(servos: _Servos, traj: _Trajectory, robot, h0: float, dt: float, s
         rec.root[k] = Mr.translation
         rec.rpy[k] = matrixToRpy(R)
         rec.tilt[k] = tilt = trunk_tilt_deg(R)
-        js = p.getJointStates(body, pb_idx, physicsClientId=cid)
-        qj = [s_[0] for s_ in js]
-        rec.qerr[k] = Qc[k] - np.array(qj)
-        rec.tau[k] = [s_[3] for s_ in js]
-        rec.qsim[k, :7] = toXYZQUAT(Mr * base_from_root)   # the free flyer is the base link's frame
-        rec.qsim[k, qidx] = qj
+        js = tuple(zip(*p.getJointStates(body, pb_idx, physicsClientId=cid)))   # positions, ..., torques
+        qj = np.array(js[0])
+        rec.qerr[k] = Qc[k] - qj
+        rec.tau[k] = js[3]
+        qsim_k = rec.qsim[k]
+        qsim_k[:7] = toXYZQUAT(Mr * base_from_root)   # the free flyer is the base link's frame
+        qsim_k[qidx] = qj
         # the foot contacts' Σ f_n·(x, y) (added per contact as a pair, in the same order), Σ f_n, per foot f_n
         mx = my = fz_tot = 0.0
         non_foot = False
@@ -260,7 +261,8 @@ def _simulate(servos: _Servos, traj: _Trajectory, robot, h0: float, dt: float, s
         num = np.array((mx, my))
         rec.mom[k], rec.fzt[k] = num, fz_tot
         for i, Ms in enumerate(servos.sole_poses(sole_local)):
-            rec.sole[k, i] = (*Ms.translation[:2], _yaw(Ms.rotation))
+            pt, Rs = Ms.translation, Ms.rotation
+            rec.sole[k, i] = (pt[0], pt[1], math.atan2(Rs[1, 0], Rs[0, 0]))   # x, y, yaw (_yaw)
         if layer is not None:
             layer.measure(num, fz_tot, rec.qsim[k], rec.sole[k, :, :2])
         if not rec.fell:

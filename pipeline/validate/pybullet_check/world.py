@@ -110,8 +110,9 @@ def sim_world(robot, q0, *, dt: float = 1e-3, substeps: int = 1, solver_iteratio
 
 
 def _se3(pos, orn) -> pin.SE3:
-    x, y, z, w = orn
-    return pin.SE3(pin.Quaternion(w, x, y, z).toRotationMatrix(), np.array(pos, dtype=float))
+    """The SE3 of a PyBullet position and quaternion (x, y, z, w): rotation ``Quaternion.toRotationMatrix()``,
+    unnormalised, as ``pin.XYZQUATToSE3`` builds it in one call."""
+    return pin.XYZQUATToSE3((*pos, *orn))
 
 
 def _yaw(R: np.ndarray) -> float:

@@ -6,6 +6,9 @@ warm start from the previous frame) — on the same targets, to the same toleran
 baseline time / our time. Both timings cover the whole call (every frame, the velocity and time-scaling pass).
 Rows: the baseline; :func:`solve_ik` with the gain of eqs. 6.21-6.31 recomputed at every Newton iteration
 (``reuse=False``); :func:`solve_ik` as the pipeline calls it (gain reused while it contracts, chord-Newton).
+A second baseline, the floor of any IK on that walk: a bare Pinocchio loop of ``forwardKinematics`` +
+``updateFramePlacements`` of the full model over the solved configurations, in the same run; the last row is
+:func:`solve_ik`'s time against it (fk time / our time; issue 22 asks for at least 0.1).
 Before timing, the solutions are checked to agree. ``python -m bench ik`` runs it alone.
 """
 from __future__ import annotations
@@ -24,6 +27,8 @@ RATE_HZ = 100.0
 
 
 def bench_ik(rows: list) -> None:
+    import pinocchio as pin
+
     from pipeline.transfer.ik import example_walk, generic_ik, solve_ik
     from pipeline.transfer.robot import RobotConfigError, load_robot
 
@@ -40,10 +45,21 @@ def bench_ik(rows: list) -> None:
         t_base = best_of(lambda: generic_ik(robot, tg), 5)
         t_newton = best_of(lambda: solve_ik(robot, tg, reuse=False), 5)
         t_ours = best_of(lambda: solve_ik(robot, tg), 5)
+        model, data, Q = robot.model, robot.model.createData(), ours.q
+
+        def bare_fk():
+            for qk in Q:
+                pin.forwardKinematics(model, data, qk)
+                pin.updateFramePlacements(model, data)
+
+        t_fk = best_of(bare_fk, 5)
         rows.append(("ik", "generic_ik: floating-base DLS, full model (baseline)", label, tg.n / t_base,
                      "frames/s", 1.0))
         rows.append(("ik", "solve_ik(reuse=False): embedded-motion Newton", label, tg.n / t_newton, "frames/s",
                      t_base / t_newton))
         rows.append(("ik", "solve_ik: embedded-motion chord-Newton", label, tg.n / t_ours, "frames/s",
                      t_base / t_ours))
+        rows.append(("ik", "forwardKinematics + updateFramePlacements loop (baseline 2)", label, tg.n / t_fk,
+                     "frames/s", 1.0))
+        rows.append(("ik", "solve_ik against the bare FK loop", label, tg.n / t_ours, "frames/s", t_fk / t_ours))
 

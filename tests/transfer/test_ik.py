@@ -152,6 +152,70 @@ def test_generic_ik_agrees(name):
     assert np.abs(c.q - a.q).max() < 1e-6
 
 
+def _reference_solve(robot: Robot, tg: IKTargets, tol: float, max_iter: int = 50) -> np.ndarray:
+    """The textbook loop (reduced configurations ``[N, nq_reduced]``), solve_ik's own before its predictor with
+    ``reuse=False`` and without the step limit far from a solution: each frame from the previous solution
+    extrapolated by its last increment, then Newton steps ``v = K e`` with the gain of eqs. 6.21-6.31 recomputed
+    at every step, until ``‖e‖ < tol``."""
+    from pipeline.transfer import ik
+    from pipeline.transfer.ik.model import _base_limb, _initial_guess, _rz
+
+    prep = ik._prepared(robot)
+    m, d = prep.model, prep.data
+    base = _base_limb(tg.support)
+    feet = np.stack([tg.left_foot, tg.right_foot], axis=1)
+    rots = np.stack([_rz(tg.left_yaw), _rz(tg.right_yaw)], axis=1)
+    cog = np.column_stack([tg.cog_xy, tg.cog_z])
+    trunk = _rz(tg.trunk_yaw()) @ prep.R0
+    LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    K, work = np.zeros((m.nv, 18)), ik._GainWork()
+    q, q_prev = _initial_guess(prep, tg), None
+    out = np.empty((tg.n, m.nq))
+    for k in range(tg.n):
+        b = int(base[k])
+        fb, fs = prep.sole[b], prep.sole[1 - b]
+        if q_prev is not None:
+            q_prev, q = q, pin.integrate(m, q, pin.difference(m, q_prev, q))
+        for it in range(100 if k == 0 else max_iter):
+            pin.jacobianCenterOfMass(m, d, q, False)
+            Mb, Ms, Mo = pin.updateFramePlacement(m, d, fb), pin.updateFramePlacement(m, d, fs), d.oMi[1]
+            e = np.concatenate([feet[k, b] - Mb.translation, pin.log3(rots[k, b] @ Mb.rotation.T),
+                                feet[k, 1 - b] - Ms.translation, pin.log3(rots[k, 1 - b] @ Ms.rotation.T),
+                                cog[k] - d.com[0], pin.log3(trunk[k] @ Mo.rotation.T)])
+            if e @ e < tol * tol:
+                break
+            ik._embedded_gain(pin.getFrameJacobian(m, d, fb, LWA)[:, prep.cols[b]],
+                              pin.getFrameJacobian(m, d, fs, LWA)[:, prep.cols[1 - b]], d.Jcom, prep.cols[b],
+                              prep.cols[1 - b], Mb.translation, Ms.translation, d.com[0], Mo.translation,
+                              Mo.rotation, 1e-6 + e @ e, K, work)
+            q = pin.integrate(m, q, K @ e)
+            q[7:] = np.clip(q[7:], prep.lo, prep.hi)
+        if q_prev is None:
+            q_prev = q
+        out[k] = q
+    return out
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_predictor_path_finds_the_reference_configurations(name):
+    """solve_ik's warm start (the last increment corrected through the gain) and chord iterations against the
+    textbook loop: the same configurations to 1e-9 rad converged tightly, and within the solver's tolerance
+    (every task error below tol, configurations within the 1e-3 rad the cross-check with generic_ik allows) at
+    the default tolerance."""
+    from pipeline.transfer import ik
+
+    r, tg, res = _solved(name)
+    prep = ik._prepared(r)
+    tight = solve_ik(r, tg, tol=1e-12, max_iter=50)
+    ref = _reference_solve(r, tg, tol=1e-12)
+    assert np.abs(np.array([prep.to_reduced(q) for q in tight.q]) - ref).max() < 1e-9
+    # the norm of each frame's 18 task errors, from its blocks
+    blocks = np.column_stack([res.foot_pos_err, res.foot_ori_err, res.cog_err, res.cog_z_err, res.trunk_err])
+    assert np.linalg.norm(blocks, axis=1).max() < 1e-5
+    ref5 = _reference_solve(r, tg, tol=1e-5)
+    assert np.abs(np.array([prep.to_reduced(q) for q in res.q]) - ref5).max() < 1e-3
+
+
 @pytest.mark.parametrize("name", ROBOTS)
 def test_embedded_motion_gain_inverts_the_task_jacobian(name):
     """Eqs. 6.21-6.31 as implemented: the gain K maps desired motions (base foot, other foot, CoG, body

@@ -44,17 +44,22 @@ Warm start (the first step of each frame, from the last solution, without kinema
 the 18 task values reached at frame k, ``T_k`` the targets and ``E_k = T_k - A_k`` the converged errors, frame k
 needs the task change ``want = T_k - A_{k-1} = ΔT_{k-1} + E_{k-1}`` from ``q_{k-1}``, where the target step
 ``ΔT`` is known exactly from the plan (positions: differences; rotations: ``(0, 0, Δyaw)``, since the soles and
-the trunk only turn about the vertical). The last increment ``δ = q_{k-1} ⊖ q_{k-2}`` made the task change
-``done = ΔT_{k-2} + E_{k-2} - E_{k-1}``. The first step is ``δ + K (want - done + Σ r)``: the last increment
-(which carries the curvature of the kinematics the linear gain does not see), corrected through the gain by the
-change in what it must do (about the target's acceleration times Δt²), plus the sum ``Σ r`` of the errors the
-earlier first steps left, measured by the kinematics after each (it absorbs the part of the curvature and of
-the chord gain's error that persists from frame to frame). The errors after that step are the first kinematics
-of the frame (on the 12-step example walks 1.4 to 1.8 steps, and as many kinematics, per frame; when each
-frame started from the extrapolation ``q_{k-1} ⊕ δ`` alone, 1.4 to 1.7 steps and one kinematics more). Frame 1
-takes a plain Newton step from frame 0; frame 0 starts from :func:`~pipeline.transfer.ik.model._initial_guess`.
-Converged tightly, both starts give the same configurations (to 1e-10 rad); at the default ``tol`` they differ
-by up to about 2e-4 rad, both within ``tol`` in task space.
+the trunk only turn about the vertical). The increment ``δ_j = q_j ⊖ q_{j-1}`` made the task change
+``done_j = ΔT_{j-1} + E_{j-1} - E_j``. The first step extrapolates the increments to second order and corrects
+through the gain only what that extrapolation misses in task space,
+
+    δ = 2 δ_{k-1} - δ_{k-2} + K (want - 2 done_{k-1} + done_{k-2} + Σ r),
+
+where ``Σ r`` is the sum of the errors the earlier first steps left (measured by the kinematics after each; it
+takes up what persists from frame to frame: the curvature the linear gain does not see, the chord gain's own
+error). The increments carry the curvature of the kinematics; the gain, computed at an earlier configuration,
+only acts on the change in the task's second difference (about its jerk times Δt³), so its error matters little.
+The errors after that step are the frame's first kinematics; most frames end there (on the 12-step example walks
+1.2 to 1.3 Newton steps, and as many kinematics, per frame; when each frame started from the extrapolation
+``q_{k-1} ⊕ δ_{k-1}`` alone, 1.4 to 1.7 steps and one kinematics more). Frames 1 and 2 take the first-order form
+``δ_{k-1} + K (want - done_{k-1} + Σ r)`` (frame 1: a plain Newton step from frame 0); frame 0 starts from
+:func:`~pipeline.transfer.ik.model._initial_guess`. Converged tightly, both starts give the same configurations
+(to 1e-10 rad); at the default ``tol`` they differ by up to about 2e-4 rad, both within ``tol`` in task space.
 
 Time scaling (thesis ch. 4.4.2) follows the solution: :mod:`pipeline.transfer.ik.time_scaling`.
 """
@@ -188,8 +193,6 @@ def solve_ik(robot: Robot, targets: IKTargets, *, damping: float = 1e-6, tol: fl
 
     Q = np.empty((n, m.nq))
     E_all = np.empty((n, 18))
-    P_all = np.empty((n, 2, 3))
-    C_all = np.empty((n, 3))
     fwd = np.empty((max(n - 1, 0), m.nv))
     iters = np.zeros(n, dtype=int)
 
@@ -218,6 +221,7 @@ def solve_ik(robot: Robot, targets: IKTargets, *, damping: float = 1e-6, tol: fl
     dv_prev = np.zeros(m.nv)    # the last frame's increment (q_{k-2} to q_{k-1})
     done = np.zeros(18)          # the task change it made (ordered as this frame's errors)
     first = np.zeros(18)         # the sum of the errors the predictions left so far
+    dv_prev2, done2 = dv_prev, done   # the same one frame earlier
     k_base = -1      # base limb K was computed for (-1: no K yet)
     b_last = int(base[0])
     for k in range(n):
@@ -228,11 +232,11 @@ def solve_ik(robot: Robot, targets: IKTargets, *, damping: float = 1e-6, tol: fl
         if k == 0:
             it, limit, e2_last = 0, max_iter_first, math.inf
         else:
-            # predictor (warm start, module docstring): from q_{k-1}, the last increment corrected by the gain
-            # times the change in what this increment must do (want - done) plus the error the last prediction
-            # left (first), which is about the curvature the linear gain does not see
+            # predictor (warm start, module docstring): from q_{k-1}, the increments extrapolated, corrected
+            # through the gain by what the extrapolation misses in task space plus the errors earlier predictions
+            # left (first)
             if b != b_last:       # the base limb changes: the foot blocks of the residuals trade places
-                E, done, first = E[_SWAP], done[_SWAP], first[_SWAP]
+                E, done, done2, first = E[_SWAP], done[_SWAP], done2[_SWAP], first[_SWAP]
                 E_pb, E_rb, E_ps, E_rs, E_c, E_ro = views(E)
             q_last = q
             want = DT[k - 1] + E      # T_k - A_{k-1}: the task change this frame needs from q_{k-1}
@@ -244,7 +248,10 @@ def solve_ik(robot: Robot, targets: IKTargets, *, damping: float = 1e-6, tol: fl
                                Mb.translation, Ms.translation, d.com[0], Mo.translation, Mo.rotation,
                                damping + e2_last, K, work)
                 k_base = b
-            dv = dv_prev + K @ (want - done + first)
+            if k >= 3:   # second order: the gain corrects only the change in the task's second difference
+                dv = 2.0 * dv_prev - dv_prev2 + K @ (want - 2.0 * done + done2 + first)
+            else:
+                dv = dv_prev + K @ (want - done + first)
             if e2_last > 1e-4:  # far from the solution: limit the step
                 norm = math.sqrt(dv @ dv)
                 if norm > _MAX_STEP:
@@ -291,16 +298,19 @@ def solve_ik(robot: Robot, targets: IKTargets, *, damping: float = 1e-6, tol: fl
             e2_last = e2
             it += 1
         if k > 0:
+            dv_prev2, done2 = dv_prev, done
             dv_prev = fwd[k - 1] = difference(m, q_last, q)
             done = want - E
         iters[k] = it
         Q[k] = q
         E_all[k] = E
-        P_all[k, b] = pb
-        P_all[k, 1 - b] = ps
-        C_all[k] = c
         if e2 >= tol2:
-            _check_frame(robot, prep, targets, k, q, E)
+            _check_frame(robot, prep, targets, k, q, E)   # raises unless within the failure thresholds
+            first[:] = 0.0   # a frame short of tol: its errors are not the predictions' to take up
+    # the achieved soles and CoM: targets minus errors (the positions the kinematics gave, to the last bit or so)
+    P_all = np.empty((n, 2, 3))
+    P_all[ar, base], P_all[ar, 1 - base] = TPb - E_all[:, 0:3], TPs - E_all[:, 6:9]
+    C_all = TC - E_all[:, 12:15]
     return _finish(robot, prep, targets, "cog-jacobian", Q, E_all, P_all, C_all, base, iters, time_scaling,
                    velocity_margin, tol, fwd=fwd)
 

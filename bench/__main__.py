@@ -77,7 +77,7 @@ def main(argv=None) -> int:
         print(f"running {name} …", file=sys.stderr) if not args.quiet else None
         BENCHES[name](rows, **({"sizes": args.sizes} if name == "archive" and args.sizes else {}))
     head = ("bench", "what", "input", "rate", "unit", "× baseline")
-    table = [head] + [(b, w, i, f"{r:,.0f}" if r >= 10 else f"{r:.3g}", u, f"{x:.2f}") for b, w, i, r, u, x in rows]
+    table = [head] + [(b, w, i, f"{r:,.0f}" if r >= 10 else f"{r:.3g}", u, f"{x:.2f}" if x >= 1 else f"{x:.3f}") for b, w, i, r, u, x in rows]
     widths = [max(len(str(r[k])) for r in table) for k in range(len(head))]
     for k, r in enumerate(table):
         print("  ".join(str(c).ljust(w) if j < 3 or j == 4 else str(c).rjust(w) for j, (c, w) in enumerate(zip(r, widths))))

@@ -42,10 +42,13 @@ class SimWorld:
     base_inertial: pin.SE3
     root_local: pin.SE3
     mass_kg: float
+    _inertial_inv: pin.SE3 | None = None      # base_inertial.inverse(), computed once
 
     def root_pose(self) -> pin.SE3:
         pos, orn = self.p.getBasePositionAndOrientation(self.body, physicsClientId=self.cid)
-        return _se3(pos, orn) * self.base_inertial.inverse() * self.root_local
+        if self._inertial_inv is None:
+            self._inertial_inv = self.base_inertial.inverse()
+        return _se3(pos, orn) * self._inertial_inv * self.root_local
 
     def place(self, M_root: pin.SE3) -> None:
         """Put the robot's root frame at ``M_root`` (world)."""
@@ -107,8 +110,9 @@ def sim_world(robot, q0, *, dt: float = 1e-3, substeps: int = 1, solver_iteratio
 
 
 def _se3(pos, orn) -> pin.SE3:
-    x, y, z, w = orn
-    return pin.SE3(pin.Quaternion(w, x, y, z).toRotationMatrix(), np.array(pos, dtype=float))
+    """The SE3 of a PyBullet position and quaternion (x, y, z, w): rotation ``Quaternion.toRotationMatrix()``,
+    unnormalised, as ``pin.XYZQUATToSE3`` builds it in one call."""
+    return pin.XYZQUATToSE3((*pos, *orn))
 
 
 def _yaw(R: np.ndarray) -> float:

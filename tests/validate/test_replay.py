@@ -3,7 +3,7 @@
 On the G1's example walk solved by ``solve_ik``: foot error ≤ 1 mm, slip ≤ 0.1 mm, no penetration beyond 1 mm, no
 joint limit violation, the multibody ZMP inside the support polygon of a slow walk. The multibody ZMP of a static
 posture is exactly the CoM's ground projection; the finite-difference accelerations agree with the CoM's; a
-joint pushed past its limit and a sunken foot are caught; a 1000-frame replay takes < 2 s; snapshots are a PNG.
+joint pushed past its limit and a sunken foot are caught; a 1000-frame replay is finite; snapshots are a PNG.
 """
 from __future__ import annotations
 

@@ -35,31 +35,11 @@ rotation vector that takes the current frame to the target), ``v = K e`` is appl
 the errors recomputed from the kinematics, until their norm is below ``tol`` (default 1e-5, m and rad). This
 removes the drift that integrating eq. 6.29 open loop accumulates. Every pseudo-inverse is a damped
 (singularity-robust) one, ``A⁺ = Aᵀ (A Aᵀ + λ² I)⁻¹`` with ``λ² = damping + ‖e‖²`` (Levenberg-Marquardt style,
-Sugihara 2011: tiny at convergence, large when a target is far or out of reach). By default (``reuse=True``)
-``K`` is kept from iteration to iteration and frame to frame — a chord-Newton iteration — and recomputed at the
-current configuration when the base limb changes or a step shrinks the error by less than a factor 10;
-``reuse=False`` recomputes it at every iteration. Leg joints are clipped to their URDF limits after every step.
-
-Warm start (the first step of each frame, from the last solution, without kinematics of its own). With ``A_k``
-the 18 task values reached at frame k, ``T_k`` the targets and ``E_k = T_k - A_k`` the converged errors, frame k
-needs the task change ``want = T_k - A_{k-1} = ΔT_{k-1} + E_{k-1}`` from ``q_{k-1}``, where the target step
-``ΔT`` is known exactly from the plan (positions: differences; rotations: ``(0, 0, Δyaw)``, since the soles and
-the trunk only turn about the vertical). The increment ``δ_j = q_j ⊖ q_{j-1}`` made the task change
-``done_j = ΔT_{j-1} + E_{j-1} - E_j``. The first step extrapolates the increments to second order and corrects
-through the gain only what that extrapolation misses in task space,
-
-    δ = 2 δ_{k-1} - δ_{k-2} + K (want - 2 done_{k-1} + done_{k-2} + Σ r),
-
-where ``Σ r`` is the sum of the errors the earlier first steps left (measured by the kinematics after each; it
-takes up what persists from frame to frame: the curvature the linear gain does not see, the chord gain's own
-error). The increments carry the curvature of the kinematics; the gain, computed at an earlier configuration,
-only acts on the change in the task's second difference (about its jerk times Δt³), so its error matters little.
-The errors after that step are the frame's first kinematics; most frames end there (on the 12-step example walks
-1.2 to 1.3 Newton steps, and as many kinematics, per frame; when each frame started from the extrapolation
-``q_{k-1} ⊕ δ_{k-1}`` alone, 1.4 to 1.7 steps and one kinematics more). Frames 1 and 2 take the first-order form
-``δ_{k-1} + K (want - done_{k-1} + Σ r)`` (frame 1: a plain Newton step from frame 0); frame 0 starts from
-:func:`~pipeline.transfer.ik.model._initial_guess`. Converged tightly, both starts give the same configurations
-(to 1e-10 rad); at the default ``tol`` they differ by up to about 2e-4 rad, both within ``tol`` in task space.
+Sugihara 2011: tiny at convergence, large when a target is far or out of reach). Each frame starts from the
+previous solution extrapolated by its last increment. By default (``reuse=True``) ``K`` is kept from iteration
+to iteration and frame to frame — a chord-Newton iteration — and recomputed at the current configuration when
+the base limb changes or a step shrinks the error by less than a factor 10; ``reuse=False`` recomputes it at
+every iteration. Leg joints are clipped to their URDF limits after every step.
 
 Time scaling (thesis ch. 4.4.2) follows the solution: :mod:`pipeline.transfer.ik.time_scaling`.
 """
@@ -187,103 +167,58 @@ def solve_ik(robot: Robot, targets: IKTargets, *, damping: float = 1e-6, tol: fl
     TPb, TPs = feet_p[ar, base], feet_p[ar, 1 - base]
     TRb, TRs = feet_R[ar, base], feet_R[ar, 1 - base]
     TC = np.column_stack([targets.cog_xy, targets.cog_z])
-    psi = targets.trunk_yaw()
-    TRo = _rz(psi) @ prep.R0
-    DT = _target_steps(targets, base, psi)
+    TRo = _rz(targets.trunk_yaw()) @ prep.R0
 
     Q = np.empty((n, m.nq))
     E_all = np.empty((n, 18))
-    fwd = np.empty((max(n - 1, 0), m.nv))
+    P_all = np.empty((n, 2, 3))
+    C_all = np.empty((n, 3))
     iters = np.zeros(n, dtype=int)
 
     # bound names and preallocated work arrays: the loop below creates as few Python objects as it can
-    com, jcom, getJ, updF, integrate, difference, log3 = (pin.centerOfMass, pin.jacobianCenterOfMass,
-                                                          pin.getFrameJacobian, pin.updateFramePlacement,
-                                                          pin.integrate, pin.difference, pin.log3)
-    maximum, minimum, matmul = np.maximum, np.minimum, np.matmul
+    jcom, getJ, updF, integrate, difference, log3 = (pin.jacobianCenterOfMass, pin.getFrameJacobian,
+                                                     pin.updateFramePlacement, pin.integrate, pin.difference,
+                                                     pin.log3)
+    oMi = d.oMi
     lo, hi = prep.lo, prep.hi
     tol2 = tol * tol
     slow2 = _CHORD_RATE ** 2
     E = np.zeros(18)
     K = np.zeros((m.nv, 18))
     work = _GainWork()
-    frames, cols, froot = prep.sole, prep.cols, prep.root_frame
-    TR = np.stack([TRb, TRs, TRo], axis=1)      # [N, 3, 3, 3] target rotations: base sole, other sole, root
-    Rcur, Rerr = np.empty((3, 3, 3)), np.empty((3, 3, 3))
-    subtract = np.subtract
-
-    def views(E):   # the six 3-vector blocks of E, to write in place
-        return E[0:3], E[3:6], E[6:9], E[9:12], E[12:15], E[15:18]
-
-    E_pb, E_rb, E_ps, E_rs, E_c, E_ro = views(E)
+    frames, cols = prep.sole, prep.cols
 
     q = _initial_guess(prep, targets)
-    dv_prev = np.zeros(m.nv)    # the last frame's increment (q_{k-2} to q_{k-1})
-    done = np.zeros(18)          # the task change it made (ordered as this frame's errors)
-    first = np.zeros(18)         # the sum of the errors the predictions left so far
-    dv_prev2, done2 = dv_prev, done   # the same one frame earlier
+    q_prev = None
     k_base = -1      # base limb K was computed for (-1: no K yet)
-    b_last = int(base[0])
     for k in range(n):
         b = int(base[k])
         fb, fs = frames[b], frames[1 - b]
         cb, cs = cols[b], cols[1 - b]
-        pbd, psd, cd = TPb[k], TPs[k], TC[k]
-        if k == 0:
-            it, limit, e2_last = 0, max_iter_first, math.inf
-        else:
-            # predictor (warm start, module docstring): from q_{k-1}, the increments extrapolated, corrected
-            # through the gain by what the extrapolation misses in task space plus the errors earlier predictions
-            # left (first)
-            if b != b_last:       # the base limb changes: the foot blocks of the residuals trade places
-                E, done, done2, first = E[_SWAP], done[_SWAP], done2[_SWAP], first[_SWAP]
-                E_pb, E_rb, E_ps, E_rs, E_c, E_ro = views(E)
-            q_last = q
-            want = DT[k - 1] + E      # T_k - A_{k-1}: the task change this frame needs from q_{k-1}
-            e2_last = want @ want
-            if not reuse or k_base != b:
-                jcom(m, d, q, False)
-                Mb, Ms, Mo = updF(m, d, fb), updF(m, d, fs), updF(m, d, froot)
-                _embedded_gain(getJ(m, d, fb, LWA)[:, cb], getJ(m, d, fs, LWA)[:, cs], d.Jcom, cb, cs,
-                               Mb.translation, Ms.translation, d.com[0], Mo.translation, Mo.rotation,
-                               damping + e2_last, K, work)
-                k_base = b
-            if k >= 3:   # second order: the gain corrects only the change in the task's second difference
-                dv = 2.0 * dv_prev - dv_prev2 + K @ (want - 2.0 * done + done2 + first)
-            else:
-                dv = dv_prev + K @ (want - done + first)
-            if e2_last > 1e-4:  # far from the solution: limit the step
-                norm = math.sqrt(dv @ dv)
-                if norm > _MAX_STEP:
-                    dv *= _MAX_STEP / norm
-            q = integrate(m, q, dv)
-            legs = q[7:]
-            minimum(maximum(legs, lo, out=legs), hi, out=legs)
-            it, limit = 1, max_iter
-        b_last = b
+        pbd, psd, Rbd, Rsd, cd, Rod = TPb[k], TPs[k], TRb[k], TRs[k], TC[k], TRo[k]
+        if q_prev is not None:  # warm start: previous solution + its last increment
+            q_new = integrate(m, q, difference(m, q_prev, q))
+            q_prev, q = q, q_new
+        limit = max_iter_first if k == 0 else max_iter
+        it = 0
+        e2_last = math.inf
         while True:
-            # --- kinematics at q: FK and CoM (eqs. 6.6, 6.10), sole and root placements
-            c = com(m, d, q, False)
-            Mb, Ms, Mo = updF(m, d, fb), updF(m, d, fs), updF(m, d, froot)
-            pb, ps = Mb.translation, Ms.translation
-            # --- task errors = desired motions ẏ_1,d, ẏ_2,d, ċ_d, ω_o,d of this Newton step; the three rotation
-            # errors log3(R_d Rᵀ) from one stacked product
-            Rcur[0], Rcur[1], Rcur[2] = Mb.rotation, Ms.rotation, Mo.rotation
-            matmul(TR[k], Rcur.transpose(0, 2, 1), out=Rerr)
-            subtract(pbd, pb, out=E_pb)
-            E_rb[:] = log3(Rerr[0])
-            subtract(psd, ps, out=E_ps)
-            E_rs[:] = log3(Rerr[1])
-            subtract(cd, c, out=E_c)
-            E_ro[:] = log3(Rerr[2])
+            # --- kinematics at q: FK, joint Jacobians, CoM and its Jacobian (eqs. 6.6-6.10), sole placements
+            jcom(m, d, q, False)
+            Mb, Ms, Mo = updF(m, d, fb), updF(m, d, fs), oMi[1]
+            pb, ps, c = Mb.translation, Ms.translation, d.com[0]
+            # --- task errors = desired motions ẏ_1,d, ẏ_2,d, ċ_d, ω_o,d of this Newton step
+            E[0:3] = pbd - pb
+            E[3:6] = log3(Rbd @ Mb.rotation.T)
+            E[6:9] = psd - ps
+            E[9:12] = log3(Rsd @ Ms.rotation.T)
+            E[12:15] = cd - c
+            E[15:18] = log3(Rod @ Mo.rotation.T)
             e2 = E @ E
-            if it == 1 and k > 0:
-                first += E
             if e2 < tol2 or it >= limit:
                 break
             if not reuse or k_base != b or e2 > slow2 * e2_last:
                 # (re)compute the gain of eqs. 6.21-6.31 at q: new support, or the last step contracted too little
-                jcom(m, d, q, False)
                 _embedded_gain(getJ(m, d, fb, LWA)[:, cb], getJ(m, d, fs, LWA)[:, cs], d.Jcom, cb, cs, pb, ps,
                                c, Mo.translation, Mo.rotation, damping + e2, K, work)
                 k_base = b
@@ -294,47 +229,18 @@ def solve_ik(robot: Robot, targets: IKTargets, *, damping: float = 1e-6, tol: fl
                     dv *= _MAX_STEP / norm
             q = integrate(m, q, dv)
             legs = q[7:]
-            minimum(maximum(legs, lo, out=legs), hi, out=legs)
+            np.clip(legs, lo, hi, out=legs)
             e2_last = e2
             it += 1
-        if k > 0:
-            dv_prev2, done2 = dv_prev, done
-            dv_prev = fwd[k - 1] = difference(m, q_last, q)
-            done = want - E
+        if q_prev is None:
+            q_prev = q
         iters[k] = it
         Q[k] = q
         E_all[k] = E
+        P_all[k, b] = pb
+        P_all[k, 1 - b] = ps
+        C_all[k] = c
         if e2 >= tol2:
-            _check_frame(robot, prep, targets, k, q, E)   # raises unless within the failure thresholds
-            first[:] = 0.0   # a frame short of tol: its errors are not the predictions' to take up
-    # the achieved soles and CoM: targets minus errors (the positions the kinematics gave, to the last bit or so)
-    P_all = np.empty((n, 2, 3))
-    P_all[ar, base], P_all[ar, 1 - base] = TPb - E_all[:, 0:3], TPs - E_all[:, 6:9]
-    C_all = TC - E_all[:, 12:15]
+            _check_frame(robot, prep, targets, k, q, E)
     return _finish(robot, prep, targets, "cog-jacobian", Q, E_all, P_all, C_all, base, iters, time_scaling,
-                   velocity_margin, tol, fwd=fwd)
-
-
-_SWAP = np.r_[6:12, 0:6, 12:18]   # the order of an 18-vector of task errors with the two feet exchanged
-
-
-def _target_steps(tg: IKTargets, base: np.ndarray, psi: np.ndarray) -> np.ndarray:
-    """``[N, 18]``: row k is the change of the 18 task targets from frame k to frame k + 1 (zero for the last
-    frame), in frame k + 1's error order (base foot, other foot, CoG, trunk; position [m], rotation vector
-    [rad]). The soles and the trunk turn about the vertical only, so a rotation target's change is
-    ``(0, 0, Δyaw)`` (Δyaw wrapped to ±π): ``log3(R_d,k+1 R_d,kᵀ)`` exactly."""
-    n = tg.n
-    D = np.zeros((n, 18))
-    wrap = lambda a: np.angle(np.exp(1j * a))  # noqa: E731
-    lr = np.zeros((n - 1, 18))
-    lr[:, 0:3] = np.diff(tg.left_foot, axis=0)
-    lr[:, 5] = wrap(np.diff(tg.left_yaw))
-    lr[:, 6:9] = np.diff(tg.right_foot, axis=0)
-    lr[:, 11] = wrap(np.diff(tg.right_yaw))
-    lr[:, 12:14] = np.diff(tg.cog_xy, axis=0)
-    lr[:, 14] = np.diff(tg.cog_z)
-    lr[:, 17] = wrap(np.diff(psi))
-    right = base[1:] == 1
-    D[:-1] = lr
-    D[:-1][right] = lr[right][:, _SWAP]
-    return D
+                   velocity_margin, tol)

@@ -39,8 +39,6 @@ class _Prepared:
             contiguous = np.array_equal(idx, np.arange(idx[0], idx[0] + 6))
             self.cols.append(slice(int(idx[0]), int(idx[0]) + 6) if contiguous else idx)
         self.sole = [m.getFrameId(full.frames[robot.sole_frame_ids[s]].name) for s in SIDES]
-        # the root joint's own frame (placement: identity on joint 1), so that its pose is one frame update
-        self.root_frame = m.getFrameId(m.names[1], pin.FrameType.JOINT)
         self.q0 = self.to_reduced(robot.q_nominal)
         self.lo = m.lowerPositionLimit[7:].copy()
         self.hi = m.upperPositionLimit[7:].copy()

@@ -151,11 +151,10 @@ def _check_frame(robot: Robot, prep: _Prepared, tg: IKTargets, k: int, q: np.nda
 
 
 def _finish(robot, prep, tg, method, Q, E_all, P_all, C_all, base, iters, time_scaling,
-            velocity_margin, tol, fwd=None) -> IKResult:
+            velocity_margin, tol) -> IKResult:
     """Errors per side, joint-limit flags, time scaling (ch. 4.4.2), velocities and the :class:`IKResult`.
     ``Q`` holds reduced configurations, ``E_all`` the 18 task errors per frame in the order (base foot, other
-    foot, CoG, trunk), ``P_all`` the achieved soles (left, right), ``C_all`` the achieved CoM; ``fwd`` (optional)
-    the increments ``pin.difference(Q[k], Q[k + 1])`` ``[N - 1, nv]`` when the solver has them already."""
+    foot, CoG, trunk), ``P_all`` the achieved soles (left, right), ``C_all`` the achieved CoM."""
     n = tg.n
     dt = tg.dt
     # errors per side
@@ -189,9 +188,7 @@ def _finish(robot, prep, tg, method, Q, E_all, P_all, C_all, base, iters, time_s
     m = prep.model
     Vr = np.zeros((n, m.nv))
     if n > 1:
-        if fwd is None:
-            fwd = np.array([pin.difference(m, Q[k], Q[k + 1]) for k in range(n - 1)])
-        fwd = fwd / dts
+        fwd = np.array([pin.difference(m, Q[k], Q[k + 1]) for k in range(n - 1)]) / dts
         Vr[0], Vr[-1] = fwd[0], fwd[-1]
         Vr[1:-1] = 0.5 * (fwd[:-1] + fwd[1:])
     V = np.zeros((n, robot.model.nv))

@@ -20,14 +20,6 @@ def test_calibration_walks_at_the_demonstrated_speed(lab):
     assert len(lab.landings("left")) >= 4
 
 
-def test_turn_curves_around_the_obstacle_and_back(lab):
-    out = E.turn.run(lab, short=True)
-    f = out["figures"]
-    assert out["outcome"] == "ok" and f["touched"] == 0
-    assert f["max_heading_deg"] > 15.0 and abs(f["final_heading_deg"]) < 5.0
-    assert f["cog_lateral_at_obstacle_m"] > 0.2
-
-
 def test_two_blocks_walked_over(lab):
     out = E.two_blocks.run(lab, short=True)
     assert out["outcome"] == "ok", out["figures"]
@@ -58,7 +50,7 @@ def test_step_over_clears_five_centimetres(lab):
     assert out["boxes"] and out["series"]["t"] and not out["series"]["fell"]
 
 
-def test_experiments_stage_writes_json_and_png(lab, g1_walk_folder, tmp_path, capsys, caplog):
+def test_experiments_stage_writes_json_and_png_and_the_robot_turns(lab, g1_walk_folder, tmp_path, capsys, caplog):
     from stages import experiments as stage
 
     out = tmp_path / "robots"
@@ -73,6 +65,11 @@ def test_experiments_stage_writes_json_and_png(lab, g1_walk_folder, tmp_path, ca
     assert not any(c in capsys.readouterr().err for c in "\r\x1b")
     doc = json.loads((out / "g1" / "experiments" / "turn.json").read_text())
     assert doc["schema"] == "experiment/1" and doc["name"] == "turn" and doc["short"] is True
+    # 7.4.3: the robot curves around the obstacle and back, untouched
+    f = doc["figures"]
+    assert doc["outcome"] == "ok" and f["touched"] == 0
+    assert f["max_heading_deg"] > 15.0 and abs(f["final_heading_deg"]) < 5.0
+    assert f["cog_lateral_at_obstacle_m"] > 0.2
     assert "wall_s" not in json.dumps(doc)               # same inputs, same bytes
     assert (out / "g1" / "experiments" / "turn.png").stat().st_size > 1000
     assert stage.cli(["-q", "jump", "--out", str(out)]) == 2

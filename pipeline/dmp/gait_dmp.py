@@ -1,6 +1,7 @@
 """Gait pattern generator from the robot's single demonstration (thesis ch. 6.4, 7.2.2, 7.2.3; modulation 4.2.5).
 
-Frames and units. Every position is in the robot's root (pelvis) frame of ``feet.npz`` [m]: x forward, y to the
+Frames and units. Every position is in the pelvis' heading frame of ``feet.npz`` [m] (the root frame turned by
+``Robot.heading_rotation``, the root frame itself when it faces forward): x forward, y to the
 left, z up (the thesis' hip frame has y forward and z down; only the axis names differ). Time [s], phase [rad].
 
 Primitives (one canonical system per leg, ch. 7.2.3):

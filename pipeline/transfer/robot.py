@@ -29,6 +29,16 @@ leaves a sole tilted (more than :data:`FLAT_TOL_RAD`) while the root is upright,
 different heights (more than :data:`LEVEL_TOL_M`): the trunk-upright, feet-flat stance is the thesis'
 starting point, and a configuration that cannot produce it is wrong.
 
+Heading frame
+-------------
+A URDF's root frame need not have x forward and y left (some robots' pelvis frames have x backward and y to the
+right). The *heading frame* is the root frame turned by the fixed rotation :attr:`Robot.heading_rotation` (the root
+frame's orientation in ``q_nominal``, a pure yaw) so that it coincides with the world's axes in ``q_nominal``: x
+forward (the soles' mean x axis), y left, z up, wherever the URDF's root axes point. Positions "relative to the
+pelvis" (:func:`feet_relative_to_pelvis`, ``feet.npz``, the gait DMPs, the online controller's targets) are
+heading-frame coordinates. For a root frame that already faces forward the rotation is the identity and the
+heading frame is the root frame itself (:attr:`Robot.heading_aligned`: then no rotation is applied at all).
+
 Pitfall: stale placements
 -------------------------
 Pinocchio's dynamics algorithms (``rnea``, ``computeGeneralizedGravity``, ``nonLinearEffects``, ``crba``)
@@ -134,6 +144,10 @@ class Robot:
         Indices in v of what moves while walking: the 6 free-flyer velocities then the 12 leg joints.
     q_nominal
         The nominal bent-knee standing configuration (module docstring).
+    heading_rotation, heading_aligned
+        (3, 3) rotation of the root frame in the world at ``q_nominal`` (a pure yaw): a vector's root-frame
+        coordinates ``v`` are ``heading_rotation @ v`` in the heading frame (module docstring); ``heading_aligned``:
+        it is exactly the identity (the root frame faces world +x), and the heading frame is the root frame.
     foot_length_m, foot_width_m, foot_polygon
         Support rectangle of one foot [m] and its 4 corners (x, y) in the sole frame, counter-clockwise: where the
         plans keep the CoP.
@@ -192,6 +206,8 @@ class Robot:
         self._q_posture = q.copy()  # root at the origin; placed by _place_on_floor
         self.knee_flexion_sign = {s: self._knee_sign(s) for s in SIDES}
         self.q_nominal = self._place_on_floor(q)
+        self.heading_rotation = self.frame_placement(self.q_nominal, root_frame_id).rotation.copy()
+        self.heading_aligned = bool(np.array_equal(self.heading_rotation, np.eye(3)))
 
     # -------------------------------------------------------------------------------------------- helpers
     @property
@@ -218,6 +234,13 @@ class Robot:
         fid = self.model.getFrameId(frame) if isinstance(frame, str) else frame
         pin.forwardKinematics(self.model, self.data, q)
         return pin.updateFramePlacement(self.model, self.data, fid).copy()
+
+    def heading_placement(self, root: pin.SE3) -> pin.SE3:
+        """World placement of the heading frame (module docstring) given the root frame's world placement
+        ``root``: ``root`` turned by ``heading_rotation``⁻¹ (``root`` itself when :attr:`heading_aligned`)."""
+        if self.heading_aligned:
+            return root
+        return root * pin.SE3(self.heading_rotation.T, np.zeros(3))
 
     def sole_placements(self, q: np.ndarray) -> dict[str, pin.SE3]:
         """``{side: world placement of the sole frame}`` at ``q``; runs forward kinematics first."""
@@ -317,11 +340,12 @@ class Robot:
 
 
 def feet_relative_to_pelvis(robot, q: np.ndarray, cop_world: np.ndarray | None = None) -> dict[str, np.ndarray]:
-    """Soles [N, 3] (and the CoP [N, 3] if given) in the root frame, by forward kinematics."""
+    """Soles [N, 3] (and the CoP [N, 3] if given) [m] in the heading frame of the pelvis (the root frame turned to
+    x forward, y left, z up: module docstring; the root frame itself for most robots), by forward kinematics."""
     out = {"left": np.empty((len(q), 3)), "right": np.empty((len(q), 3))}
     cop = np.empty((len(q), 3)) if cop_world is not None else None
     for k, qk in enumerate(q):
-        root = robot.frame_placement(qk, robot.root_frame_id)
+        root = robot.heading_placement(robot.frame_placement(qk, robot.root_frame_id))
         soles = robot.sole_placements(qk)
         for s in out:
             out[s][k] = root.actInv(soles[s].translation)

@@ -22,7 +22,7 @@ import pytest
 
 from pipeline.errors import PipelineError
 from pipeline.transfer.robot import (FLAT_TOL_RAD, LEG_ROLES, SIDES, Robot, RobotConfigError,
-                                     example_robot_data_dir, load_robot)
+                                     example_robot_data_dir, feet_relative_to_pelvis, load_robot)
 
 ROOT = Path(__file__).resolve().parents[2]
 ROBOTS_DIR = ROOT / "robots"
@@ -133,6 +133,29 @@ def test_soles_flat_on_the_floor_and_root_upright_in_q_nominal(robot):
     R_root = robot.frame_placement(q, robot.root_frame_id).rotation
     assert R_root[2, 2] == pytest.approx(1.0, abs=1e-12), "root frame upright (pure yaw)"
     assert abs(R_root[0, 0]) > 0.99, "root frame axes along the world's (iCub's root x points backward)"
+
+
+def test_heading_frame_faces_forward_whatever_the_root_axes(robot):
+    """The heading frame (the root frame turned by heading_rotation) coincides with the world in q_nominal, so
+    feet relative to the pelvis read x forward, y left: on a root frame with x backward and y right as on one
+    of the shipped robots, plain root coordinates put the left foot at -y and would mirror every gait."""
+    q = robot.q_nominal
+    root = robot.frame_placement(q, robot.root_frame_id)
+    assert np.allclose(robot.heading_rotation, root.rotation, atol=0)
+    assert robot.heading_aligned == bool(np.array_equal(root.rotation, np.eye(3)))
+    assert np.allclose(robot.heading_placement(root).rotation, np.eye(3), atol=1e-12)
+    # legs moved, the root as in q_nominal: the heading frame's axes are the world's, so the soles relative to
+    # the pelvis are their world offsets from it (x forward, y left)
+    q = q.copy()
+    for s, d in (("left", 0.15), ("right", -0.1)):
+        q[robot.leg_q_idx[s][robot.role_index("hip_pitch")]] += d
+    f0 = feet_relative_to_pelvis(robot, q[None])
+    root = robot.frame_placement(q, robot.root_frame_id)
+    soles = robot.sole_placements(q)
+    for s in SIDES:
+        assert np.allclose(f0[s][0], soles[s].translation - root.translation, atol=1e-12), s
+    assert f0["left"][0, 1] > 0.0 > f0["right"][0, 1], "left foot on the pelvis' left (+y)"
+    assert f0["left"][0, 2] < -0.3 and f0["right"][0, 2] < -0.3, "soles below the pelvis"
 
 
 def test_knees_bent_and_posture_within_limits(robot):

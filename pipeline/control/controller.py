@@ -17,8 +17,9 @@ One control step (:meth:`GaitController.step`, every ``dt`` [s], default 10 ms):
    The walk starts from standing by ramps of the same parameters (minimum jerk in the left leg's cycles):
    clearance and lateral sway over ``[0, R)``, step length over ``[R, 2R)`` (R = ``ramp_cycles``), as the
    generation path does (:func:`pipeline.transfer.generate.ramped_parameters`).
-4. **IK** (:class:`pipeline.control.leg_ik.LegIK`): the feet in the root frame → leg joint angles; with a turn
-   of curvature κ [1/m] each foot also yaws by κ (x − x̄) in the root frame (x̄ its x baseline), so that the
+4. **IK** (:class:`pipeline.control.leg_ik.LegIK`): the feet in the pelvis' heading frame (x forward, y left, z up;
+   the root frame turned by ``Robot.heading_rotation``) → leg joint angles; with a turn of curvature κ [1/m] each
+   foot also yaws by κ (x − x̄) in that frame (x̄ its x baseline), so that the
    pelvis turns by κ × (step length) per step over the stance foot, and the step lengths differ per leg by
    ±κ w (w the lateral offset): the arc of radius 1/κ. (The thesis' Asti turned by the feet slipping;
    PyBullet's loaded soles hold, measured at < 0.1° per stance, so the yaw is commanded.)
@@ -261,7 +262,7 @@ class GaitController:
         return self.ik.solve(targets)
 
     def step(self) -> np.ndarray:
-        """Advance by ``dt``; returns the joint configuration (root frame at the origin) to track."""
+        """Advance by ``dt``; returns the joint configuration (heading frame at the origin) to track."""
         st = self.settings
         self._apply()
         h = st.dt / st.substeps

@@ -3,10 +3,10 @@
 Ch. 7 learns the feet in the hip frame from the robot's walk produced by the ch. 6 transfer (the CoG-Jacobian
 IK), so that the balance of that walk is *in* the learned primitives. Here that walk is ``walk_nominal.npz``
 (:func:`pipeline.transfer.generate.generate_walk`: LIPM CoG, CoG-Jacobian IK, dynamics filter), which walks in
-PyBullet open loop. Its soles in the root (pelvis) frame, by forward kinematics, are cut into steady strides at
+PyBullet open loop. Its soles in the pelvis' heading frame (:func:`feet_relative_to_pelvis`), by forward kinematics, are cut into steady strides at
 the left strikes (the left leg's phase crossing a whole turn in the fully ramped part) and fitted by
-:meth:`pipeline.dmp.gait_dmp.GaitDMP.fit` (rhythmic and discrete primitives, eqs. 4.1-4.4). Frames: root frame,
-x forward, y left, z up [m]; time [s].
+:meth:`pipeline.dmp.gait_dmp.GaitDMP.fit` (rhythmic and discrete primitives, eqs. 4.1-4.4). Frames: the heading frame
+(the root frame turned by ``Robot.heading_rotation``), x forward, y left, z up [m]; time [s].
 """
 from __future__ import annotations
 

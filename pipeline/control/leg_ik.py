@@ -1,9 +1,11 @@
 """Leg inverse kinematics for the online controller (thesis ch. 7.2.2: "the outputs of the DMP are converted,
 through an inverse kinematics algorithm, to the desired joint trajectories").
 
-Targets are the two sole placements in the robot's root (pelvis) frame: position [m] (x forward, y left, z up)
-and yaw [rad] about the root z axis, the sole flat in the root frame (the trunk is upright in the
-demonstration). Each leg's 6 joints are solved by damped Newton steps on Pinocchio's frame Jacobian, warm
+Targets are the two sole placements in the pelvis' heading frame (:mod:`pipeline.transfer.robot`: the root frame
+turned by the fixed ``Robot.heading_rotation``, x forward, y left, z up, whatever the URDF's root axes; the root
+frame itself when it faces forward): position [m] and yaw [rad] about its z axis, the sole flat in it (the trunk
+is upright in the demonstration). The solve places the heading frame at the world origin, so the returned
+configuration's root has the orientation ``heading_rotation`` (the robot faces world +x, as in ``q_nominal``). Each leg's 6 joints are solved by damped Newton steps on Pinocchio's frame Jacobian, warm
 started from the previous solution (targets move a few millimetres per control step, so 2-4 iterations reach
 1e-6 m); joint limits are enforced by clipping. The locked joints keep their values.
 """
@@ -18,7 +20,7 @@ SIDES = ("left", "right")
 
 
 class LegIK:
-    """Feet in the root frame → joint configuration (root frame at the origin of the returned ``q``)."""
+    """Feet in the heading frame → joint configuration (heading frame at the origin of the returned ``q``)."""
 
     def __init__(self, robot: Robot, *, damping: float = 1e-8, tol: float = 1e-6, max_iter: int = 8):
         self.robot = robot
@@ -26,8 +28,11 @@ class LegIK:
         self.data = robot.model.createData()
         self.damping, self.tol, self.max_iter = float(damping), float(tol), int(max_iter)
         q = robot.q_nominal.copy()
-        # free flyer such that the root frame is the identity: world coordinates are root coordinates
+        # free flyer such that the heading frame is the identity: world coordinates are heading coordinates (the
+        # root frame at the rotation heading_rotation; at the identity when the root faces forward)
         M_ff = robot.model.frames[robot.root_frame_id].placement.inverse()
+        if not robot.heading_aligned:
+            M_ff = pin.SE3(robot.heading_rotation, np.zeros(3)) * M_ff
         q[:7] = pin.SE3ToXYZQUAT(M_ff)
         self.q = q
         self.lo = robot.model.lowerPositionLimit
@@ -35,8 +40,8 @@ class LegIK:
         self.worst_error_m = 0.0
 
     def solve(self, targets: dict) -> np.ndarray:
-        """``targets``: {side: (position (3,), yaw)}; returns the configuration (a copy) with the root at the
-        origin. The largest residual position error seen so far is kept in :attr:`worst_error_m`."""
+        """``targets``: {side: (position (3,) [m], yaw [rad])} in the heading frame; returns the configuration (a
+        copy) with the heading frame at the origin. The largest residual position error seen so far is kept in :attr:`worst_error_m`."""
         model, data, q = self.model, self.data, self.q
         goals = {s: pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, float(yaw)), np.asarray(p, float))
                  for s, (p, yaw) in targets.items()}

@@ -84,8 +84,9 @@ class Push:
 
 @dataclass
 class Observation:
-    """What a planner sees each control step (world frame): time [s], root position, sole centres (x, y, z)
-    and yaws, foot normal forces [N], CoM [m]."""
+    """What a planner sees each control step (world frame): time [s], root position, the yaw of the pelvis'
+    heading frame (:mod:`pipeline.transfer.robot`; 0 facing world +x) [rad], sole centres (x, y, z) and yaws, foot
+    normal forces [N], CoM [m]."""
 
     t: float
     root: np.ndarray
@@ -261,8 +262,8 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
     settings, restored instead of simulated again; without it (or when it does not match) one is made for this run.
     ``planner(obs, controller)``: called every control step before the controller steps; ``stop(obs)``: ends
     the run early when true. Returns the outcome and series (one sample per control step): ``t``, ``root``
-    (x, y, z), ``rpy`` [rad], ``com``, ``com_vel`` (finite differences), ``fz`` (left, right) [N], ``soles``
-    (2, 3), ``phases`` (2,) unwrapped, ``feet_cmd`` (2, 3) root frame, ``push`` (2,) [N], ``q`` (nq,): the
+    (x, y, z), ``rpy`` [rad] (of the pelvis' heading frame), ``com``, ``com_vel`` (finite differences), ``fz`` (left, right) [N], ``soles``
+    (2, 3), ``phases`` (2,) unwrapped, ``feet_cmd`` (2, 3) heading frame, ``push`` (2,) [N], ``q`` (nq,): the
     simulated robot as a Pinocchio configuration (free flyer from PyBullet's root pose, world frame; the measured
     angles of the one-DoF joints), what its mesh renders draw.
 
@@ -335,7 +336,7 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
                         fz[foot_side[link]] += fn
                     elif fn > 0.0 or c[8] < 0.0:
                         non_foot = link
-            R = Mr.rotation
+            R = robot.heading_placement(Mr).rotation   # the pelvis' heading frame (x forward): yaw, rpy, tilt
             return Observation(t, Mr.translation.copy(), math.atan2(R[1, 0], R[0, 0]), soles, yaws, fz, com), \
                 R, non_foot, touched, qs
 

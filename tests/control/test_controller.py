@@ -48,6 +48,45 @@ def test_leg_ik_inverts_forward_kinematics(g1_robot):
         assert abs(M.rotation[2, 2] - 1.0) < 1e-9          # flat
 
 
+
+def test_leg_ik_targets_are_in_the_heading_frame_for_a_turned_root():
+    """On a robot whose root frame has x backward and y to the right (turned 180° about z in q_nominal), the IK
+    reaches the feet of a configuration as :func:`feet_relative_to_pelvis` gives them (x forward, y left, flat
+    soles at their yaw in that frame) and returns the robot facing world +x with its legs back at that
+    configuration: the controller's hand-over from a walk is continuous. With targets read as root-frame
+    coordinates the soles were asked to face backward, out of the legs' reach (0.58 m of error, 2.3 rad jumps)."""
+    from pipeline.transfer.robot import feet_relative_to_pelvis, load_robot
+
+    robot = load_robot("icub")
+    assert not robot.heading_aligned
+    q = robot.q_nominal.copy()
+    rng = np.random.default_rng(5)
+    for s in ("left", "right"):
+        q[robot.leg_q_idx[s]] += rng.normal(0.0, 0.05, 6)
+    feet = feet_relative_to_pelvis(robot, q[None])
+    H = robot.heading_placement(robot.frame_placement(q, robot.root_frame_id))
+    soles = robot.sole_placements(q)
+    targets = {}
+    for s in ("left", "right"):
+        R = H.rotation.T @ soles[s].rotation
+        targets[s] = (feet[s][0], math.atan2(R[1, 0], R[0, 0]))
+    assert targets["left"][0][1] > 0.0 > targets["right"][0][1]
+    ik = LegIK(robot, max_iter=30)
+    sol = ik.solve(targets)
+    assert ik.worst_error_m < 1e-6
+    # the returned configuration: heading frame at the origin, the robot facing world +x as in q_nominal
+    M_root = robot.frame_placement(sol, robot.root_frame_id)
+    assert np.allclose(M_root.rotation, robot.heading_rotation, atol=1e-12)
+    assert np.allclose(M_root.translation, 0.0, atol=1e-12)
+    back = feet_relative_to_pelvis(robot, sol[None])
+    got = robot.sole_placements(sol)
+    for s in ("left", "right"):
+        assert np.linalg.norm(back[s][0] - targets[s][0]) < 1e-6
+        assert abs(math.atan2(got[s].rotation[1, 0], got[s].rotation[0, 0]) - targets[s][1]) < 1e-6
+        assert got[s].rotation[0, 0] > 0.99, "sole toward world +x"
+        # the random legs tilt the soles a little, the IK keeps them flat: the same legs up to that
+        assert np.abs(sol[robot.leg_q_idx[s]] - q[robot.leg_q_idx[s]]).max() < 0.2
+
 def test_controller_replays_the_demonstration(g1_robot, g1_walk, control_gait):
     """After the hand-over the commanded feet follow the walk's own feet in the root frame (mm)."""
     from pipeline.transfer.robot import feet_relative_to_pelvis

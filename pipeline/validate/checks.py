@@ -1,7 +1,9 @@
 """The pass/fail checks of a robot walk, in one place: the replay's balance and the PyBullet walk.
 
 - ``replay <gait>``: the multibody ZMP of the kinematic replay inside the support polygon on every sample
-  (``zmp_outside_frames == 0``; DESIGN §8, thesis ch. 6.2's ZMP criterion);
+  (``zmp_outside_frames == 0``; DESIGN §8, thesis ch. 6.2's ZMP criterion), and the walk going where its feet
+  point with the left foot on the left (``forward_progress_m > 0``, ``feet_crossed_frames == 0``:
+  :func:`pipeline.validate.replay.gait_orientation`; a replay.json without them fails: it predates the check);
 - ``dynamics <gait>``: the open-loop PyBullet walk does not fall and covers at least
   :data:`MIN_DISTANCE_RATIO` of the planned distance.
 
@@ -38,9 +40,17 @@ def replay_checks(doc: dict) -> list[Check]:
     for gait, g in sorted((doc.get("gaits") or {}).items()):
         n = int(g.get("zmp_outside_frames", -1))
         m = float(g.get("zmp_margin_min_m", float("nan")))
-        out.append(Check(f"replay {gait}", n == 0,
-                         f"multibody ZMP min margin {1e3 * m:.1f} mm, {n} of {g.get('n_frames', '?')} frames outside "
-                         f"the support polygon"))
+        figure = (f"multibody ZMP min margin {1e3 * m:.1f} mm, {n} of {g.get('n_frames', '?')} frames outside "
+                  f"the support polygon")
+        progress, crossed = g.get("forward_progress_m"), g.get("feet_crossed_frames")
+        if progress is None or crossed is None:
+            oriented, figure = False, figure + "; the walk's direction and feet not measured (rebuild the replay)"
+        else:
+            oriented = float(progress) > 0 and int(crossed) == 0
+            if not oriented:
+                figure += (f"; the walk goes {float(progress):+.2f} m along its feet's heading, the feet crossed "
+                           f"on {int(crossed)} frames (a root frame read with the wrong axes?)")
+        out.append(Check(f"replay {gait}", n == 0 and oriented, figure))
     return out
 
 

@@ -232,6 +232,7 @@ def replay_metrics(robot: Robot, t: np.ndarray, q: np.ndarray, targets=None, sup
 
     out: dict = {"t": t, "n_frames": n, "dt_s": dt, "on_floor": on, "support": support_arr,
                  "sole_pos": sole_p, "com": com, "zmp": zmp}
+    out.update(gait_orientation(sole_p, sole_R))
 
     # --- foot error against the plan
     if targets is not None:
@@ -309,6 +310,24 @@ def replay_metrics(robot: Robot, t: np.ndarray, q: np.ndarray, targets=None, sup
     out.update(zmp_margin=margin, zmp_margin_min_m=float(np.nanmin(margin)) if np.isfinite(margin).any() else
                float("nan"), zmp_outside_frames=int(np.sum(~(margin > 0))))
     return out
+
+
+def gait_orientation(sole_p: np.ndarray, sole_R: np.ndarray) -> dict:
+    """Whether a walk goes where its feet point, with the left foot on the left: ``forward_progress_m``, the soles'
+    midpoint's travel from the first frame to the last along the feet's mean forward axis (sole frames' x) at the
+    first frame [m], and ``feet_lateral_gap_min_m``, the least lateral distance of the left sole's centre from
+    the right's along the feet's mean left axis (sole frames' y) over the frames [m], with
+    ``feet_crossed_frames``, the frames where it is not positive. A robot whose root frame is read with the wrong
+    axes turns its whole gait (a walk backward on crossed legs), which the ZMP criterion alone does not see.
+    ``sole_p`` [N, 2, 3] and ``sole_R`` [N, 2, 3, 3]: the soles' world placements (left, right)."""
+    fwd = sole_R[:, :, :2, 0].sum(axis=1)              # [N, 2] the two feet's forward axes, in the floor plane
+    lat = sole_R[:, :, :2, 1].sum(axis=1)
+    f0 = fwd[0] / max(float(np.linalg.norm(fwd[0])), 1e-12)
+    lat = lat / np.maximum(np.linalg.norm(lat, axis=1, keepdims=True), 1e-12)
+    mid = sole_p[:, :, :2].mean(axis=1)
+    gap = np.einsum("ni,ni->n", sole_p[:, 0, :2] - sole_p[:, 1, :2], lat)
+    return {"forward_progress_m": float((mid[-1] - mid[0]) @ f0), "feet_lateral_gap_min_m": float(gap.min()),
+            "feet_crossed_frames": int(np.sum(~(gap > 0)))}
 
 
 def summary(metrics: dict) -> dict:

@@ -25,7 +25,8 @@ def _gait(**over) -> dict:
     g = {"foot_pos_err_m": 0.00042, "foot_ori_err_deg": 0.013, "slip_m": 1.2e-5, "penetration_m": 0.0,
          "position_limit_violations": 0, "velocity_limit_violations": 0, "position_limit_margin_rad": 0.052,
          "velocity_limit_margin_rad_s": 3.4, "zmp_margin_min_m": 0.0123, "zmp_outside_frames": 0,
-         "swing_clearance_min_m": 0.0231, "n_frames": 50, "task": dict(TASK)}
+         "swing_clearance_min_m": 0.0231, "n_frames": 50, "forward_progress_m": 1.2, "feet_crossed_frames": 0,
+         "feet_lateral_gap_min_m": 0.09, "task": dict(TASK)}
     g.update(over)
     return g
 

@@ -25,7 +25,8 @@ def _build(tmp_path, *, outside: int, fell: bool, extra_fp: int = 0):
     (g1 / "experiments").mkdir(parents=True)
     write_json(g1 / "ik.json", {"schema": "ik/1", "foot_pos_err_m": 1e-5, "cog_err_m": 2e-5})
     write_json(g1 / "replay.json", {"schema": "replay/2", "gaits": {
-        g: {"zmp_outside_frames": outside if g == "modulated" else 0, "zmp_margin_min_m": 0.02, "n_frames": 900}
+        g: {"zmp_outside_frames": outside if g == "modulated" else 0, "zmp_margin_min_m": 0.02, "n_frames": 900,
+            "forward_progress_m": 1.5, "feet_crossed_frames": 0}
         for g in ("nominal", "modulated")}})
     write_json(g1 / "dynamics.json", {"schema": "dynamics/2", "gait": "nominal", "fell": fell, "fall_time_s": None,
                                       "fall_reason": None, "distance_ratio": 0.99, "mean_speed_mps": 0.3})

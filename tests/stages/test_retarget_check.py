@@ -68,13 +68,14 @@ def test_retarget_refuses_what_it_cannot_read(tmp_path, capsys):
     assert not (tmp_path / "out").exists()
 
 
-def _robot_folder(root, outside: int, fell: bool, ratio: float):
+def _robot_folder(root, outside: int, fell: bool, ratio: float, progress: float = 1.4, crossed: int = 0):
     g = root / "g1"
     g.mkdir(parents=True)
+    oriented = {"forward_progress_m": progress, "feet_crossed_frames": crossed}
     write_json(g / "replay.json", {"schema": "replay/2", "gaits": {
-        "nominal": {"zmp_outside_frames": 0, "zmp_margin_min_m": 0.012, "n_frames": 900},
+        "nominal": {"zmp_outside_frames": 0, "zmp_margin_min_m": 0.012, "n_frames": 900, **oriented},
         "modulated": {"zmp_outside_frames": outside, "zmp_margin_min_m": -0.02 if outside else 0.01,
-                      "n_frames": 900}}})
+                      "n_frames": 900, **oriented}}})
     write_json(g / "dynamics.json", {"schema": "dynamics/2", "gait": "nominal", "fell": fell,
                                      "fall_time_s": 4.5 if fell else None, "fall_reason": "trunk tilt" if fell else None,
                                      "distance_ratio": ratio, "mean_speed_mps": 0.3})
@@ -89,6 +90,23 @@ def test_check_lines_and_status(tmp_path, capsys, outside, fell, ratio, ok):
     assert code == (0 if ok else 1) and len(lines) == 3
     assert lines[0].startswith("FAIL" if outside else "PASS") and "replay modulated" in lines[0]
     assert lines[2].startswith("PASS" if not fell and ratio >= 0.95 else "FAIL") and "dynamics" in lines[2]
+
+
+@pytest.mark.parametrize("progress, crossed", [(-1.7, 0), (1.7, 312), (None, None)])
+def test_a_walk_backward_or_on_crossed_feet_fails_the_replay_check(tmp_path, capsys, progress, crossed):
+    """Balanced is not enough: a walk that goes backward along its feet, or with the left foot right of the right
+    one (a root frame read with the wrong axes turns the whole gait), fails its replay check, and so does a
+    replay.json that does not say (made before the check existed)."""
+    _robot_folder(tmp_path, 0, False, 0.99, progress, crossed)
+    if progress is None:
+        doc = json.loads((tmp_path / "g1" / "replay.json").read_text())
+        for g in doc["gaits"].values():
+            del g["forward_progress_m"], g["feet_crossed_frames"]
+        write_json(tmp_path / "g1" / "replay.json", doc)
+    code = check_stage.cli(["-q", "--robot", "g1", "--out", str(tmp_path)])
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert code == 1 and lines[0].startswith("FAIL") and lines[1].startswith("FAIL") and lines[2].startswith("PASS")
+    assert ("not measured" if progress is None else "a root frame read with the wrong axes") in lines[0]
 
 
 def test_check_without_artifacts_fails(tmp_path, capsys):

@@ -196,6 +196,27 @@ def test_read_joints_csv_round_trip(tmp_path):
     assert abs(m2["zmp_margin_min_m"] - m["zmp_margin_min_m"]) < 1e-4
 
 
+def test_gait_orientation_sees_a_walk_backward_and_crossed_feet():
+    """The example walk goes forward along its feet with the left foot on the left; the same walk played
+    backward goes back as far, and with the soles' sides swapped (a gait turned by 180°: feet crossed) every
+    frame is crossed."""
+    from pipeline.validate.replay import gait_orientation
+
+    r, tg, res, m = _walk()
+    assert m["forward_progress_m"] > 0.2 and m["feet_crossed_frames"] == 0 and m["feet_lateral_gap_min_m"] > 0.05
+    p, R = m["sole_pos"], np.stack([_sole_rotations(r, qk) for qk in res.q])
+    back = gait_orientation(p[::-1], R[::-1])
+    assert back["forward_progress_m"] == pytest.approx(-m["forward_progress_m"], abs=1e-9)
+    swapped = gait_orientation(p[:, ::-1], R[:, ::-1])
+    assert swapped["feet_crossed_frames"] == len(res.t) and swapped["feet_lateral_gap_min_m"] < -0.05
+
+
+def _sole_rotations(robot, q):
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q)
+    return np.stack([data.oMf[robot.sole_frame_ids[s]].rotation for s in ("left", "right")])
+
+
 def test_thousand_frames():
     """A long trajectory replays (its speed is a benchmark's business, not a test's)."""
     r, tg, res, _ = _walk()

@@ -104,8 +104,8 @@ def cli(argv=None) -> int:
     p.add_argument("--kp", type=float, default=0.1, help="PyBullet positionGain of the joint servos (default 0.1)")
     p.add_argument("--friction", type=float, default=1.0, help="lateral friction coefficient (default 1.0)")
     p.add_argument("--balance", action="store_true",
-                   help="also walk it with the balance layer (stance-ankle admittance on the measured CoP; "
-                        "pipeline/validate/pybullet_check/balance.py), beside the open loop: dynamics.json's "
+                   help="also walk it with the balance layer (foot force difference control on the measured load "
+                        "split; pipeline/validate/pybullet_check/balance.py), beside the open loop: dynamics.json's "
                         "'balance'; the check stays the open loop's, the thesis' method")
     p.add_argument("--no-render", action="store_true",
                    help="skip the simulated robot's mesh snapshots and animation (dynamics_<gait>_robot.png, .gif)")

@@ -33,7 +33,8 @@ def test_ankle_admittance_follows_the_statics_of_the_foot(g1_robot, walk):
     t = float(w["t"][k] - w["t"][0])
     target = np.asarray(w["cop"][k, :2], dtype=float)
     for gains in ((5.0, 5.0), (0.0, 5.0), (0.0, 0.0)):
-        st, joints = _state(g1, w, Balance(ankle_pitch_gain=gains[0], ankle_roll_gain=gains[1], error_lowpass_s=0.0))
+        st, joints = _state(g1, w, Balance(ankle_pitch_gain=gains[0], ankle_roll_gain=gains[1], error_lowpass_s=0.0,
+                                          foot_force_gain=0.0))
         st.sole = {"left": np.asarray(w["left"][k, :2]), "right": np.asarray(w["right"][k, :2])}
         st.sole_ref = {s: np.tile(st.sole[s], (len(w["t"]), 1)) for s in ("left", "right")}   # no drift
         weight = 300.0
@@ -49,6 +50,43 @@ def test_ankle_admittance_follows_the_statics_of_the_foot(g1_robot, walk):
                 want = 1e-3 * gain * (a[1] * 0.02 - a[0] * 0.01) if side == "left" else 0.0
                 assert d[c] == pytest.approx(want, rel=1e-9, abs=1e-15), (joints[c], gains)
         others = [c for c in range(len(joints)) if all(c not in v for v in st.ankles.values())]
+        assert np.all(d[others] == 0.0)
+
+
+def test_foot_force_control_lifts_the_overloaded_foot_by_its_leg_jacobian(g1_robot, walk):
+    """Kajita's foot force difference control: in double support with the CoP aimed at midway between the soles
+    (half the load each) but the whole weight on the left foot, one 1 ms step sets the feet's height difference
+    to dt·K·(1 − deadband) (left up); the left leg's offsets raise its sole by half of it and the right's lower
+    its own by as much, orientation kept (Pinocchio's sole Jacobian at the planned configuration); within the
+    deadband nothing moves."""
+    import pinocchio as pin
+
+    g1, w = g1_robot, walk
+    k = int(np.flatnonzero(w["support"] == "double")[len(np.flatnonzero(w["support"] == "double")) // 2])
+    t = float(w["t"][k] - w["t"][0])
+    layer = Balance(ankle_roll_gain=0.0, foot_force_gain=0.1, foot_force_deadband=0.15)
+    weight = 300.0
+    for split, want_z in (((weight, 0.0), 1e-3 * 0.1 * (1.0 - 0.15)), ((0.55 * weight, 0.45 * weight), 0.0)):
+        st, joints = _state(g1, w, layer)
+        soles = np.array([w["left"][k, :2], w["right"][k, :2]], dtype=float)
+        st.sole = {"left": soles[0], "right": soles[1]}
+        st.sole_ref = {s: np.tile(st.sole[s], (len(w["t"]), 1)) for s in ("left", "right")}   # no drift
+        mid = soles.mean(axis=0)
+        for _ in range(10):
+            st.mom.append(mid * weight)
+            st.fz.append(weight)
+            st.fz_feet.append(np.array(split))
+        d = st.offsets(t, mid, {"left": True, "right": True}, weight)
+        assert st.z_diff == pytest.approx(want_z, rel=1e-9, abs=1e-15)
+        qk = np.array(w["q"][k], dtype=float)
+        pin.computeJointJacobians(g1.model, st.data, qk)
+        pin.updateFramePlacements(g1.model, st.data)
+        for side, sign in (("left", 0.5), ("right", -0.5)):
+            J = pin.getFrameJacobian(g1.model, st.data, g1.sole_frame_ids[side], pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            cols = [joints.index(n) for n in g1.leg_joints[side]]
+            move = J[:, g1.leg_v_idx[side]] @ d[cols]
+            assert move == pytest.approx(np.array([0, 0, sign * want_z, 0, 0, 0]), abs=1e-12), side
+        others = [c for c in range(len(joints)) if all(c not in v for v in st.legs.values())]
         assert np.all(d[others] == 0.0)
 
 

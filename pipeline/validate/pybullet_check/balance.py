@@ -1,5 +1,6 @@
 """A switchable balance layer on top of the open-loop walk (issue 21): capture-point (DCM) feedback that sets the
-ZMP to aim at, and stance-ankle admittance that moves the measured CoP there. Off by default: the thesis' walks
+ZMP to aim at, stance-ankle admittance that moves the measured CoP there, and foot force difference control that
+shares the load between the feet as the plan's CoP asks. Off by default: the thesis' walks
 are open loop, and :func:`pipeline.validate.pybullet_check.run_check` without a layer is unchanged.
 
 Per control step (the physics step, 1 ms), from the simulated robot's measured state:
@@ -17,6 +18,16 @@ Per control step (the physics step, 1 ms), from the simulated robot's measured s
    at ``error_lowpass_s``, g = ``ankle_pitch_gain`` or ``ankle_roll_gain`` by the axis, each offset bounded by
    ``ankle_max_rad``; in double support and swing the offsets leak back to the plan. The offsets are added to
    the planned joint positions the servos track.
+3. **Foot force difference control** (Kajita et al. 2010, "Biped walking stabilization based on linear inverted
+   pendulum tracking", IROS, sec. III-C). The feet's height difference z (left minus right sole, relative to
+   the pelvis) obeys ż = K [(f_L − f_R) − (2α − 1)(f_L + f_R)] / (m g) − z / ``foot_force_leak_s``, K =
+   ``foot_force_gain``, f the feet's measured normal forces (mean over ``cop_window_s``), α the planned share
+   on the left foot: 1 or 0 in single support (so a swing foot that lands early is lifted: touchdown
+   compliance), in double support the CoP aimed at projected on the segment between the measured soles. Errors
+   under ``foot_force_deadband`` (body weights) count as zero (PyBullet's rigid feet under stiff servos make
+   the split a relay: without it the loop hops the standing robot from foot to foot at ~40 Hz); |z| ≤
+   ``foot_lift_max_m``. Each sole is moved by ±z/2 through its leg's joints, J_leg⁻¹ e_z (Pinocchio's sole
+   frame Jacobian at the planned configuration, world-aligned, the pelvis held).
 
 Open loop the soles slip and the walk drifts from the plan; the plan's CoP and DCM are carried with the stance
 feet (their measured minus planned position), which is where the ankles can put the CoP.
@@ -37,11 +48,12 @@ GRAVITY = 9.81
 @dataclass(frozen=True)
 class Balance:
     """The layer's settings (module docstring). The defaults are what measured best on the default robot's
-    nominal walk (docs/decisions.md): the roll admittance alone; the pitch admittance and the DCM feedback are
-    there, off, because on a stiff position-servoed robot they fed the sole's 7 Hz rocking after each landing
-    instead of damping it."""
+    nominal walk (docs/decisions.md): the foot force difference control alone (CoP RMS 34.8 mm against 74.7 open
+    loop); the ankle admittance and the DCM feedback are there, off, because on a stiff position-servoed robot
+    they fed the sole's 7 Hz rocking after each landing instead of damping it (the roll admittance alone,
+    50.8 mm, was the default before; with the foot force control on it costs 5 mm)."""
 
-    ankle_roll_gain: float = 5.0       # [rad / (m s)]: roll joints' speed per metre of lateral CoP error
+    ankle_roll_gain: float = 0.0       # [rad / (m s)]: roll joints' speed per metre of lateral CoP error
     ankle_pitch_gain: float = 0.0      # [rad / (m s)]: pitch joints' speed per metre of forward CoP error
     ankle_leak_s: float = 0.5          # the offsets' return to the plan [s]
     ankle_max_rad: float = 0.15        # bound on each ankle offset [rad]
@@ -50,6 +62,12 @@ class Balance:
     zmp_shift_max_m: float = 0.05      # bound on |p* − p_ref| [m]
     cop_window_s: float = 0.01         # the measured CoP's averaging window [s]
     velocity_lowpass_s: float = 0.01   # the CoM velocity's low-pass time constant [s]
+    foot_force_gain: float = 0.1       # [m / (s · body weight)] (0: off): the feet's height difference per load
+    #                                    split error (foot force difference control, module docstring, 3.)
+    foot_force_leak_s: float = 0.1     # its return to the plan [s]
+    foot_lift_max_m: float = 0.02      # bound on the feet's height difference [m]
+    foot_force_lowpass_s: float = 0.0  # the load split error's low-pass time constant [s] (0: none)
+    foot_force_deadband: float = 0.15  # load split errors below this [body weight] are taken as zero
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -84,6 +102,27 @@ class BalanceState:
         self.mom, self.fz = deque(maxlen=w), deque(maxlen=w)
         self.prev_c, self.cd = None, np.zeros(3)
         self.e = np.zeros(2)
+        self.fz_feet = deque(maxlen=w)
+        self.z_diff = self.f_err = 0.0
+        if layer.foot_force_gain > 0:
+            legs = {s: [joints.index(n) for n in robot.leg_joints[s]] for s in sides}
+            self.lift = self._lift(q, legs)
+            self.legs = legs
+
+    def _lift(self, q, legs: dict) -> dict:
+        """Each leg's joint offsets [N, 6] [rad/m] that raise its sole by 1 m towards the pelvis, orientation
+        kept, at every planned configuration: J_leg⁻¹ e_z, J_leg the sole frame's Jacobian (world-aligned) in the
+        leg's joints, the pelvis held (Pinocchio's frame Jacobian)."""
+        model, data = self.robot.model, self.data
+        out = {s: np.empty((len(q), len(c))) for s, c in legs.items()}
+        vidx = {s: [model.joints[model.getJointId(n)].idx_v for n in self.robot.leg_joints[s]] for s in legs}
+        for k, qk in enumerate(q):
+            pin.computeJointJacobians(model, data, qk)
+            pin.updateFramePlacements(model, data)
+            for s in legs:
+                J = pin.getFrameJacobian(model, data, self.robot.sole_frame_ids[s], pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+                out[s][k] = np.linalg.lstsq(J[:, vidx[s]], np.array([0, 0, 1.0, 0, 0, 0]), rcond=None)[0]
+        return out
 
     def _axes(self, q, jids: dict) -> dict:
         """Each joint's world axis [N, 3] at every planned configuration (the angular part of its Jacobian
@@ -97,10 +136,12 @@ class BalanceState:
                 out[c][k] = J[3:6, model.joints[jid].idx_v]
         return out
 
-    def measure(self, mom_xy, fz: float, q_sim, soles) -> None:
+    def measure(self, mom_xy, fz: float, q_sim, soles, fz_feet=None) -> None:
         """Record one step's measurement: the feet's Σ f_n·(x, y) and Σ f_n [N], the simulated robot as a
-        Pinocchio configuration ``q_sim`` (the check's own, its series' ``q``) and the soles' (x, y) [2, 2]
-        (``sides``' order)."""
+        Pinocchio configuration ``q_sim`` (the check's own, its series' ``q``), the soles' (x, y) [2, 2] and
+        each foot's Σ f_n [N] ``fz_feet`` [2] (``sides``' order)."""
+        if fz_feet is not None:
+            self.fz_feet.append(np.asarray(fz_feet, dtype=float).copy())
         for i, s in enumerate(self.sides):
             self.sole[s] = np.asarray(soles[i], dtype=float)
         self.mom.append(np.asarray(mom_xy, dtype=float))
@@ -148,4 +189,32 @@ class BalanceState:
                     gain = L.ankle_pitch_gain if abs(a[1]) >= abs(a[0]) else L.ankle_roll_gain
                     rate += gain * (a[1] * e[0] - a[0] * e[1])
                 self.delta[c] = float(np.clip(self.delta[c] + self.dt * rate, -L.ankle_max_rad, L.ankle_max_rad))
-        return self.delta
+        if L.foot_force_gain <= 0:
+            return self.delta
+        return self.delta + self._foot_force(k, target, on_floor, weight, loaded)
+
+    def _foot_force(self, k: int, target, on_floor: dict, weight: float, loaded: bool) -> np.ndarray:
+        """The foot force difference control's joint offsets [rad] (module docstring, 3.): the planned load
+        split from the CoP aimed at (single support: all on the stance foot; double: its position along the
+        measured soles' segment), against the measured one."""
+        L, (a, b) = self.layer, self.sides
+        if loaded and len(self.fz_feet) and all(self.sole[s] is not None for s in self.sides):
+            f = sum(self.fz_feet) / len(self.fz_feet)
+            if on_floor[a] and on_floor[b]:
+                d = self.sole[a] - self.sole[b]
+                share = float(np.clip(np.dot(np.asarray(target) - self.sole[b], d) / max(float(d @ d), 1e-9), 0, 1))
+            else:
+                share = 1.0 if on_floor[a] else 0.0
+            err = ((f[0] - f[1]) - (2 * share - 1) * (f[0] + f[1])) / weight
+            if L.foot_force_lowpass_s > 0:
+                a_ = self.dt / (self.dt + L.foot_force_lowpass_s)
+                self.f_err = err = (1 - a_) * self.f_err + a_ * err
+            err = float(np.sign(err) * max(abs(err) - L.foot_force_deadband, 0.0))
+            rate = L.foot_force_gain * err - self.z_diff / L.foot_force_leak_s
+        else:
+            rate = -self.z_diff / L.foot_force_leak_s
+        self.z_diff = float(np.clip(self.z_diff + self.dt * rate, -L.foot_lift_max_m, L.foot_lift_max_m))
+        out = np.zeros_like(self.delta)
+        for s, sign in ((a, 0.5), (b, -0.5)):
+            out[self.legs[s]] = sign * self.z_diff * self.lift[s][k]
+        return out

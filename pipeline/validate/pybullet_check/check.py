@@ -264,7 +264,7 @@ def _simulate(servos: _Servos, traj: _Trajectory, robot, h0: float, dt: float, s
             pt, Rs = Ms.translation, Ms.rotation
             rec.sole[k, i] = (pt[0], pt[1], math.atan2(Rs[1, 0], Rs[0, 0]))   # x, y, yaw (_yaw)
         if layer is not None:
-            layer.measure(num, fz_tot, rec.qsim[k], rec.sole[k, :, :2])
+            layer.measure(num, fz_tot, rec.qsim[k], rec.sole[k, :, :2], fz_k)
         if not rec.fell:
             why = fall_reason(Mr.translation[2], h0, tilt, non_foot)
             if why:

@@ -170,3 +170,17 @@ def test_the_simulated_robot_is_rendered(robot, walk, walk_result, tmp_path):
     frames = [np.asarray(f.convert("RGB"), int) for f in ImageSequence.Iterator(Image.open(tmp_path / "a.gif"))]
     assert len(frames) == 6
     assert all(np.abs(a - b).sum() > 0 for a, b in zip(frames, frames[1:]))   # the robot moves
+
+
+def test_trunk_angles_are_in_the_heading_frame_for_a_turned_root():
+    """iCub's root frame faces backward (x back, y right; q_nominal turns it by 180° about z): standing still, the
+    check's trunk roll, pitch and yaw are those of its heading frame, about zero, not a yaw of 180°."""
+    icub = load_robot("icub")
+    assert not icub.heading_aligned
+    q = icub.q_nominal.copy()
+    q[2] -= min(icub.frame_placement(q, icub.model.getFrameId(icub.config["feet"][s]["frame"])).translation[2]
+                for s in ("left", "right"))           # soles on the floor
+    t = np.arange(0.0, 0.3, 0.01)
+    res = run_check(icub, t, np.tile(q, (t.size, 1)), settle_s=0.1, record_every=10)
+    rpy = np.asarray(res["series"]["root_rpy_deg"])
+    assert not res["fell"] and rpy.shape[1] == 3 and np.abs(rpy).max() < 5.0

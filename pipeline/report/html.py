@@ -71,11 +71,12 @@ def _png(fig: MplFigure, dpi: int, colours: int | None) -> bytes:
             buf = io.BytesIO()
             fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None}, facecolor="white")
             return buf.getvalue()
-        # the raw pixels, not an intermediate PNG: the same pixels without a compression and decompression
+        # an uncompressed intermediate PNG (its header holds the canvas' size): the same pixels without the
+        # compression, which the palette PNG does again
         buf = io.BytesIO()
-        fig.savefig(buf, format="rgba", dpi=dpi, facecolor="white")
-    w, h = (int(round(v * dpi)) for v in fig.get_size_inches())
-    img = Image.frombuffer("RGBA", (w, h), buf.getvalue(), "raw", "RGBA", 0, 1).convert("RGB")
+        fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None}, facecolor="white",
+                    pil_kwargs={"compress_level": 0})
+    img = Image.open(io.BytesIO(buf.getvalue())).convert("RGB")
     out = io.BytesIO()
     img.quantize(colors=colours, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE).save(
         out, format="PNG", optimize=True)

@@ -55,3 +55,26 @@ def test_figures_are_palette_pngs_of_the_same_look():
     quant = np.asarray(img.convert("RGB"), int)
     assert full.shape == quant.shape and np.abs(full - quant).mean() < 1.0
     assert len(png) < 0.7 * len(raw)
+
+
+def test_figure_images_draw_once_and_match_a_fresh_drawing_at_any_size():
+    """A report's figures are drawn once for the page and the print: at each resolution the bytes are those of a
+    figure drawn afresh at it, whatever the figure's size in pixels (here not whole at either resolution)."""
+    import numpy as np
+
+    from pipeline.report.html import FigureImages, figure_png
+    from pipeline.report.sections import Figure
+
+    calls = []
+
+    def draw(fig):
+        calls.append(1)
+        ax = fig.subplots()
+        ax.plot(np.linspace(0, 1, 50), np.linspace(0, 1, 50) ** 2)
+        return fig
+    block = Figure(draw, "a curve", size=(6.37, 3.33))
+    images = FigureImages((110, 150))
+    got = {d: images.png(block, d) for d in (110, 150, 110)}
+    assert len(calls) == 1                               # one drawing for both resolutions
+    for d, png in got.items():
+        assert png == figure_png(block, d)

@@ -2,12 +2,15 @@
 reaches while the robot still completes the strides in PyBullet, by bisection (pipeline/validate/sweep.py) →
 processed/robots/<robot>/sweep.csv and sweep.json.
 
-    python -m stages.sweep [--robot g1] [--strides 10] [--iterations 6] [--rows 1,2,3,4,1*,2*] [--jobs 2]
+    python -m stages.sweep [--robot g1] [--strides 10] [--iterations 6] [--rows 1,2,3,4,1*,2*] [--jobs 2] [--balance]
 
 Takes minutes (each trial value is a full walk in PyBullet), so it is `make sweep`, not part of `make all`.
 sweep.csv: row, fixed, varied, max_step_length_m, max_speed_mps, max_cadence_steps_min, step_length_per_leg,
 speed_per_leg_1_s, the thesis' values for Asti (same quantities, thesis_*), evaluations. sweep.json: every trial
-value with its outcome.
+value with its outcome. ``--balance``: each row is bisected a second time with the balance layer on
+(:class:`pipeline.validate.pybullet_check.balance.Balance`, its defaults), beside the open loop in the same run:
+sweep.json's rows then hold ``balance`` (max, bounded, trials, the layer's settings); sweep.csv stays the open
+loop's, the thesis' method.
 """
 from __future__ import annotations
 
@@ -41,8 +44,17 @@ def _bounds(varied: str, nominal: dict) -> tuple[float, float]:
     return 0.75 * nominal["cadence"], 5.0 * nominal["cadence"]
 
 
+def _gait_figures(task: dict, varied: str, best: float | None) -> dict:
+    """The step length [m], cadence [steps/min] and speed [m/s] of a row's largest gait (none without one)."""
+    if best is None:
+        return {}
+    task = {**task, varied: best}
+    return {"step_length_m": task["step_length"], "cadence_steps_min": task["cadence"],
+            "speed_mps": task["step_length"] * task["cadence"] / 60.0}
+
+
 def _row(job) -> dict:
-    robot_name, robots_dir, folder, row, strides, iterations = job
+    robot_name, robots_dir, folder, row, strides, iterations, balance = job
     robot = load_robot(robot_name, robots_dir=robots_dir)
     _, gait = load_gait(Path(folder))
     fixed = scaled_fixed(row["fixed"], robot.leg_length_m)
@@ -52,12 +64,17 @@ def _row(job) -> dict:
                      progress=_PROGRESS)
     task = {**gait.nominal, **{k: v for k, v in fixed.items() if k != "lateral_sway"}}
     out = {"row": row["row"], "fixed": fixed, "varied": row["varied"], "max": res["max"], "bounded": res["bounded"],
-           "trials": [vars(t) for t in res["trials"]], "thesis": row["thesis"], "fixed_thesis": row["fixed"]}
-    if res["max"] is not None:
-        task[row["varied"]] = res["max"]
-        out["step_length_m"] = task["step_length"]
-        out["cadence_steps_min"] = task["cadence"]
-        out["speed_mps"] = task["step_length"] * task["cadence"] / 60.0
+           "trials": [vars(t) for t in res["trials"]], "thesis": row["thesis"], "fixed_thesis": row["fixed"],
+           **_gait_figures(task, row["varied"], res["max"])}
+    if balance:
+        from pipeline.validate.pybullet_check.balance import Balance
+
+        layer = Balance()
+        log.info("%s row %s with the balance layer", robot.name, row["row"])
+        on = bisect_max(robot, gait, fixed, row["varied"], lo, hi, strides=strides, iterations=iterations,
+                        progress=_PROGRESS, balance=layer)
+        out["balance"] = {"max": on["max"], "bounded": on["bounded"], "trials": [vars(t) for t in on["trials"]],
+                          "settings": layer.as_dict(), **_gait_figures(task, row["varied"], on["max"])}
     return out
 
 
@@ -94,10 +111,11 @@ def main(args) -> int:
     if unknown or not rows:
         raise InputError("--rows", f"unknown row(s) {sorted(unknown)}; rows are "
                                    f"{', '.join(r['row'] for r in TABLE_6_1)}")
-    jobs = [(args.robot, args.robots, str(folder), r, args.strides, args.iterations) for r in rows]
+    jobs = [(args.robot, args.robots, str(folder), r, args.strides, args.iterations, args.balance) for r in rows]
     global _PROGRESS
     # the workers are forked from here: they inherit the progress and count their trials on it
-    with Progress(len(jobs) * (args.iterations + 2), "sweep", log, unit="trial") as _PROGRESS:
+    per_row = (args.iterations + 2) * (2 if args.balance else 1)
+    with Progress(len(jobs) * per_row, "sweep", log, unit="trial") as _PROGRESS:
         if args.jobs > 1 and len(jobs) > 1:
             with ProcessPoolExecutor(max_workers=args.jobs, mp_context=multiprocessing.get_context("fork")) as ex:
                 futures = [ex.submit(_row, j) for j in jobs]
@@ -117,6 +135,10 @@ def main(args) -> int:
     for r in results:
         log.info("row %s: max %s = %s (speed %s m/s) after %d trials", r["row"], r["varied"], _fmt(r["max"]),
                  _fmt(r.get("speed_mps")), len(r["trials"]))
+        if "balance" in r:
+            b = r["balance"]
+            log.info("row %s with the balance layer: max %s = %s (speed %s m/s) after %d trials", r["row"],
+                     r["varied"], _fmt(b["max"]), _fmt(b.get("speed_mps")), len(b["trials"]))
     return 0
 
 
@@ -128,6 +150,8 @@ def cli(argv=None) -> int:
     p.add_argument("--rows", default=",".join(r["row"] for r in TABLE_6_1),
                    help="rows of Table 6-1 to run (default all: 1, 2, 3, 4 and 1*, 2* at the robot's cadence)")
     p.add_argument("--jobs", type=int, default=2, help="rows run in parallel (default 2, the machine's cores)")
+    p.add_argument("--balance", action="store_true",
+                   help="bisect each row again with the balance layer on, beside the open loop (sweep.json)")
     return run(main, p.parse_args(argv))
 
 

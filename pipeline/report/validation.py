@@ -453,6 +453,22 @@ def _cell(row: dict, key: str, fmt: str) -> str:
         return v
 
 
+def _balance_rows(meta: dict, names: set) -> list[list[str]]:
+    """The rows of sweep.json bisected with the balance layer too: row, varied, the open loop's and the layer's
+    largest value (— without one; ≥ where the upper bound walked), their speeds, the layer's trials."""
+    out = []
+    for r in meta.get("rows") or []:
+        b = r.get("balance") if isinstance(r, dict) else None
+        if not isinstance(b, dict) or r.get("row") not in names:
+            continue
+        best = lambda d: "—" if not _finite(d.get("max")) else (  # noqa: E731
+            ("" if d.get("bounded", True) else "≥ ") + _num(float(d["max"]), ".4g"))
+        speed = lambda d: _num(float(d["speed_mps"]), ".3f") if _finite(d.get("speed_mps")) else "—"  # noqa: E731
+        out.append([str(r.get("row")), str(r.get("varied") or ""), best(r), best(b), speed(r), speed(b),
+                    str(len(b.get("trials") or []))])
+    return out
+
+
 def sweep_section(folder: Path) -> list[Section]:
     path = RobotFolder(folder).sweep_csv.path
     if not path.is_file():
@@ -470,10 +486,17 @@ def sweep_section(folder: Path) -> list[Section]:
     asti_leg = ASTI_LEG_RATIO * ASTI_HEIGHT_M
     ours = ""
     meta = RobotFolder(folder).sweep.read_optional()   # optional: the robot's leg length the per-leg values use
+    balanced: list = []
     if meta is not None:
         leg = meta.get("leg_length_m")
         if _finite(leg):
             ours = f"Ours are divided by the robot's leg length, {leg:.3f} m. "
+        balanced = _balance_rows(meta, {r.get("row") for r in rows})
+    extra = [] if not balanced else [
+        Table(["row", "varied", "open loop", "with the balance layer", "speed open loop [m/s]",
+               "speed with the layer [m/s]", "evaluations with the layer"], balanced,
+              caption="The same rows with the balance layer on, beside the open loop (one run: stages.sweep "
+                      "--balance; the layer's settings in sweep.json)")]
     return [Section(f"Range of the single demonstration (Table 6-1): {folder.name}", [
         Text("How far one demonstration stretches (thesis Table 6-1): each row varies task parameters of the gait "
              "DMPs with the others fixed and gives the largest gait the robot reached; the thesis' values for Asti "
@@ -481,6 +504,7 @@ def sweep_section(folder: Path) -> list[Section]:
         Table(["row", "fixed", "varied", "step length [m]", "Asti [m]", "speed [m/s]", "Asti [m/s]",
                "cadence [steps/min]", "Asti [steps/min]", "evaluations"], absolute,
               caption="Largest gait reached (ours beside the thesis' Table 6-1)"),
+        *extra,
         Table(["row", "fixed", "varied", "step length / leg", "Asti", "speed / leg [1/s]", "Asti [1/s]"], per_leg,
               caption="Per leg length"),
         Text(f"{ours}Asti's leg length is an estimate, {ASTI_LEG_RATIO} × its {ASTI_HEIGHT_M} m height = "

@@ -248,6 +248,17 @@ def test_sweep_table_beside_the_thesis(robots):
     write_json(robots / "g1" / "sweep.json", {"schema": "sweep/1", "leg_length_m": 0.6892})
     (sw,) = [s for s in _sections({"robot_dir": robots / "g1"}) if s.title.startswith("Range")]
     assert "divided by the robot's leg length, 0.689 m" in _text(sw)
+    assert not [t for t in sw.blocks if getattr(t, "caption", "").startswith("The same rows with the balance")]
+    # stages.sweep --balance: the rows bisected with the balance layer too, beside the open loop
+    write_json(robots / "g1" / "sweep.json", {"schema": "sweep/1", "leg_length_m": 0.6892, "rows": [
+        {"row": "1", "varied": "step_length", "max": 0.3125, "bounded": True, "speed_mps": 0.5,
+         "balance": {"max": 0.35, "bounded": False, "speed_mps": 0.56, "trials": [{}] * 8, "settings": {}}},
+        {"row": "2", "varied": "cadence", "max": 123.4, "bounded": True, "speed_mps": 0.41,
+         "balance": {"max": None, "bounded": True, "trials": [{}] * 2, "settings": {}}}]})
+    (sw,) = [s for s in _sections({"robot_dir": robots / "g1"}) if s.title.startswith("Range")]
+    b = _table(sw, "The same rows with the balance layer")
+    assert b.rows == [["1", "step_length", "0.3125", "≥ 0.35", "0.500", "0.560", "8"],
+                      ["2", "cadence", "123.4", "—", "0.410", "—", "2"]]
 
 
 def test_sections_render_to_html_and_pdf(robots):

@@ -3,6 +3,7 @@ and the stage writes the table from a short real run."""
 from __future__ import annotations
 
 import csv
+import json
 import math
 
 import pytest
@@ -41,8 +42,13 @@ def test_sweep_stage_short_run(g1_gait, tmp_path, caplog):
     export.save(g1_gait, tmp_path / "g1")
     with caplog.at_level(logging.INFO, logger="stages.sweep"):
         assert sweep_stage.cli(["--out", str(tmp_path), "--rows", "3", "--strides", "1", "--iterations", "1",
-                                "--jobs", "1"]) == 0
-    assert "sweep: 3/3 trials" in caplog.text        # its progress: one bisection of 1 step, 3 trials
+                                "--jobs", "1", "--balance"]) == 0
+    # its progress: one bisection of 1 step, 3 trials, open loop and with the balance layer
+    assert "sweep: 6/6 trials" in caplog.text and "row 3 with the balance layer: max cadence" in caplog.text
+    doc = json.loads((tmp_path / "g1" / "sweep.json").read_text())
+    on = doc["rows"][0]["balance"]
+    assert len(on["trials"]) == 3 and on["settings"]["foot_force_gain"] > 0
+    assert (on["max"] is None) == ("speed_mps" not in on)
     rows = list(csv.DictReader((tmp_path / "g1" / "sweep.csv").open()))
     assert [r["row"] for r in rows] == ["3"] and list(rows[0]) == sweep_stage.COLUMNS
     r = rows[0]

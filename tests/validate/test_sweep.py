@@ -41,19 +41,20 @@ def test_sweep_stage_short_run(g1_gait, tmp_path, caplog):
 
     export.save(g1_gait, tmp_path / "g1")
     with caplog.at_level(logging.INFO, logger="stages.sweep"):
-        assert sweep_stage.cli(["--out", str(tmp_path), "--rows", "3", "--strides", "1", "--iterations", "1",
+        assert sweep_stage.cli(["--out", str(tmp_path), "--rows", "3", "--strides", "1", "--iterations", "0",
                                 "--jobs", "1", "--balance"]) == 0
-    # its progress: one bisection of 1 step, 3 trials, open loop and with the balance layer
-    assert "sweep: 6/6 trials" in caplog.text and "row 3 with the balance layer: max cadence" in caplog.text
+    # its progress: the bisection's two ends (no step: test_bisection_finds_the_threshold bisects), open loop and
+    # with the balance layer
+    assert "sweep: 4/4 trials" in caplog.text and "row 3 with the balance layer: max cadence" in caplog.text
     doc = json.loads((tmp_path / "g1" / "sweep.json").read_text())
     on = doc["rows"][0]["balance"]
-    assert len(on["trials"]) == 3 and on["settings"]["foot_force_gain"] > 0
+    assert len(on["trials"]) == 2 and on["settings"]["foot_force_gain"] > 0
     assert (on["max"] is None) == ("speed_mps" not in on)
     rows = list(csv.DictReader((tmp_path / "g1" / "sweep.csv").open()))
     assert [r["row"] for r in rows] == ["3"] and list(rows[0]) == sweep_stage.COLUMNS
     r = rows[0]
     assert r["varied"].startswith("cadence") and float(r["thesis_cadence_steps_min"]) == 78.5
-    assert int(r["evaluations"]) == 3
+    assert int(r["evaluations"]) == 2
     if r["max_cadence_steps_min"]:                       # the speed is step length × cadence
         assert float(r["max_speed_mps"]) == pytest.approx(
             float(r["max_cadence_steps_min"]) / 60 * 0.0508, rel=0.02)

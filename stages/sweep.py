@@ -26,6 +26,7 @@ from pipeline import progress
 from pipeline.errors import InputError
 from pipeline.io.layout import RobotFolder
 from pipeline.transfer.robot import load_robot
+from pipeline.validate.pybullet_check.balance import Balance
 from pipeline.validate.sweep import ASTI_LEG_M, TABLE_6_1, bisect_max, scaled_fixed
 from pipeline.io.robot_files import load_gait
 from pipeline.progress import Progress
@@ -67,8 +68,6 @@ def _row(job) -> dict:
            "trials": [vars(t) for t in res["trials"]], "thesis": row["thesis"], "fixed_thesis": row["fixed"],
            **_gait_figures(task, row["varied"], res["max"])}
     if balance:
-        from pipeline.validate.pybullet_check.balance import Balance
-
         layer = Balance()
         log.info("%s row %s with the balance layer", robot.name, row["row"])
         on = bisect_max(robot, gait, fixed, row["varied"], lo, hi, strides=strides, iterations=iterations,

@@ -66,16 +66,13 @@ def _png(fig: MplFigure, dpi: int, colours: int | None) -> bytes:
     cut, no dither), or full colour with ``colours=None``."""
     from PIL import Image
 
+    # for a palette PNG, the full-colour one is only an intermediate: uncompressed (the palette PNG compresses)
+    buf = io.BytesIO()
     with render_style():
-        if colours is None:
-            buf = io.BytesIO()
-            fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None}, facecolor="white")
-            return buf.getvalue()
-        # an uncompressed intermediate PNG (its header holds the canvas' size): the same pixels without the
-        # compression, which the palette PNG does again
-        buf = io.BytesIO()
         fig.savefig(buf, format="png", dpi=dpi, metadata={"Software": None}, facecolor="white",
-                    pil_kwargs={"compress_level": 0})
+                    pil_kwargs=None if colours is None else {"compress_level": 0})
+    if colours is None:
+        return buf.getvalue()
     img = Image.open(io.BytesIO(buf.getvalue())).convert("RGB")
     out = io.BytesIO()
     img.quantize(colors=colours, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE).save(

@@ -92,16 +92,12 @@ def visual_model(robot) -> pin.GeometryModel:
     return _visual_model(robot.model, str(robot.urdf_path), sha256_file(robot.urdf_path)).copy()
 
 
-_VISUAL_MODELS: dict = {}
-
-
+@functools.lru_cache(maxsize=8)
 def _visual_model(model: pin.Model, urdf: str, digest: str) -> pin.GeometryModel:
-    key = (id(model), urdf, digest)
-    got = _VISUAL_MODELS.get(key)
-    if got is None or got[0] is not model:        # held with its model, so that its id is not another's
-        got = _VISUAL_MODELS[key] = (model, pin.buildGeomFromUrdf(model, urdf, pin.GeometryType.VISUAL,
-                                                                  package_dirs=[str(p) for p in Path(urdf).parents]))
-    return got[1]
+    """:func:`visual_model`'s geometry, cached by the model object and the URDF file's sha256 (``digest``)."""
+    del digest  # the cache key
+    return pin.buildGeomFromUrdf(model, urdf, pin.GeometryType.VISUAL,
+                                 package_dirs=[str(p) for p in Path(urdf).parents])
 
 
 def decimated_mesh(path: str, max_faces: int = MAX_FACES):

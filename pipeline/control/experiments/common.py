@@ -19,7 +19,7 @@ from typing import Callable
 
 import numpy as np
 
-from pipeline.control.lab import Lab, phase_difference_deg, survived
+from pipeline.control.lab import Lab, Planner, phase_difference_deg, survived
 from pipeline.control.sim import Box, block
 from pipeline.control.experiments.planners import TerrainPlanner
 from pipeline import progress
@@ -123,8 +123,6 @@ def approach_checkpoint(lab: Lab, landing: dict, reset: bool):
     :class:`~pipeline.control.sim.Checkpoint`; ``reset``: the phase reset setting of the runs it serves). The runs
     of one bisection share it: each continues from it with its own box and planner, to the bit the run walked
     from the hand-over (test). ``None`` when the flat walk fell before it. Release it when done."""
-    from pipeline.control.lab import Planner
-
     t = max(l["t_s"] for l in lab.calibration["landings"] if l["t_s"] < landing["t_s"]) - APPROACH_LEAD_S
     res = lab.run(duration_s=t + 0.05, planner=Planner(), phase_reset=reset, checkpoints=[t])
     return res.checkpoints.get(t)

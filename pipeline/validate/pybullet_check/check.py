@@ -219,7 +219,6 @@ def _simulate(servos: _Servos, traj: _Trajectory, robot, h0: float, dt: float, s
     base_from_root = world.root_local.inverse()
     per_s = max(int(round(1.0 / dt)), 1)
     pb_idx, matrixToRpy, toXYZQUAT = servos.pb_idx, pin.rpy.matrixToRpy, pin.SE3ToXYZQUAT
-    heading = None if robot.heading_aligned else robot.heading_rotation.T    # root → heading frame rotation
     layer = None
     if balance is not None:
         layer = BalanceState(balance, robot, t_rel, q, traj.joints, SIDES, dt)
@@ -238,7 +237,7 @@ def _simulate(servos: _Servos, traj: _Trajectory, robot, h0: float, dt: float, s
         R = Mr.rotation
         rec.root[k] = Mr.translation
         # the trunk's roll, pitch and yaw in its heading frame (x forward, y left whatever the root's axes)
-        rec.rpy[k] = matrixToRpy(R if heading is None else R @ heading)
+        rec.rpy[k] = matrixToRpy(robot.heading_placement(Mr).rotation)
         rec.tilt[k] = tilt = trunk_tilt_deg(R)
         js = tuple(zip(*p.getJointStates(body, pb_idx, physicsClientId=cid)))   # positions, ..., torques
         qj = np.array(js[0])

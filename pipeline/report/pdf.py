@@ -4,10 +4,14 @@ engine (WeasyPrint: Pango's text layout, CSS paged media), so the PDF is the sam
 For print the folded parts open (the per-trial tables under ``<details>``: every row is printed), the contents
 (a navigation aid on screen) give way to the PDF's outline of the section headings, wide tables shrink their
 type and wrap their cells instead of scrolling, and figures are drawn at :data:`PRINT_DPI`. No creation date
-and no producer in the file: the same sections give the same bytes.
+and no producer in the file, and the embedded font subsets carry a fixed date (their TrueType ``head.modified``,
+which fontTools sets to the time of writing unless ``SOURCE_DATE_EPOCH`` gives one): the same sections give the
+same bytes, whenever they are rendered.
 """
 from __future__ import annotations
 
+import os
+from contextlib import contextmanager
 from typing import Sequence
 
 from pipeline.report.html import FigureImages, render_html
@@ -39,6 +43,25 @@ def print_html(sections: Sequence[Section], *, title: str, subtitle: str = "",
     return page.replace("<details>", "<details open>").replace("</style>", PRINT_CSS + "</style>", 1)
 
 
+# the font subsets' date when the caller's environment sets none (the reproducible-builds convention, which
+# fontTools follows)
+FONT_DATE_EPOCH = "0"
+
+
+@contextmanager
+def _fixed_font_date():
+    """``SOURCE_DATE_EPOCH`` set to :data:`FONT_DATE_EPOCH` while WeasyPrint subsets the fonts, unless the caller
+    set one; the environment as it was afterwards."""
+    if "SOURCE_DATE_EPOCH" in os.environ:
+        yield
+        return
+    os.environ["SOURCE_DATE_EPOCH"] = FONT_DATE_EPOCH
+    try:
+        yield
+    finally:
+        os.environ.pop("SOURCE_DATE_EPOCH", None)
+
+
 def render_pdf(sections: Sequence[Section], *, title: str = "Report", subtitle: str = "",
                images: FigureImages | None = None) -> bytes:
     """The PDF of ``sections`` (module docstring); ``images`` as :func:`print_html`'s."""
@@ -49,4 +72,6 @@ def render_pdf(sections: Sequence[Section], *, title: str = "Report", subtitle: 
     # WeasyPrint logs every CSS property it does not support (the screen-only ones) as a warning
     logging.getLogger("weasyprint").setLevel(logging.ERROR)
     logging.getLogger("fontTools").setLevel(logging.ERROR)
-    return weasyprint.HTML(string=print_html(sections, title=title, subtitle=subtitle, images=images)).write_pdf()
+    page = weasyprint.HTML(string=print_html(sections, title=title, subtitle=subtitle, images=images))
+    with _fixed_font_date():
+        return page.write_pdf()

@@ -8,6 +8,7 @@ from __future__ import annotations
 import base64
 import html as html_lib
 import json
+import os
 import re
 import shutil
 import subprocess
@@ -300,3 +301,19 @@ def test_same_inputs_same_bytes_with_the_robot_sections(inputs, default_feet):
     assert "Transfer to the robot: g1</h2>" in html
     for name in ("gait_report.html", "gait_report.pdf"):
         assert (outs[0] / name).read_bytes() == (outs[1] / name).read_bytes(), name
+
+
+def test_the_pdf_does_not_carry_the_time_it_was_written(monkeypatch):
+    """Same sections, same PDF bytes a day apart: the embedded font subsets carry no time of writing (fontTools
+    stamps each subset's TrueType head with the clock unless SOURCE_DATE_EPOCH says otherwise)."""
+    import time
+
+    from pipeline.report.pdf import render_pdf
+
+    monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
+    sections = [Section("Fonts", [Text("Text, so that a font is subset and embedded."), Table(["a"], [["1"]])])]
+    first = render_pdf(sections, title="T")
+    now = time.time()
+    monkeypatch.setattr(time, "time", lambda: now + 86400.0)
+    assert render_pdf(sections, title="T") == first
+    assert "SOURCE_DATE_EPOCH" not in os.environ   # the caller's environment as it was

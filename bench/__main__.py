@@ -12,6 +12,7 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
+from bench import CheckFailed  # noqa: E402
 from bench.timing import best_of  # noqa: E402
 
 
@@ -73,9 +74,13 @@ def main(argv=None) -> int:
     if not args.quiet:
         logging.getLogger("bench").setLevel(logging.INFO)
     rows: list = []
+    failed = []
     for name in args.names or sorted(BENCHES):
         print(f"running {name} …", file=sys.stderr) if not args.quiet else None
-        BENCHES[name](rows, **({"sizes": args.sizes} if name == "archive" and args.sizes else {}))
+        try:
+            BENCHES[name](rows, **({"sizes": args.sizes} if name == "archive" and args.sizes else {}))
+        except CheckFailed as e:
+            failed.append(f"error: bench {name}: {e}")
     head = ("bench", "what", "input", "rate", "unit", "× baseline")
     table = [head] + [(b, w, i, f"{r:,.0f}" if r >= 10 else f"{r:.3g}", u, f"{x:.2f}" if x >= 1 else f"{x:.3f}") for b, w, i, r, u, x in rows]
     widths = [max(len(str(r[k])) for r in table) for k in range(len(head))]
@@ -83,7 +88,9 @@ def main(argv=None) -> int:
         print("  ".join(str(c).ljust(w) if j < 3 or j == 4 else str(c).rjust(w) for j, (c, w) in enumerate(zip(r, widths))))
         if k == 0:
             print("  ".join("-" * w for w in widths))
-    return 0
+    for line in failed:
+        print(line, file=sys.stderr)
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":

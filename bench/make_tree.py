@@ -1,9 +1,11 @@
 """A scratch copy of the project for running its Makefile away from the real ``processed/`` (the archive
 benchmark, the make byte-identity tests): the Makefile and the install files copied, the code folders linked, a
-stand-in ``.venv/.installed`` (the interpreter is passed as ``PYTHON=``, so no venv is made), and one
-measured make run (:func:`run_make`: wall time and the peak resident memory of its largest process)."""
+stand-in ``.venv/.installed`` (the interpreter is passed as ``PYTHON=``, so no venv is made); one measured make or
+Snakemake run (:func:`run_make`, :func:`run_snakemake`: wall time and the peak resident memory of its largest
+process); and the digests of a build's artifacts, to compare builds (:func:`artifact_digests`)."""
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shutil
@@ -54,14 +56,56 @@ def make_env() -> dict:
             "MKL_NUM_THREADS": "1"}
 
 
-def run_make(tree: Path, goals, *, jobs: int = 1, manifest=None, extra=(), timeout: float | None = None) -> dict:
-    """Run make once, measured: ``wall_s`` [s], ``max_rss_mb`` (peak resident set of the largest single process
-    make ran [MiB]), ``rc``; raises RuntimeError with make's last error lines if it failed. ``extra``: more make
-    arguments (``-o FILE``, variables)."""
-    cmd = [sys.executable, "-c", _MEASURE, *make_command(tree, goals, jobs=jobs, manifest=manifest, extra=extra)]
-    r = subprocess.run(cmd, capture_output=True, text=True, env=make_env(), timeout=timeout, check=True)
+def run_measured(cmd, *, cwd: Path | None = None, timeout: float | None = None) -> dict:
+    """Run ``cmd`` once, measured: ``wall_s`` [s], ``max_rss_mb`` (peak resident set of the largest single process
+    it ran [MiB]), ``rc`` and the end of its ``stderr``."""
+    r = subprocess.run([sys.executable, "-c", _MEASURE, *map(str, cmd)], capture_output=True, text=True,
+                       env=make_env(), cwd=cwd, timeout=timeout, check=True)
     out = json.loads(r.stdout.strip().splitlines()[-1])
-    if out["rc"] != 0:
-        raise RuntimeError(f"make {' '.join(map(str, goals))} -j{jobs} failed ({out['rc']}): {out['stderr']}")
     out["max_rss_mb"] = out.pop("max_rss_kb") / 1024.0
     return out
+
+
+def run_make(tree: Path, goals, *, jobs: int = 1, manifest=None, extra=(), timeout: float | None = None) -> dict:
+    """Run make once, measured (:func:`run_measured`); raises RuntimeError with make's last error lines if it
+    failed. ``extra``: more make arguments (``-o FILE``, variables)."""
+    out = run_measured(make_command(tree, goals, jobs=jobs, manifest=manifest, extra=extra), timeout=timeout)
+    if out["rc"] != 0:
+        raise RuntimeError(f"make {' '.join(map(str, goals))} -j{jobs} failed ({out['rc']}): {out['stderr']}")
+    return out
+
+
+SNAKEMAKE = Path(sys.executable).with_name("snakemake")
+
+
+def run_snakemake(tree: Path, targets=(), *, jobs: int = 2, manifest=None, timeout: float | None = None) -> dict:
+    """Run the workflow (workflow/Snakefile) once in ``tree`` with this interpreter, measured
+    (:func:`run_measured`): ``targets`` (default its ``all``); raises RuntimeError with its last error lines if it
+    failed."""
+    config = [f"python={sys.executable}", *([f"manifest={manifest}"] if manifest is not None else [])]
+    cmd = [SNAKEMAKE, *targets, "-s", "workflow/Snakefile", "-j", str(jobs), "--quiet", "rules", "--config", *config]
+    out = run_measured(cmd, cwd=tree, timeout=timeout)
+    if out["rc"] != 0:
+        raise RuntimeError(f"snakemake -j {jobs} failed ({out['rc']}): {out['stderr']}")
+    return out
+
+
+# make's bookkeeping in processed/, not artifacts
+MAKE_ONLY = (".trials.mk", ".entries", ".settings")
+
+
+def artifact_digests(tree: Path, folders=("processed", "reports")) -> dict[str, str]:
+    """{path relative to ``tree``: SHA-256 of its bytes} of every artifact in ``folders`` (make's bookkeeping
+    left out), so builds of large archives compare without holding their bytes."""
+    out = {}
+    for folder in folders:
+        for f in sorted((tree / folder).rglob("*")):
+            rel = f.relative_to(tree).as_posix()
+            if f.is_file() and not any(part in MAKE_ONLY for part in Path(rel).parts):
+                out[rel] = hashlib.sha256(f.read_bytes()).hexdigest()
+    return out
+
+
+def differing(a: dict, b: dict) -> list[str]:
+    """The paths in only one of two :func:`artifact_digests`, or in both with other bytes."""
+    return sorted(set(a) ^ set(b) | {k for k in set(a) & set(b) if a[k] != b[k]})

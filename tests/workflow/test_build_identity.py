@@ -13,14 +13,12 @@ from pathlib import Path
 
 import pytest
 
-from bench.make_tree import make_env, run_make, scratch_tree
+from bench.make_tree import SNAKEMAKE, artifact_digests, differing, make_env, run_make, run_snakemake, scratch_tree
 
-SNAKEMAKE = Path(sys.executable).with_name("snakemake")
 MANIFEST = "archive/trials.toml"
 PER_TRIAL = ("ingest", "events", "strides", "filter")
 ROBOT_INPUTS = [x for f in ("joints.csv", "dmp.json", "replay.json", "dynamics.json")
                 for x in ("-o", f"processed/robots/g1/{f}")]   # not remade: the report shows the gait sections
-MAKE_ONLY = (".trials.mk", ".entries", ".settings")             # make's bookkeeping, not artifacts
 
 
 @pytest.fixture(scope="module")
@@ -51,29 +49,14 @@ def serial(archive):
     return tree
 
 
-def _files(tree: Path, folders=("processed", "reports")) -> dict[str, bytes]:
-    out = {}
-    for folder in folders:
-        for f in sorted((tree / folder).rglob("*")):
-            rel = f.relative_to(tree).as_posix()
-            if f.is_file() and not any(part in MAKE_ONLY for part in Path(rel).parts):
-                out[rel] = f.read_bytes()
-    return out
-
-
-def _same(a: dict, b: dict) -> None:
-    assert sorted(a) == sorted(b)
-    assert [k for k in a if a[k] != b[k]] == []
-
-
 def test_make_j2_writes_the_bytes_of_a_serial_make(archive, serial):
     _make(serial, ["filter"], jobs=1)
     tree = _tree(archive, "parallel")
     _make(tree, ["compare", "filter"], jobs=2)
-    files = _files(tree)
+    files = artifact_digests(tree)
     assert "processed/comparison.csv" in files and "processed/subject_summary.npz" in files
     assert len([k for k in files if k.startswith("processed/trials/") and k.endswith(".npz")]) == 4
-    _same(files, _files(serial))
+    assert differing(files, artifact_digests(serial)) == []
 
 
 def test_snakemake_j2_writes_the_bytes_of_a_serial_make(archive, serial):
@@ -82,10 +65,7 @@ def test_snakemake_j2_writes_the_bytes_of_a_serial_make(archive, serial):
     tree = _tree(archive, "snakemake")
     trials = sorted(p.stem for p in (serial / "processed" / "joints").glob("*.npz"))
     targets = ["processed/comparison.csv", *(f"processed/joints/{t}.npz" for t in trials)]
-    r = subprocess.run([str(SNAKEMAKE), *targets, "-s", "workflow/Snakefile", "-j", "2", "--quiet", "rules",
-                        "--config", f"manifest={MANIFEST}", f"python={sys.executable}"], cwd=tree, env=make_env(),
-                       capture_output=True, text=True, timeout=600)
-    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
-    files = _files(tree, ("processed",))
+    run_snakemake(tree, targets, jobs=2, manifest=MANIFEST, timeout=600)
+    files = artifact_digests(tree, ("processed",))
     assert len(trials) == 4 and "processed/stride_table.parquet" in files
-    _same(files, _files(serial, ("processed",)))
+    assert differing(files, artifact_digests(serial, ("processed",))) == []

@@ -1,7 +1,8 @@
 """Archive scaling benchmark (issue 19): synthetic archives of 50, 100, 200 and 400 trials (``stages.raw
 --subjects S --trials T``, 10 trials per subject: 400 = 40 × 10) built through the Makefile's per-trial stages
 (ingest, events, strides, filter) and aggregates (compare, demo) with ``MANIFEST=`` pointing at the archive, at
-``-j 1`` and ``-j 2``, each in a scratch tree of its own (never the project's ``processed/``).
+``-j 1`` and ``-j 2``, each in a scratch tree of its own (never the project's ``processed/``), all with a copy of
+the code taken when the benchmark starts.
 
 Per size and stage: the wall time [s] and the peak resident memory of the largest process [MiB] at each ``-j``,
 and the -j 2 / -j 1 speed-up (the table's "× baseline"); per size, the per-trial stages' time per trial; over the
@@ -51,30 +52,31 @@ def shape(n: int) -> tuple[int, int]:
     return (n // TRIALS_PER_SUBJECT, TRIALS_PER_SUBJECT) if n >= TRIALS_PER_SUBJECT else (1, n)
 
 
-def build(root: Path, n: int) -> Path:
-    """The ``n``-trial archive in ``root/archive``; returns that folder."""
+def build(root: Path, n: int, tree: Path) -> Path:
+    """The ``n``-trial archive in ``root/archive``, written by ``tree``'s copy of the code; returns that folder."""
     subjects, trials = shape(n)
     subprocess.run([sys.executable, "-m", "stages.raw", "-q", "--subjects", str(subjects), "--trials", str(trials),
-                    "--out", str(root / "archive")], check=True, env=make_env())
+                    "--out", str(root / "archive")], check=True, env=make_env(), cwd=tree)
     return root / "archive"
 
 
-def tree_with(archive: Path, dest: Path) -> Path:
-    """A scratch tree at ``dest`` whose ``archive/`` is ``archive``: every build reads the same files by the same
-    relative paths."""
-    tree = scratch_tree(dest)
+def tree_with(archive: Path, dest: Path, code: Path) -> Path:
+    """A scratch tree at ``dest`` with the code of ``code`` (a snapshot) and ``archive`` as its ``archive/``: every
+    build reads the same files by the same relative paths."""
+    tree = scratch_tree(dest, code)
     (tree / "archive").symlink_to(archive)
     return tree
 
 
-def measure(n: int, work: Path, *, identity: bool = False) -> dict:
+def measure(n: int, work: Path, code: Path, *, identity: bool = False) -> dict:
     """{(stage, jobs): run_make's figures} for one archive size, each -j in a tree of its own, stage by stage from
     an empty processed/. With ``identity``: also ("robot and report", jobs), ("snakemake", 2), and "identity":
     {"builds": their names, "artifacts": how many the first wrote, "differ": [(build, paths that differ from the
     first's)]}."""
     root = work / f"archive_{n}"
-    archive = build(root, n)
-    trees = {j: tree_with(archive, root / f"make_j{j}") for j in JOBS}
+    archive = root / "archive"
+    trees = {j: tree_with(archive, root / f"make_j{j}", code) for j in JOBS}
+    build(root, n, trees[JOBS[0]])
     out = {}
     for jobs, tree in trees.items():
         for stage in STAGES:
@@ -87,7 +89,8 @@ def measure(n: int, work: Path, *, identity: bool = False) -> dict:
         log.info("%d trials, make -j %d %s: %.1f s", n, jobs, " ".join(IDENTITY_GOALS), r["wall_s"])
     builds = {f"make -j {j}": artifact_digests(tree) for j, tree in trees.items()}
     if SNAKEMAKE.exists():
-        out["snakemake", 2] = r = run_snakemake(tree_with(archive, root / "snakemake"), jobs=2, manifest=MANIFEST)
+        out["snakemake", 2] = r = run_snakemake(tree_with(archive, root / "snakemake", code), jobs=2,
+                                                manifest=MANIFEST)
         log.info("%d trials, snakemake -j 2: %.1f s, %.0f MiB", n, r["wall_s"], r["max_rss_mb"])
         builds["snakemake -j 2"] = artifact_digests(root / "snakemake")
     else:
@@ -156,7 +159,8 @@ def bench_archive(rows: list, sizes=SIZES) -> None:
     rows are added) if the builds differ."""
     sizes = sorted(sizes)
     with tempfile.TemporaryDirectory(prefix="bench-archive-") as tmp:
-        results = {n: measure(n, Path(tmp), identity=n == sizes[-1]) for n in sizes}
+        code = scratch_tree(Path(tmp) / "code")   # the code as it is now, for every build of the run
+        results = {n: measure(n, Path(tmp), code, identity=n == sizes[-1]) for n in sizes}
     rows.extend(rows_of(results))
     diffs = results[sizes[-1]]["identity"]["differ"]
     if diffs:

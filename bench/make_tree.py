@@ -1,5 +1,5 @@
 """A scratch copy of the project for running its Makefile away from the real ``processed/`` (the archive
-benchmark, the make byte-identity tests): the Makefile and the install files copied, the code folders linked, a
+benchmark, the make byte-identity tests): the Makefile, the install files and the code folders copied, a
 stand-in ``.venv/.installed`` (the interpreter is passed as ``PYTHON=``, so no venv is made); one measured make or
 Snakemake run (:func:`run_make`, :func:`run_snakemake`: wall time and the peak resident memory of its largest
 process); and the digests of a build's artifacts, to compare builds (:func:`artifact_digests`)."""
@@ -15,7 +15,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 COPIED = ("Makefile", "pyproject.toml", "constraints.txt")
-LINKED = ("pipeline", "stages", "robots", "workflow")
+# copied, not linked: a build runs the code as it was when its tree was made (`python -m` puts the tree first on
+# sys.path), and make sees no source change when the project's files are edited during a long benchmark
+CODE = ("pipeline", "stages", "robots", "workflow")
 
 # run in a child interpreter: its RUSAGE_CHILDREN covers make and every stage make ran (all waited for), and
 # nothing else of this process
@@ -28,15 +30,16 @@ print(json.dumps({"wall_s": time.perf_counter() - t0, "rc": r.returncode, "stder
 """
 
 
-def scratch_tree(dest: Path) -> Path:
-    """``dest`` made a tree make can build in (module docstring); returns it."""
+def scratch_tree(dest: Path, source: Path = ROOT) -> Path:
+    """``dest`` made a tree make can build in (module docstring), its files copied from ``source`` (the project,
+    or an earlier scratch tree: the same code for every build of a long benchmark); returns it."""
     dest = Path(dest)
     dest.mkdir(parents=True, exist_ok=True)
     for name in COPIED:
-        shutil.copy(ROOT / name, dest / name)
-    for name in LINKED:
+        shutil.copy(source / name, dest / name)
+    for name in CODE:
         if not (dest / name).exists():
-            (dest / name).symlink_to(ROOT / name)
+            shutil.copytree(source / name, dest / name, ignore=shutil.ignore_patterns("__pycache__"))
     (dest / ".venv").mkdir(exist_ok=True)
     (dest / ".venv" / ".installed").touch()   # after the copies: newer than pyproject.toml, so make keeps it
     return dest

@@ -6,7 +6,8 @@ BIN := $(VENV)/bin
 PYTHON := $(BIN)/python
 ROBOT ?= g1
 Q ?=
-# BALANCE=1: the dynamics stage also walks with the balance layer, beside the open loop (issue 21)
+# BALANCE=1: the dynamics stage also walks with the balance layer, and the push experiment also pushes with it,
+# beside the open loop (issue 21)
 BALANCE ?=
 STAGE = $(PYTHON) -m stages
 
@@ -173,8 +174,8 @@ $(SWEEP_CSV): $(DMP_JSON) stages/sweep.py $(VALIDATE_SRC)
 
 experiments: $(EXPERIMENTS_STAMP) ## thesis ch. 7 experiments with the online controller in PyBullet → experiments/<name>.json, .png, mesh renders (minutes; not in all)
 
-$(EXPERIMENTS_STAMP): $(WALK_NPZ) stages/experiments.py $(CONTROL_SRC) $(VALIDATE_SRC)
-	$(STAGE).experiments --robot $(ROBOT) $(Q)
+$(EXPERIMENTS_STAMP): $(WALK_NPZ) stages/experiments.py $(CONTROL_SRC) $(VALIDATE_SRC) $(SETTINGS)/BALANCE.var
+	$(STAGE).experiments --robot $(ROBOT) $(if $(BALANCE),--balance) $(Q)
 
 raw: $(VENV)/.installed ## regenerate the synthetic default data in raw/ (byte for byte)
 	$(STAGE).raw $(Q)

@@ -5,12 +5,14 @@ experiment-track/1) drawn with the robot's meshes, its boxes and pushes in <name
 <name>_robot.gif (pipeline/validate/render.py).
 
     python -m stages.experiments [NAME ...] [--robot g1] [--short] [--jobs 2] [--sigma 0.002] [--seed 0]
-                                 [--no-render]
+                                 [--balance] [--no-render]
 
 NAME: step_up, two_blocks, step_over, narrow_path, turn, stairs, push (default: all, in that order). Reads
 walk_nominal.npz/.json (the walk stage): the controller's demonstration and lead-in. ``--short`` runs the
 reduced versions of the tests (fewer bisection steps and push instants). Takes minutes (`make experiments`,
 not part of `make all`). Each experiment, with its figure, is a module of pipeline/control/experiments/.
+``--balance`` (`make experiments BALANCE=1`): the push experiment also pushes with the balance layer under the
+controller, beside the open loop (issue 21).
 """
 from __future__ import annotations
 
@@ -26,6 +28,7 @@ from pipeline.io.layout import RobotFolder
 from pipeline.io.robot_files import load_demonstration_walk
 from pipeline.progress import Progress
 from pipeline.transfer.robot import load_robot
+from pipeline.validate.pybullet_check.balance import Balance
 from pipeline.validate.render import write_walk_renders
 from stages._cli import about, parser, robot_options, run
 
@@ -56,8 +59,13 @@ def main(args) -> int:
         t0 = time.perf_counter()
         log.info("%s: experiment %d of %d, %s%s", robot.name, k, len(names), name, " (short)" if args.short else "")
         experiment = EXPERIMENTS[name]
-        with Progress(experiment.runs(lab, args.short), f"  {name}", log, unit="simulation") as lab.progress:
-            res = experiment.run(lab, short=args.short, jobs=args.jobs)
+        layered = {"balance": Balance()} if args.balance and experiment.balance else {}
+        if args.balance and not layered:
+            log.info("  %s: open loop only (the balance layer is measured in: %s)", name,
+                     ", ".join(n for n, e in EXPERIMENTS.items() if e.balance))
+        total = experiment.runs(lab, args.short, **({"balance": True} if layered else {}))
+        with Progress(total, f"  {name}", log, unit="simulation") as lab.progress:
+            res = experiment.run(lab, short=args.short, jobs=args.jobs, **layered)
         lab.progress = None
         track = res.pop("render", None)
         art, png = rf.experiment(name), rf.experiment_png(name)
@@ -98,6 +106,9 @@ def cli(argv=None) -> int:
                    help="parallel simulations (step-up searches, push bisections, stairs seeds; default 2)")
     p.add_argument("--sigma", type=float, default=0.002, help="perception noise, standard deviation [m]")
     p.add_argument("--seed", type=int, default=0, help="perception noise seed")
+    p.add_argument("--balance", action="store_true",
+                   help="also measure the balance layer (its defaults) under the controller, beside the open loop, "
+                        "where the experiment supports it (push)")
     p.add_argument("--no-render", action="store_true",
                    help="skip the mesh renders <name>_robot.png/.gif (the track .npz is still written)")
     return run(main, p.parse_args(argv))

@@ -60,11 +60,12 @@ class Lab:
         return GaitController(self.robot, self.gait, replace(self.settings, **settings))
 
     def run(self, *, duration_s: float, boxes=(), planner=None, pushes=(), stop=None, checkpoints=(), resume=None,
-            **settings) -> SimResult:
+            balance=None, **settings) -> SimResult:
         """One run of the controller (``settings`` override the lab's) from the hand-over, for ``duration_s`` [s]:
         the settling and the lead-in walk are simulated once per process (:class:`~pipeline.control.sim.Prelude`)
         and restored for every run. ``checkpoints`` / ``resume``: :func:`~pipeline.control.sim.simulate`'s (a
-        run paused at given times, in the result's ``checkpoints``; a run continued from one of them)."""
+        run paused at given times, in the result's ``checkpoints``; a run continued from one of them);
+        ``balance``: its balance layer (None: the thesis' open loop)."""
         ctrl = self.controller(**settings)
         n_sub = max(int(round(ctrl.settings.dt / 1e-3)), 1)
         if self._prelude is None or not self._prelude.matches(self.robot, self.lead, dt=ctrl.settings.dt / n_sub,
@@ -72,7 +73,8 @@ class Lab:
             # forked workers inherit it, a copy of the world in their own memory
             self._prelude = Prelude(self.robot, self.lead.q[0], self.lead, dt=ctrl.settings.dt / n_sub, **PHYSICS)
         res = simulate(self.robot, ctrl, duration_s=duration_s, boxes=boxes, planner=planner, pushes=pushes,
-                       start=self.lead, stop=stop, prelude=self._prelude, checkpoints=checkpoints, resume=resume)
+                       start=self.lead, stop=stop, prelude=self._prelude, checkpoints=checkpoints, resume=resume,
+                       balance=balance)
         if self.progress is not None:
             self.progress.update()
         return res

@@ -33,6 +33,7 @@ import pinocchio as pin
 
 from pipeline.control.controller import GaitController
 from pipeline.validate.fall import CONTROLLER_AFTER_FALL_S, fall_reason, trunk_tilt_deg
+from pipeline.validate.pybullet_check.balance import Balance, OnlineBalanceState
 from pipeline.validate.pybullet_check.urdf import _sole_local
 from pipeline.validate.pybullet_check.world import _se3, patch_radius, sim_world
 
@@ -117,10 +118,12 @@ class SimResult:
                 "duration_s": float(s["t"][-1])}   # wall_s stays out: artifacts hold no wall-clock figure
 
 
-def _shared(robot) -> dict:
+def _shared(robot, layer=None) -> dict:
     """A deepcopy memo that shares the robot and its model (a checkpoint copies the controller, not the model it
-    reads: copying a Pinocchio model costs more than the walk it saves)."""
-    return {id(x): x for x in (robot, robot.model, robot.data)}
+    reads: copying a Pinocchio model costs more than the walk it saves), and the balance layer's Pinocchio
+    workspace (its ``data``: scratch, rewritten by every use)."""
+    shared = (robot, robot.model, robot.data, *(() if layer is None else (layer.robot, layer.data)))
+    return {id(x): x for x in shared}
 
 
 @dataclass
@@ -252,7 +255,8 @@ class Prelude:
 def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), planner=None, pushes=(),
              start: LeadIn | None = None, settle_s: float = SETTLE_S, kp: float = KP, kd: float = KD,
              friction: float = FRICTION, stop_on_fall: bool = True, stop=None, progress: str | None = None,
-             prelude: Prelude | None = None, checkpoints=(), resume: Checkpoint | None = None) -> SimResult:
+             prelude: Prelude | None = None, checkpoints=(), resume: Checkpoint | None = None,
+             balance: Balance | None = None) -> SimResult:
     """Run ``controller`` (not yet started) for ``duration_s`` [s] in PyBullet (module docstring).
 
     ``start``: a lead-in walk played first (the controller then starts at its last sample, in steady walking);
@@ -276,6 +280,13 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
     (:class:`~pipeline.control.lab.Planner`). It is the run with those boxes and that planner from the hand-over
     only when neither acts before the checkpoint: nothing touches the boxes, and the planner issues nothing or what
     leaves the controller as it is (the terrain experiments' shared approach to their obstacle: test).
+
+    ``balance``: the switchable balance layer (:class:`~pipeline.validate.pybullet_check.balance.Balance`, issue
+    21) on the servos' targets, as in the PyBullet check, every physics step from the feet's measured contacts;
+    its plan is the controller's command of each control step, with the CoP primitive's output as the planned
+    CoP and the legs' stance phases as the planned support
+    (:class:`~pipeline.validate.pybullet_check.balance.OnlineBalanceState`). None (the default): the thesis'
+    open loop, unchanged.
     """
     import copy
     import pybullet as p
@@ -311,13 +322,32 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
             p.changeDynamics(bid, -1, lateralFriction=friction, physicsClientId=cid)
             (ground if b.terrain else obstacles)[bid] = b.name
 
-        def observe(t):
-            Mr = world.root_pose()
+        def configuration(Mr):
+            """The simulated robot as a Pinocchio configuration, ``Mr`` its root frame's placement."""
             js = p.getJointStates(body, prelude.pb_idx, physicsClientId=cid)
             qs = q0.copy()
             M_ff = Mr * robot.model.frames[robot.root_frame_id].placement.inverse()
             qs[:7] = pin.SE3ToXYZQUAT(M_ff)
             qs[qidx] = [j[0] for j in js]
+            return qs
+
+        def feet_now():
+            """The balance layer's measurement: the foot contacts' Σ f_n·(x, y) and Σ f_n [N], the soles' (x, y)
+            [2, 2], each foot's Σ f_n [N] (left, right)."""
+            mom, fz = np.zeros(2), np.zeros(2)
+            for c in p.getContactPoints(bodyA=body, physicsClientId=cid):
+                if c[2] in ground and c[3] in foot_side:
+                    mom += c[9] * np.asarray(c[6][:2])
+                    fz[foot_side[c[3]]] += c[9]
+            xy = np.empty((2, 2))
+            for i, s in enumerate(SIDES):
+                ls = p.getLinkState(body, foot_idx[s], computeForwardKinematics=True, physicsClientId=cid)
+                xy[i] = (_se3(ls[4], ls[5]) * sole_local[s]).translation[:2]
+            return mom, float(fz.sum()), xy, fz
+
+        def observe(t):
+            Mr = world.root_pose()
+            qs = configuration(Mr)
             com = np.array(pin.centerOfMass(model, data, qs, False))
             soles, yaws = {}, {}
             for s in SIDES:
@@ -353,9 +383,14 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
             obs, R, _, _, _ = observe(0.0)
             rec = {k: [] for k in ("t", "root", "rpy", "com", "fz", "soles", "phases", "feet_cmd", "push", "q")}
             touched: list = []
+            layer = None if balance is None else OnlineBalanceState(balance, robot, prelude.joints, SIDES, h)
         else:
             memo = _shared(robot)
             controller = keep(resume.controller, memo)
+            if (resume.loop.get("layer") is None) != (balance is None) or (
+                    balance is not None and resume.loop["layer"].layer != balance):
+                raise ValueError("simulate: a checkpoint resumes with its own balance layer (or none)")
+            layer = keep(resume.loop.get("layer"), _shared(robot, resume.loop.get("layer")))
             k0, next_log, q_prev, v_prev, obs, R = keep([resume.loop[x] for x in ("k", "next_log", "q_prev",
                                                                                   "v_prev", "obs", "R")])
             rec = {x: list(v) for x, v in resume.loop["rec"].items()}
@@ -373,15 +408,25 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
                                              keep({"k": k, "next_log": next_log, "q_prev": q_prev, "v_prev": v_prev,
                                                    "obs": obs, "R": R, "rec": rec, "touched": touched,
                                                    "planner": None if planner is None else
-                                                   (planner.prev, planner.n_contacts)}, _shared(robot)))
+                                                   (planner.prev, planner.n_contacts), "layer": layer},
+                                                  _shared(robot, layer)))
             controller.sense(obs.fz)
             if planner is not None:
                 planner(obs, controller)
             q_next = controller.step()[qidx]
             v = (q_next - q_prev) / st.dt
             push_now = np.zeros(2)
+            if layer is not None:
+                on = {s: controller.in_stance(s) for s in SIDES}
+                layer.plan(controller.q, obs.root[:2], obs.yaw, on, st.dt)
+                cy, sy = math.cos(obs.yaw), math.sin(obs.yaw)
+                cop_plan = controller.gait.rhythmic["cop"].y[:2]
+                cop_world = obs.root[:2] + np.array([cy * cop_plan[0] - sy * cop_plan[1],
+                                                     sy * cop_plan[0] + cy * cop_plan[1]])
             for i, (qt, vt) in enumerate(_ramp(q_prev, q_next, v_prev, v, n_sub)):
                 ts = t + (i + 1) * h
+                if layer is not None:
+                    qt = qt + layer.offsets(ts, cop_world, on, controller.weight_n)
                 command(qt, vt)
                 f = np.zeros(2)
                 for pu in pushes:
@@ -392,6 +437,10 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
                     p.applyExternalForce(body, -1, [f[0], f[1], 0.0], obs.com.tolist(), p.WORLD_FRAME,
                                          physicsClientId=cid)
                 p.stepSimulation(physicsClientId=cid)
+                if layer is not None:
+                    mom, fz_all, soles_xy, fz_feet = feet_now()
+                    q_meas = configuration(world.root_pose()) if balance.dcm_gain > 0 else None
+                    layer.measure(mom, fz_all, q_meas, soles_xy, fz_feet)
             q_prev, v_prev = q_next, v
             obs, R, non_foot, touch, q_sim = observe(t + st.dt)
             if touch is not None:

@@ -114,8 +114,9 @@ def _comparison(name: str, doc: dict) -> Table:
         ours = k if k in figs else alias.get(k)
         used.add(ours)
         rows.append([k, fmt(k, v), fmt(k, figs[ours]) if ours else "—"])
-    for k, v in figs.items():   # ours without a thesis value: scalars and lists of numbers only
-        if k not in used and not isinstance(v, dict) and \
+    for k, v in figs.items():   # ours without a thesis value: scalars and lists of numbers only (the balance
+        #                           layer's figures have a table of their own)
+        if k not in used and not isinstance(v, dict) and not k.startswith("balance.") and \
                 not (isinstance(v, (list, tuple)) and (not v or any(isinstance(x, dict) for x in v))):
             rows.append([k, "—", fmt(k, v)])
     return Table(["quantity", "thesis", "ours"], rows, caption=f"{EXPERIMENTS[name].title}: ours vs thesis", align="lll")
@@ -157,6 +158,7 @@ def _push_blocks(doc: dict) -> list:
                                + (f" No contact came sooner than expected after the push at {quiet}: there the "
                                   "reset, which acts on early contacts only, leaves the run as it is without it."
                                   if quiet else "")))
+    out.extend(_push_balance_blocks(figs.get("balance"), ms, kg))
     sweep = [d for d in figs.get("delay_sweep") or [] if isinstance(d, dict)]
     if sweep:
         out.append(Table(["reset delay Δt [ms]", "largest push [N]"],
@@ -170,6 +172,28 @@ def _push_blocks(doc: dict) -> list:
                         f"push survived with phase resetting at the middle instant, against the thesis' "
                         f"{fmt('_n', tn)} on Asti's {fmt('_kg', tm)} ({bare('_n_per_kg', tn / tm)} N/kg)."))
     return out
+
+
+def _push_balance_blocks(bal, ms, kg) -> list:
+    """The push bisected again with the balance layer under the controller (issue 21; ``figures.balance``), per
+    instant beside the open loop without reset; nothing when the experiment ran open loop only."""
+    gains = [g for g in (bal or {}).get("gains") or [] if isinstance(g, dict)] if isinstance(bal, dict) else []
+    if not gains:
+        return []
+    raised = _of_direction(bal.get("instants_raised_by_direction"), gains)
+    settings = bal.get("settings") if isinstance(bal.get("settings"), dict) else {}
+    on = ", ".join(f"{k} {v:g}" for k, v in settings.items() if _num(v) and k.endswith("gain") and v) or "—"
+    return [Table(["direction", "after left foot-off [ms]", "open loop, no reset [N]", "layer [N]",
+                   "layer + reset [N]", "gain [N]", "gain [N/kg]"],
+                  [[str(g.get("direction", "")), ms(g.get("after_foot_off_s")),
+                    *(bare("_n", g.get(k)) for k in ("open_loop_n", "layer_n", "layer_and_reset_n", "gain_n")),
+                    kg(g.get("gain_n"))] for g in gains],
+                  caption="Largest push survived with the balance layer under the controller, beside the open "
+                          "loop without phase reset (one run)",
+                  notes=f"Raised by the layer with phase reset at {bal.get('instants_raised', '—')} of "
+                        f"{bal.get('instants', len(gains))} instants" + (f" ({raised})" if raised else "")
+                        + f"; by the layer alone at {bal.get('instants_raised_by_layer_alone', '—')}. "
+                          f"The layer's gains: {on}.")]
 
 
 def _summary_row(name: str, doc: dict) -> list[str]:

@@ -32,16 +32,19 @@ def test_push_phase_reset_raises_the_forward_force(lab):
 
 def test_a_push_trial_continued_from_its_instant_is_the_trial_walked_whole(lab):
     """The push trials of one instant share the unperturbed walk up to it (a Checkpoint: PyBullet's saveState
-    and a copy of the controller); continued from it, a trial is the trial walked from the hand-over, to the bit:
-    every series and every contact, with and without phase reset."""
+    and a copy of the controller, and of the balance layer's state when it runs); continued from it, a trial is
+    the trial walked from the hand-over, to the bit: every series and every contact, with and without phase reset,
+    and with the balance layer."""
     from pipeline.control.sim import Push
 
+    from pipeline.validate.pybullet_check.balance import Balance
+
     t_push, after = 0.35, 0.6
-    for reset in (False, True):
-        pre = lab.run(duration_s=t_push + 0.05, phase_reset=reset, checkpoints=[t_push])
+    for reset, layer in ((False, None), (True, None), (True, Balance())):   # the balance layer's state too
+        pre = lab.run(duration_s=t_push + 0.05, phase_reset=reset, checkpoints=[t_push], balance=layer)
         cp = pre.checkpoints[t_push]
         assert cp.t < t_push and cp.t + lab.settings.dt >= t_push - 1e-9   # the step whose physics reaches it
-        kw = dict(duration_s=t_push + after, pushes=[Push(t_push, (80.0, 0.0))], phase_reset=reset)
+        kw = dict(duration_s=t_push + after, pushes=[Push(t_push, (80.0, 0.0))], phase_reset=reset, balance=layer)
         whole, resumed = lab.run(**kw), lab.run(**kw, resume=cp)
         again = lab.run(**kw, resume=cp)                                  # a checkpoint serves many trials
         cp.release()
@@ -49,6 +52,44 @@ def test_a_push_trial_continued_from_its_instant_is_the_trial_walked_whole(lab):
         for k, v in whole.series.items():
             assert np.array_equal(v, resumed.series[k]) and np.array_equal(v, again.series[k]), k
         assert np.abs(whole.series["push"]).max() == 80.0                 # the push was applied
+    pre = lab.run(duration_s=0.2, phase_reset=False, checkpoints=[0.1])
     with pytest.raises(ValueError, match="its settings"):
-        pre = lab.run(duration_s=0.2, phase_reset=False, checkpoints=[0.1])
         lab.run(duration_s=0.3, phase_reset=True, resume=pre.checkpoints[0.1])
+    with pytest.raises(ValueError, match="its own balance layer"):
+        lab.run(duration_s=0.3, phase_reset=False, resume=pre.checkpoints[0.1], balance=Balance())
+
+
+def test_with_the_balance_layer_each_instant_is_bisected_again_beside_the_open_loop(lab, monkeypatch):
+    """push.run(balance=...) bisects every instant and direction twice more, with the layer (without and with
+    phase reset), in the same run, and compares them with the open loop without reset; the open-loop figures come
+    from the open-loop cases alone (without the layer the run is test_push_phase_reset_raises_the_forward_force's).
+    The bisection is stubbed (forces by case: 100 N, +20 with reset, +30 with
+    the layer); Fig. 7.21's two runs are real."""
+    from pipeline.validate.pybullet_check.balance import Balance
+
+    calls = []
+
+    def bisect(lab_, cases, hi, iters, jobs, after, layer=None):
+        calls.append((list(cases), layer))
+        return [{"max_force_n": 100.0 + 20.0 * r + 30.0 * b, "bounded": True, "early_contacts": 1}
+                for t, s, r, d, b in cases]
+
+    monkeypatch.setattr(E.push, "_bisect_many", bisect)
+    layer = Balance()
+    on = E.push.run(lab, short=True, jobs=1, balance=layer)
+    assert calls[0][1] is layer and sorted({(c[2], c[4]) for c in calls[0][0]}) == [
+        (False, False), (False, True), (True, False), (True, True)]
+    assert all(not c[4] for c in calls[1][0])            # the Δt sweep: open loop
+    bal = on["figures"]["balance"]
+    assert bal["settings"] == layer.as_dict() and bal["instants"] == 1
+    (g,) = bal["gains"]
+    assert (g["open_loop_n"], g["layer_n"], g["layer_and_reset_n"], g["gain_n"]) == (100.0, 130.0, 150.0, 50.0)
+    assert bal["instants_raised"] == 1 and bal["instants_raised_by_layer_alone"] == 1
+    # the open-loop figures: from the open-loop cases only, their table rows as a run without the layer writes them
+    (open_gain,) = on["figures"]["gains"]
+    assert (open_gain["without_n"], open_gain["with_n"]) == (100.0, 120.0)
+    assert on["figures"]["fig_7_21"]["force_n"] == 120.0
+    table = on["figures"]["table"]
+    assert [r["max_force_n"] for r in table if "balance" not in r] == [100.0, 120.0]
+    assert [r["max_force_n"] for r in table if r.get("balance")] == [130.0, 150.0]
+    assert E.push.runs(lab, True, balance=True) > E.push.runs(lab, True)

@@ -153,3 +153,30 @@ def test_the_robot_renders_beside_the_figure_when_named(robot):
     (gif,) = [b for b in sec.blocks if isinstance(b, Html)]
     assert "data:image/gif;base64," in gif.html and "step_up_robot.gif" in gif.text
     assert sec.blocks.index(gif) < sec.blocks.index(_table(sec, "Stepping over"))   # with its own experiment
+
+
+def test_push_with_the_balance_layer_has_its_own_table(tmp_path):
+    """A push run with the balance layer (figures.balance) shows it per instant beside the open loop without reset,
+    with the count and the layer's active gains; the comparison table does not list its figures; a push run open
+    loop only has no such table."""
+    figures, thesis = FIGURES["push"]
+    layered = [{"direction": "forward", "after_foot_off_s": 0.05, "open_loop_n": 70.0, "layer_n": 105.0,
+                "layer_and_reset_n": 140.0, "gain_n": 70.0, "early_contacts_with_reset": 2},
+               {"direction": "backward", "after_foot_off_s": 0.05, "open_loop_n": 70.0, "layer_n": 70.0,
+                "layer_and_reset_n": 63.0, "gain_n": -7.0, "early_contacts_with_reset": 0}]
+    balance = {"settings": {"foot_force_gain": 0.1, "ankle_roll_gain": 0.0, "foot_force_deadband": 0.15},
+               "gains": layered, "instants": 2, "instants_raised": 1,
+               "instants_raised_by_direction": {"forward": 1, "backward": 0}, "instants_raised_by_layer_alone": 1}
+    folder = tmp_path / "robots" / "g1"
+    write_experiment(folder / "experiments", "push", {**figures, "balance": balance}, thesis)
+    (sec,) = _sections({"robot_dir": folder})
+    table = _table(sec, "Largest push survived with the balance layer")
+    assert table.rows == [["forward", "50", "70", "105", "140", "70", "2.00"],
+                          ["backward", "50", "70", "70", "63", "-7", "-0.20"]]
+    assert "at 1 of 2 instants (forward 1 of 1, backward 0 of 1); by the layer alone at 1." in table.notes
+    assert "foot_force_gain 0.1." in table.notes and "ankle_roll_gain" not in table.notes
+    comparison = _table(sec, "Pushes during walking: ours vs thesis")
+    assert not any(r[0].startswith("balance") for r in comparison.rows)
+    write_experiment(folder / "experiments", "push", figures, thesis)
+    (sec,) = _sections({"robot_dir": folder})
+    assert not any(isinstance(b, Table) and "balance layer" in b.caption for b in sec.blocks)

@@ -108,3 +108,54 @@ def test_the_layer_runs_beside_the_open_loop_which_it_leaves_unchanged(g1_robot,
     assert on["tracking_leg_rms_rad"] != open_loop["tracking_leg_rms_rad"]
     with pytest.raises(ValueError, match="planned CoP"):
         run_check(*args, support=w["support"][:n], balance=Balance())
+
+
+def test_under_the_controller_the_layer_reads_its_plan_from_each_command(g1_robot, walk):
+    """The online layer (the ch. 7 controller's: OnlineBalanceState) given one planned configuration, placed at the
+    world's origin with no turn, is the check's layer at that sample: the same planned soles and sole lifts, and
+    the same offsets from the same measurements. Turned by a yaw (the same plan, the robot facing +y), a CoP error
+    along its heading moves the ankles as the unturned error along x does: the error is read in the plan's
+    frame."""
+    from pipeline.validate.pybullet_check.balance import OnlineBalanceState
+
+    g1, w = g1_robot, walk
+    joints = [n for s in ("left", "right") for n in g1.leg_joints[s]]
+    sides = ("left", "right")
+    k = int(np.flatnonzero(w["support"] == "left")[len(np.flatnonzero(w["support"] == "left")) // 2])
+    t = float(w["t"][k] - w["t"][0])
+    qk = np.array(w["q"][k], dtype=float)
+    layer = Balance(ankle_pitch_gain=5.0, ankle_roll_gain=5.0, error_lowpass_s=0.0, foot_force_gain=0.1)
+    check, _ = _state(g1, w, layer)
+    online = OnlineBalanceState(layer, g1, joints, sides, 1e-3)
+    online.plan(qk, np.zeros(2), 0.0, {"left": True, "right": False}, 0.01)
+    for s in sides:
+        assert online._sole_ref(s, t) == pytest.approx(check.sole_ref[s][check._index(t)], abs=1e-12)
+        assert online._lift_at(s, 0) == pytest.approx(check.lift[s][check._index(t)], abs=1e-12)
+    for c in check.ankle_ids:
+        assert online._axis(c, 0) == pytest.approx(check.axes[c][check._index(t)], abs=1e-12)
+
+    weight, on = 300.0, {"left": True, "right": False}
+    soles = np.array([w["left"][k, :2], w["right"][k, :2]], dtype=float)
+    target = np.asarray(w["cop"][k, :2], dtype=float)
+
+    def offsets(state, error, turn=np.eye(2)):
+        for _ in range(10):   # the whole weight on the stance foot, the CoP off the target by ``error``
+            state.measure((target + turn @ error) * weight, weight, None, soles @ turn.T, (weight, 0.0))
+        return state.offsets(t, target, on, weight)
+
+    # the check's own sole_ref is sampled at the plan's times: both layers see no drift at sample k
+    check.sole_ref = {s: np.tile(check.sole_ref[s][check._index(t)], (len(w["t"]), 1)) for s in sides}
+    err = np.array([-0.02, -0.01])
+    assert offsets(online, err) == pytest.approx(offsets(check, err), abs=1e-15)
+    assert np.abs(online.delta).max() > 0
+
+    yaw = np.pi / 2
+    R = np.array([[np.cos(yaw), -np.sin(yaw)], [np.sin(yaw), np.cos(yaw)]])
+    turned = OnlineBalanceState(layer, g1, joints, sides, 1e-3)
+    turned.plan(qk, np.zeros(2), yaw, on, 0.01)   # the same plan, facing +y: its soles turned with it
+    target_turned = R @ target
+    for _ in range(10):
+        turned.measure((target_turned + R @ err) * weight, weight, None, soles @ R.T, (weight, 0.0))
+    d = turned.offsets(t, target_turned, on, weight)
+    ankles = [c for cols in online.ankles.values() for c in cols]
+    assert d[ankles] == pytest.approx(online.delta[ankles], abs=1e-12)

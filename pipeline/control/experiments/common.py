@@ -31,7 +31,9 @@ class Experiment:
     """One registered experiment: ``run(lab, *, short, jobs) -> dict``, ``plot(doc, path)`` (its PNG), its
     report row: ``title``, the thesis figures it mirrors (``thesis_figures``) and its key figure ``key`` (label,
     dotted path in the document's ``figures``, dotted path in its ``thesis``); and ``runs(lab, short)``, how
-    many simulations it runs at most (the total its progress shows)."""
+    many simulations it runs at most (the total its progress shows). ``balance``: ``run`` also takes
+    ``balance=`` (a :class:`~pipeline.validate.pybullet_check.balance.Balance`) and measures the balance layer
+    beside the open loop, and ``runs`` takes ``balance=True`` to count those runs too (issue 21)."""
 
     name: str
     run: Callable[..., dict]
@@ -39,7 +41,8 @@ class Experiment:
     title: str
     thesis_figures: str
     key: tuple[str, str, str]
-    runs: Callable[[Lab, bool], int] = lambda lab, short: 1   # simulations it runs at most (its progress' total)
+    runs: Callable[..., int] = lambda lab, short: 1   # simulations it runs at most (its progress' total)
+    balance: bool = False
 
 
 def fork_map(fn, items, jobs: int) -> list:

@@ -11,46 +11,54 @@ from pipeline.control.experiments.common import Experiment, fork_map, render_tra
 from pipeline.control.lab import Lab, phase_difference_deg
 from pipeline.control.sim import Push
 from pipeline.thesis_reference import ASTI_MASS_KG, CH7_PHASE_DIFFERENCE_PEAK_DEG, CH7_PUSH_FORCE_N
+from pipeline.validate.pybullet_check.balance import Balance
 
 
 def _push_trial(lab: Lab, t_push: float, force: float, reset: bool, delay: float, after: float,
-                prefixes: dict | None = None) -> tuple[bool, int]:
-    """(survived, early contacts from the push on): with the reset on, each early contact resets a phase.
-    ``prefixes`` (:func:`_prefixes`): the unperturbed walk up to the push, continued instead of walked again."""
-    cp = (prefixes or {}).get((reset, delay), {}).get(t_push)
+                layer: Balance | None = None, prefixes: dict | None = None) -> tuple[bool, int]:
+    """(survived, early contacts from the push on): with the reset on, each early contact resets a phase; with
+    ``layer``, the balance layer runs under the controller. ``prefixes`` (:func:`_prefixes`): the unperturbed
+    walk up to the push, continued instead of walked again."""
+    cp = (prefixes or {}).get((reset, delay, layer is not None), {}).get(t_push)
     res = lab.run(duration_s=t_push + after, pushes=[Push(t_push, (force, 0.0))], phase_reset=reset,
-                  reset_delay_s=delay, resume=cp)
+                  reset_delay_s=delay, resume=cp, balance=layer)
     return not res.fell, sum(1 for c in res.contacts if c["t_s"] >= t_push and c["early"])
 
 
-def _prefixes(lab: Lab, cases) -> dict:
-    """The walk before each push, shared by every force tried at that instant: per (reset, delay) of ``cases``,
-    one unperturbed run paused at each of their push instants (:class:`~pipeline.control.sim.Checkpoint`;
-    the forked trials inherit them). Exact: a trial continued from its instant's checkpoint is the trial walked
-    from the hand-over, to the bit (test)."""
+def _prefixes(lab: Lab, cases, layer: Balance | None) -> dict:
+    """The walk before each push, shared by every force tried at that instant: per (reset, delay, with the
+    layer) of ``cases``, one unperturbed run paused at each of their push instants
+    (:class:`~pipeline.control.sim.Checkpoint`; the forked trials inherit them). Exact: a trial continued from
+    its instant's checkpoint is the trial walked from the hand-over, to the bit (test)."""
     out = {}
-    for key in sorted({(r, d) for _, _, r, d in cases}):
-        times = sorted({t for t, _, r, d in cases if (r, d) == key})
-        res = lab.run(duration_s=times[-1] + 0.05, phase_reset=key[0], reset_delay_s=key[1], checkpoints=times)
+    for key in sorted({(r, d, b) for _, _, r, d, b in cases}):
+        times = sorted({t for t, _, r, d, b in cases if (r, d, b) == key})
+        res = lab.run(duration_s=times[-1] + 0.05, phase_reset=key[0], reset_delay_s=key[1], checkpoints=times,
+                      balance=layer if key[2] else None)
         out[key] = res.checkpoints
     return out
 
 
-def _bisect_many(lab: Lab, cases, hi: float, iters: int, jobs: int, after: float) -> list[dict]:
-    """Largest force survived for each case (t_push, sign, reset, delay), bisected in lockstep so that the
-    trials of all cases run in parallel; with the early contacts of the trial at that force (None when no force
-    tried was survived). The trials of one instant share its unperturbed walk (:func:`_prefixes`)."""
+def _bisect_many(lab: Lab, cases, hi: float, iters: int, jobs: int, after: float,
+                 layer: Balance | None = None) -> list[dict]:
+    """Largest force survived for each case (t_push, sign, reset, delay, with the layer), bisected in lockstep so
+    that the trials of all cases run in parallel; with the early contacts of the trial at that force (None when
+    no force tried was survived). The trials of one instant share its unperturbed walk (:func:`_prefixes`)."""
     lo = [0.0] * len(cases)
     hi_ = [hi] * len(cases)
-    prefixes = _prefixes(lab, cases)
-    trial = lambda a: _push_trial(lab, *a, prefixes=prefixes)       # noqa: E731
-    top = fork_map(trial, [(t, s * hi, r, d, after) for t, s, r, d in cases], jobs)
+    prefixes = _prefixes(lab, cases, layer)
+
+    def trial(a):
+        t, force, r, d, b = a
+        return _push_trial(lab, t, force, r, d, after, layer if b else None, prefixes=prefixes)
+
+    top = fork_map(trial, [(t, s * hi, r, d, b) for t, s, r, d, b in cases], jobs)
     best = [hi if ok else None for ok, _ in top]
     early = [n if ok else None for ok, n in top]
     for _ in range(iters):
         todo = [i for i, b in enumerate(best) if b is None or b < hi]
         mids = {i: 0.5 * (lo[i] + hi_[i]) for i in todo if best[i] != hi}
-        res = fork_map(trial, [(cases[i][0], cases[i][1] * m, cases[i][2], cases[i][3], after)
+        res = fork_map(trial, [(cases[i][0], cases[i][1] * m, cases[i][2], cases[i][3], cases[i][4])
                                for i, m in mids.items()], jobs)
         for (i, m), (ok, n) in zip(mids.items(), res):
             if ok:
@@ -81,39 +89,53 @@ def _plan(lab: Lab, short: bool):
     return t_off, instants, directions, iters, delays
 
 
-def runs(lab: Lab, short: bool) -> int:
+def runs(lab: Lab, short: bool, balance: bool = False) -> int:
     """Simulations of :func:`run` at most: per bisected case its top force and steps (the cases with and
-    without reset per instant and direction, then the Δt sweep's), and Fig. 7.21's two runs."""
+    without reset per instant and direction, twice with the balance layer, then the Δt sweep's), and Fig. 7.21's
+    two runs."""
     _, instants, directions, iters, delays = _plan(lab, short)
-    cases = 2 * len(instants) * len(directions) + sum(1 for d in delays if d > 0)
-    prefixes = 2 + sum(1 for d in delays if d > 0)   # one unperturbed run per (reset, delay): _prefixes
+    layers = 2 if balance else 1
+    cases = 2 * layers * len(instants) * len(directions) + sum(1 for d in delays if d > 0)
+    prefixes = 2 * layers + sum(1 for d in delays if d > 0)   # one unperturbed run per (reset, delay, layer)
     return cases * (1 + iters) + 2 + prefixes
 
 
-def run(lab: Lab, *, short: bool = False, jobs: int = 2) -> dict:
+def run(lab: Lab, *, short: bool = False, jobs: int = 2, balance: Balance | None = None) -> dict:
     """7.5.2, Figs. 7.20-7.21: a horizontal force at the CoM for 0.1 s, forward and backward, every 50 ms from a
     left foot-off to the next left strike of steady walking; the largest force survived, with and without phase
     resetting; a delay (Δt) sweep; the CoM speed and the phase difference around one push.
 
     Per instant and direction the gains also give the early contacts (the resets) from the push to the end of
-    the trial with reset at its largest force: where there are none, the reset cannot have changed the run."""
+    the trial with reset at its largest force: where there are none, the reset cannot have changed the run.
+
+    ``balance`` (issue 21): the same instants and directions are bisected again with the balance layer under the
+    controller (:class:`~pipeline.validate.pybullet_check.balance.Balance`), without and with phase reset, in the
+    same run; ``figures.balance`` compares them with the open loop without reset (the thesis' baseline). The
+    open-loop figures are the same without it."""
     t_off, instants, directions, iters, delays = _plan(lab, short)
     mass = lab.robot.mass
     hi = 10.0 * mass                                   # 10 N/kg
     after = 2.5 if short else 3.0
-    cases = [(t, s, r, 0.0) for s in directions for t in instants for r in (False, True)]
-    found = _bisect_many(lab, cases, hi, iters, jobs, after)
+    cases = [(t, s, r, 0.0, False) for s in directions for t in instants for r in (False, True)]
+    if balance is not None:
+        cases += [(t, s, r, 0.0, True) for s in directions for t in instants for r in (False, True)]
+    found = _bisect_many(lab, cases, hi, iters, jobs, after, balance)
     table = []
-    for (t, s, r, _), f in zip(cases, found):
+    for (t, s, r, _, b), f in zip(cases, found):
         table.append({"t_push_s": float(t), "after_foot_off_s": round(float(t - t_off), 3),
                       "direction": "forward" if s > 0 else "backward", "phase_reset": r,
                       "max_force_n": f["max_force_n"], "max_force_n_per_kg": f["max_force_n"] / mass,
-                      "bounded": f["bounded"], "early_contacts": f["early_contacts"]})
+                      "bounded": f["bounded"], "early_contacts": f["early_contacts"],
+                      **({"balance": True} if b else {})})
+
+    def row(t, d, reset, layer=False) -> dict:
+        return next(x for x in table if x["t_push_s"] == t and x["direction"] == d and x["phase_reset"] == reset
+                    and x.get("balance", False) == layer)
+
     gains = []
     for d in ("forward", "backward")[:len(directions)]:
         for t in instants:
-            a = next(x for x in table if x["t_push_s"] == t and x["direction"] == d and not x["phase_reset"])
-            b = next(x for x in table if x["t_push_s"] == t and x["direction"] == d and x["phase_reset"])
+            a, b = row(t, d, False), row(t, d, True)
             gains.append({"direction": d, "after_foot_off_s": a["after_foot_off_s"],
                           "without_n": a["max_force_n"], "with_n": b["max_force_n"],
                           "gain_n": b["max_force_n"] - a["max_force_n"],
@@ -124,6 +146,22 @@ def run(lab: Lab, *, short: bool = False, jobs: int = 2) -> dict:
         return {d: sum(1 for g in gains if g["direction"] == d and keep(g)) for d in ("forward", "backward")}
 
     by_direction = per_direction(lambda g: g["gain_n"] > 0)
+    layered = None
+    if balance is not None:
+        rows = []
+        for d in ("forward", "backward")[:len(directions)]:
+            for t in instants:
+                base, lay, both = row(t, d, False), row(t, d, False, True), row(t, d, True, True)
+                rows.append({"direction": d, "after_foot_off_s": base["after_foot_off_s"],
+                             "open_loop_n": base["max_force_n"], "layer_n": lay["max_force_n"],
+                             "layer_and_reset_n": both["max_force_n"],
+                             "gain_n": both["max_force_n"] - base["max_force_n"],
+                             "early_contacts_with_reset": both["early_contacts"]})
+        raised_by = {d: sum(1 for g in rows if g["direction"] == d and g["gain_n"] > 0)
+                     for d in ("forward", "backward")}
+        layered = {"settings": balance.as_dict(), "gains": rows, "instants": len(rows),
+                   "instants_raised": sum(raised_by.values()), "instants_raised_by_direction": raised_by,
+                   "instants_raised_by_layer_alone": sum(1 for g in rows if g["layer_n"] > g["open_loop_n"])}
     raised = sum(by_direction.values())
     n_forward = sum(1 for g in gains if g["direction"] == "forward")
     # where no contact came early at the largest push survived with reset, the reset had nothing to act on
@@ -131,9 +169,8 @@ def run(lab: Lab, *, short: bool = False, jobs: int = 2) -> dict:
     # Δt sweep at the middle instant, forward
     t_mid = instants[len(instants) // 2]
     # Δt = 0 is the table's own forward case with reset at that instant: not bisected again
-    at_mid = next(x for x in table if x["t_push_s"] == float(t_mid) and x["direction"] == "forward"
-                  and x["phase_reset"])
-    dsw = iter(_bisect_many(lab, [(t_mid, 1.0, True, d) for d in delays if d > 0], hi, iters, jobs, after))
+    at_mid = row(float(t_mid), "forward", True)
+    dsw = iter(_bisect_many(lab, [(t_mid, 1.0, True, d, False) for d in delays if d > 0], hi, iters, jobs, after))
     delay_sweep = [{"delay_s": d, "max_force_n": at_mid["max_force_n"] if d == 0 else next(dsw)["max_force_n"]}
                    for d in delays]
     # one push around the largest force survived with reset (Fig. 7.21), with and without reset
@@ -162,7 +199,8 @@ def run(lab: Lab, *, short: bool = False, jobs: int = 2) -> dict:
                             "force_n": f21, "t_push_s": float(t_mid),
                             "fell_without_reset": runs["without_reset"].fell, "fell_with_reset": rw.fell,
                             "phase_difference_max_deg": float(pd.max()), "phase_difference_min_deg": float(pd.min()),
-                            "phase_difference_final_error_deg": final_err, "back_within_5deg_after_s": recovered}},
+                            "phase_difference_final_error_deg": final_err, "back_within_5deg_after_s": recovered},
+                        **({"balance": layered} if layered is not None else {})},
             "thesis": {"asti_mass_kg": ASTI_MASS_KG, "fig_7_21_force_n": CH7_PUSH_FORCE_N,
                        "fig_7_21_force_n_per_kg": CH7_PUSH_FORCE_N / ASTI_MASS_KG,
                        "phase_difference_peak_deg": CH7_PHASE_DIFFERENCE_PEAK_DEG,
@@ -208,5 +246,6 @@ def plot(doc: dict, path: Path) -> None:
     save_figure(fig, doc, path)
 
 
-EXPERIMENT = Experiment("push", run, plot, runs=runs, title="Pushes during walking", thesis_figures="Figs. 7.20-7.21",
+EXPERIMENT = Experiment("push", run, plot, runs=runs, balance=True, title="Pushes during walking",
+                        thesis_figures="Figs. 7.20-7.21",
                         key=("Fig. 7.21 push", "fig_7_21.force_n_per_kg", "fig_7_21_force_n_per_kg"))

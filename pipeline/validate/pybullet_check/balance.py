@@ -36,6 +36,7 @@ Frames and units: world x forward, y left, z up; metres, seconds, radians.
 """
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import asdict, dataclass
 
@@ -43,6 +44,7 @@ import numpy as np
 import pinocchio as pin
 
 GRAVITY = 9.81
+_NO_AXIS = np.zeros(3)
 
 
 @dataclass(frozen=True)
@@ -73,29 +75,50 @@ class Balance:
         return asdict(self)
 
 
+def _sole_lift(robot, data, side: str) -> np.ndarray:
+    """The leg's joint offsets [rad/m] that raise its sole by 1 m towards the pelvis, orientation kept: J_leg⁻¹ e_z,
+    J_leg the sole frame's Jacobian (world-aligned) in the leg's joints, the pelvis held; ``data`` holds the
+    joint Jacobians and frame placements of the configuration (Pinocchio's computeJointJacobians,
+    updateFramePlacements)."""
+    model = robot.model
+    vidx = [model.joints[model.getJointId(n)].idx_v for n in robot.leg_joints[side]]
+    J = pin.getFrameJacobian(model, data, robot.sole_frame_ids[side], pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    return np.linalg.lstsq(J[:, vidx], np.array([0, 0, 1.0, 0, 0, 0]), rcond=None)[0]
+
+
 class BalanceState:
     """The layer running in one simulation: built from the robot, the planned trajectory (``t_rel`` [N] s, ``q``
     [N, nq]) and the check's joints (names, in the servos' order); :meth:`offsets` gives the joint offsets [rad]
     for the next command."""
 
     def __init__(self, layer: Balance, robot, t_rel, q, joints, sides, dt: float):
-        self.layer, self.robot, self.dt = layer, robot, dt
+        self._setup(layer, robot, joints, sides, dt)
         model = robot.model
-        self.data = model.createData()
         self.t_rel = np.asarray(t_rel, dtype=float)
         com = np.array([pin.centerOfMass(model, self.data, qk) for qk in q])
         self.com_ref = com
         self.comd_ref = np.gradient(com, self.t_rel, axis=0)
         self.omega = float(np.sqrt(GRAVITY / max(float(np.mean(com[:, 2])), 1e-3)))
-        ankle = [i for i, r in enumerate(robot.leg_roles) if r.startswith("ankle")]
-        self.ankles = {s: [joints.index(robot.leg_joints[s][i]) for i in ankle] for s in sides}
-        self.axes = self._axes(q, {c: model.getJointId(joints[c]) for cols in self.ankles.values() for c in cols})
-        self.sides = list(sides)
+        self.axes = self._axes(q, self.ankle_ids)
         self.sole_ref = {s: np.empty((len(q), 2)) for s in sides}   # the planned soles (x, y) [m]
         for k, qk in enumerate(q):
             pin.framesForwardKinematics(model, self.data, qk)
             for s in sides:
                 self.sole_ref[s][k] = self.data.oMf[robot.sole_frame_ids[s]].translation[:2]
+        if layer.foot_force_gain > 0:
+            self.lift = self._lift(q, self.legs)
+
+    def _setup(self, layer: Balance, robot, joints, sides, dt: float) -> None:
+        """The state that does not depend on the plan: the ankles' and legs' columns in the servos' order, the
+        measurement windows, the offsets at zero."""
+        self.layer, self.robot, self.dt = layer, robot, dt
+        model = robot.model
+        self.data = model.createData()
+        ankle = [i for i, r in enumerate(robot.leg_roles) if r.startswith("ankle")]
+        self.ankles = {s: [joints.index(robot.leg_joints[s][i]) for i in ankle] for s in sides}
+        self.ankle_ids = {c: model.getJointId(joints[c]) for cols in self.ankles.values() for c in cols}
+        self.legs = {s: [joints.index(n) for n in robot.leg_joints[s]] for s in sides}
+        self.sides = list(sides)
         self.sole = {s: None for s in sides}
         self.delta = np.zeros(len(joints))
         w = max(int(round(layer.cop_window_s / dt)), 1)
@@ -104,10 +127,27 @@ class BalanceState:
         self.e = np.zeros(2)
         self.fz_feet = deque(maxlen=w)
         self.z_diff = self.f_err = 0.0
-        if layer.foot_force_gain > 0:
-            legs = {s: [joints.index(n) for n in robot.leg_joints[s]] for s in sides}
-            self.lift = self._lift(q, legs)
-            self.legs = legs
+
+    # the plan at trajectory time t [s] (sample k): the planned soles (x, y), the DCM, each ankle joint's axis and
+    # each leg's lift, all in the world; and the CoP error turned into the frame of the axes
+    def _index(self, t: float) -> int:
+        return int(np.clip(np.searchsorted(self.t_rel, t), 0, len(self.t_rel) - 1))
+
+    def _sole_ref(self, s: str, t: float) -> np.ndarray:
+        return np.array([np.interp(t, self.t_rel, self.sole_ref[s][:, i]) for i in range(2)])
+
+    def _xi_ref(self, t: float) -> np.ndarray:
+        return np.array([np.interp(t, self.t_rel, self.com_ref[:, i]) + np.interp(t, self.t_rel, self.comd_ref[:, i])
+                         / self.omega for i in range(2)])
+
+    def _axis(self, c: int, k: int) -> np.ndarray:
+        return self.axes[c][k]
+
+    def _lift_at(self, s: str, k: int) -> np.ndarray:
+        return self.lift[s][k]
+
+    def _in_plan(self, e: np.ndarray) -> np.ndarray:
+        return e
 
     def _lift(self, q, legs: dict) -> dict:
         """Each leg's joint offsets [N, 6] [rad/m] that raise its sole by 1 m towards the pelvis, orientation
@@ -115,13 +155,11 @@ class BalanceState:
         leg's joints, the pelvis held (Pinocchio's frame Jacobian)."""
         model, data = self.robot.model, self.data
         out = {s: np.empty((len(q), len(c))) for s, c in legs.items()}
-        vidx = {s: [model.joints[model.getJointId(n)].idx_v for n in self.robot.leg_joints[s]] for s in legs}
         for k, qk in enumerate(q):
             pin.computeJointJacobians(model, data, qk)
             pin.updateFramePlacements(model, data)
             for s in legs:
-                J = pin.getFrameJacobian(model, data, self.robot.sole_frame_ids[s], pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
-                out[s][k] = np.linalg.lstsq(J[:, vidx[s]], np.array([0, 0, 1.0, 0, 0, 0]), rcond=None)[0]
+                out[s][k] = _sole_lift(self.robot, data, s)
         return out
 
     def _axes(self, q, jids: dict) -> dict:
@@ -138,14 +176,17 @@ class BalanceState:
 
     def measure(self, mom_xy, fz: float, q_sim, soles, fz_feet=None) -> None:
         """Record one step's measurement: the feet's Σ f_n·(x, y) and Σ f_n [N], the simulated robot as a
-        Pinocchio configuration ``q_sim`` (the check's own, its series' ``q``), the soles' (x, y) [2, 2] and
-        each foot's Σ f_n [N] ``fz_feet`` [2] (``sides``' order)."""
+        Pinocchio configuration ``q_sim`` (the check's own, its series' ``q``; None: not measured, which only
+        the DCM feedback needs), the soles' (x, y) [2, 2] and each foot's Σ f_n [N] ``fz_feet`` [2] (``sides``'
+        order)."""
         if fz_feet is not None:
             self.fz_feet.append(np.asarray(fz_feet, dtype=float).copy())
         for i, s in enumerate(self.sides):
             self.sole[s] = np.asarray(soles[i], dtype=float)
         self.mom.append(np.asarray(mom_xy, dtype=float))
         self.fz.append(float(fz))
+        if q_sim is None:
+            return
         c = pin.centerOfMass(self.robot.model, self.data, np.asarray(q_sim, dtype=float))
         if self.prev_c is not None:
             a = self.dt / (self.dt + self.layer.velocity_lowpass_s)
@@ -156,18 +197,15 @@ class BalanceState:
         """Joint offsets [rad] (the servos' order) at trajectory time ``t`` [s]: ``cop_ref_xy`` the plan's CoP,
         ``on_floor`` side → the plan has that foot on the floor."""
         L = self.layer
-        k = int(np.clip(np.searchsorted(self.t_rel, t), 0, len(self.t_rel) - 1))
+        k = self._index(t)
         # the feet's drift from the plan (open loop, the soles slip and the walk drifts): the plan's CoP and
         # DCM are carried with the stance feet, which is where the ankles can put the CoP
-        drift = [self.sole[s] - np.array([np.interp(t, self.t_rel, self.sole_ref[s][:, i]) for i in range(2)])
-                 for s in self.sides if on_floor[s] and self.sole[s] is not None]
+        drift = [self.sole[s] - self._sole_ref(s, t) for s in self.sides if on_floor[s] and self.sole[s] is not None]
         drift = np.mean(drift, axis=0) if drift else np.zeros(2)
         target = np.asarray(cop_ref_xy, dtype=float) + drift
         if L.dcm_gain > 0 and self.prev_c is not None:
             xi = self.prev_c[:2] + self.cd[:2] / self.omega
-            xi_ref = np.array([np.interp(t, self.t_rel, self.com_ref[:, i]) + np.interp(t, self.t_rel, self.comd_ref[:, i])
-                               / self.omega for i in range(2)])
-            shift = L.dcm_gain * (xi - xi_ref - drift)
+            shift = L.dcm_gain * (xi - self._xi_ref(t) - drift)
             n = float(np.linalg.norm(shift))
             if n > L.zmp_shift_max_m:
                 shift *= L.zmp_shift_max_m / n
@@ -179,13 +217,14 @@ class BalanceState:
             a = self.dt / (self.dt + L.error_lowpass_s)
             self.e = (1 - a) * self.e + a * e
             e = self.e
+        e = self._in_plan(e)
         single = sum(bool(v) for v in on_floor.values()) == 1   # in double support the load jumps between the
         # feet at each landing (the measured CoP crosses from sole to sole): no correction, the offsets leak
         for s, cols in self.ankles.items():
             for c in cols:
-                a = self.axes[c][k]
                 rate = -self.delta[c] / L.ankle_leak_s
                 if on_floor[s] and loaded and single:
+                    a = self._axis(c, k)
                     gain = L.ankle_pitch_gain if abs(a[1]) >= abs(a[0]) else L.ankle_roll_gain
                     rate += gain * (a[1] * e[0] - a[0] * e[1])
                 self.delta[c] = float(np.clip(self.delta[c] + self.dt * rate, -L.ankle_max_rad, L.ankle_max_rad))
@@ -216,5 +255,81 @@ class BalanceState:
         self.z_diff = float(np.clip(self.z_diff + self.dt * rate, -L.foot_lift_max_m, L.foot_lift_max_m))
         out = np.zeros_like(self.delta)
         for s, sign in ((a, 0.5), (b, -0.5)):
-            out[self.legs[s]] = sign * self.z_diff * self.lift[s][k]
+            out[self.legs[s]] = sign * self.z_diff * self._lift_at(s, k)
         return out
+
+
+class OnlineBalanceState(BalanceState):
+    """The layer under the online controller of thesis ch. 7 (:func:`pipeline.control.sim.simulate`), where no
+    trajectory is planned ahead: each control step's command is the plan, given by :meth:`plan` before the
+    step's physics steps call :meth:`offsets` (whose ``t`` is then unused).
+
+    The command is a configuration with the pelvis' heading frame at the origin (x forward, y left); its soles
+    and CoM, and the caller's planned CoP, are in that frame. They are placed in the world by the measured pelvis
+    (its position and heading yaw): the CoP aimed at and the DCM reference are then carried to the measured stance feet by the
+    layer's drift (module docstring), so the pelvis' own error cancels out of them. The planned CoM velocity is
+    taken relative to the planned stance feet (finite differences across control steps of one support phase),
+    which is the CoM's velocity over the floor when the stance feet hold. The ankle axes and the legs' lifts are
+    the Jacobians' at the commanded configuration; the CoP error is turned by the yaw into their frame. Units and
+    frames as the module's."""
+
+    def __init__(self, layer: Balance, robot, joints, sides, dt: float):
+        self._setup(layer, robot, joints, sides, dt)
+        self.omega = None
+        self._ref_sole: dict = {}
+        self._ref_axes: dict = {}
+        self._ref_lift: dict = {}
+        self._xi = np.zeros(2)
+        self._yaw_t = np.eye(2)            # world → heading (the plan's frame)
+        self._com_rel = self._stance = None
+        self._comd = np.zeros(2)
+
+    def plan(self, q, origin_xy, yaw: float, on_floor: dict, dt_plan: float) -> None:
+        """This control step's plan: ``q`` the commanded configuration (heading frame at the origin; its soles and
+        CoM are the planned ones), ``origin_xy`` [m] and ``yaw`` [rad] the measured pelvis' heading frame in the
+        world, ``on_floor`` side → the plan has that foot on the floor, ``dt_plan`` the control period [s]."""
+        model, data, L = self.robot.model, self.data, self.layer
+        com = np.array(pin.centerOfMass(model, data, q))   # forward kinematics too: the soles' frames below
+        pin.updateFramePlacements(model, data)
+        soles = {s: data.oMf[self.robot.sole_frame_ids[s]].translation.copy() for s in self.sides}
+        c, sn = math.cos(yaw), math.sin(yaw)
+        R = np.array([[c, -sn], [sn, c]])
+        self._yaw_t = R.T
+        o = np.asarray(origin_xy, dtype=float)[:2]
+        self._ref_sole = {s: o + R @ soles[s][:2] for s in self.sides}
+        if self.omega is None:   # the plan's CoM height over its soles, fixed at the first step
+            z = com[2] - float(np.mean([soles[s][2] for s in self.sides]))
+            self.omega = float(np.sqrt(GRAVITY / max(z, 1e-3)))
+        stance = tuple(s for s in self.sides if on_floor[s]) or tuple(self.sides)
+        rel = com[:2] - np.mean([soles[s][:2] for s in stance], axis=0)
+        if self._stance == stance and self._com_rel is not None:
+            self._comd = (rel - self._com_rel) / dt_plan
+        self._com_rel, self._stance = rel, stance
+        self._xi = o + R @ (com[:2] + self._comd / self.omega)
+        needs_axes = L.ankle_pitch_gain > 0 or L.ankle_roll_gain > 0
+        if needs_axes or L.foot_force_gain > 0:
+            pin.computeJointJacobians(model, data, q)
+        if needs_axes:
+            self._ref_axes = {c_: pin.getJointJacobian(model, data, jid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+                              [3:6, model.joints[jid].idx_v] for c_, jid in self.ankle_ids.items()}
+        if L.foot_force_gain > 0:
+            pin.updateFramePlacements(model, data)
+            self._ref_lift = {s: _sole_lift(self.robot, data, s) for s in self.sides}
+
+    def _index(self, t: float) -> int:
+        return 0
+
+    def _sole_ref(self, s: str, t: float) -> np.ndarray:
+        return self._ref_sole[s]
+
+    def _xi_ref(self, t: float) -> np.ndarray:
+        return self._xi
+
+    def _axis(self, c: int, k: int) -> np.ndarray:
+        return self._ref_axes.get(c, _NO_AXIS)   # not computed while both ankle gains are zero
+
+    def _lift_at(self, s: str, k: int) -> np.ndarray:
+        return self._ref_lift[s]
+
+    def _in_plan(self, e: np.ndarray) -> np.ndarray:
+        return self._yaw_t @ e

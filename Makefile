@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 PYTHON := $(BIN)/python
 ROBOT ?= g1
 Q ?=
-# BALANCE=1: the dynamics stage also walks with the balance layer, and the push experiment also pushes with it,
+# BALANCE=1: the dynamics stage also walks with the balance layer, and step_up, stairs and push also run with it,
 # beside the open loop (issue 21)
 BALANCE ?=
 STAGE = $(PYTHON) -m stages

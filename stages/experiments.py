@@ -11,8 +11,8 @@ NAME: step_up, two_blocks, step_over, narrow_path, turn, stairs, push (default: 
 walk_nominal.npz/.json (the walk stage): the controller's demonstration and lead-in. ``--short`` runs the
 reduced versions of the tests (fewer bisection steps and push instants). Takes minutes (`make experiments`,
 not part of `make all`). Each experiment, with its figure, is a module of pipeline/control/experiments/.
-``--balance`` (`make experiments BALANCE=1`): the push experiment also pushes with the balance layer under the
-controller, beside the open loop (issue 21).
+``--balance`` (`make experiments BALANCE=1`): step_up, stairs and push also run with the balance layer under the
+controller, beside the open loop in the same run (issue 21).
 """
 from __future__ import annotations
 
@@ -108,7 +108,7 @@ def cli(argv=None) -> int:
     p.add_argument("--seed", type=int, default=0, help="perception noise seed")
     p.add_argument("--balance", action="store_true",
                    help="also measure the balance layer (its defaults) under the controller, beside the open loop, "
-                        "where the experiment supports it (push)")
+                        "where the experiment supports it (step_up, stairs, push)")
     p.add_argument("--no-render", action="store_true",
                    help="skip the mesh renders <name>_robot.png/.gif (the track .npz is still written)")
     return run(main, p.parse_args(argv))

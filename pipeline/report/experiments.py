@@ -181,8 +181,7 @@ def _push_balance_blocks(bal, ms, kg) -> list:
     if not gains:
         return []
     raised = _of_direction(bal.get("instants_raised_by_direction"), gains)
-    settings = bal.get("settings") if isinstance(bal.get("settings"), dict) else {}
-    on = ", ".join(f"{k} {v:g}" for k, v in settings.items() if _num(v) and k.endswith("gain") and v) or "—"
+    on = _layer_gains(bal)
     return [Table(["direction", "after left foot-off [ms]", "open loop, no reset [N]", "layer [N]",
                    "layer + reset [N]", "gain [N]", "gain [N/kg]"],
                   [[str(g.get("direction", "")), ms(g.get("after_foot_off_s")),
@@ -194,6 +193,45 @@ def _push_balance_blocks(bal, ms, kg) -> list:
                         f"{bal.get('instants', len(gains))} instants" + (f" ({raised})" if raised else "")
                         + f"; by the layer alone at {bal.get('instants_raised_by_layer_alone', '—')}. "
                           f"The layer's gains: {on}.")]
+
+
+def _layer_gains(bal: dict) -> str:
+    """The balance layer's active gains from its settings ("foot_force_gain 0.1"), "—" without."""
+    settings = bal.get("settings") if isinstance(bal.get("settings"), dict) else {}
+    return ", ".join(f"{k} {v:g}" for k, v in settings.items() if _num(v) and k.endswith("gain") and v) or "—"
+
+
+def _strategy_rank(name: str) -> tuple:
+    """The step-up strategies in the thesis' order (7.3.1-7.3.2), others after them by name."""
+    order = ("none", "rhythmic", "discrete")
+    return (order.index(name) if name in order else len(order), name)
+
+
+def _terrain_balance_blocks(name: str, figs: dict) -> list:
+    """Step-up's largest heights and the stairs' outcomes with the balance layer under the controller, beside
+    the open loop (issue 21; ``figures.balance``); nothing when the experiment ran open loop only."""
+    bal = figs.get("balance")
+    if not isinstance(bal, dict):
+        return []
+    notes = f"The layer's gains: {_layer_gains(bal)}."
+    if name == "step_up":
+        open_h, lay_h = figs.get("max_height_m") or {}, bal.get("max_height_m") or {}
+        cm = lambda h: bare("_m", h) if _num(h) else "none"  # noqa: E731
+        return [Table(["strategy", "open loop [cm]", "with the balance layer [cm]"],
+                      [[st, cm(open_h.get(st)), cm(lay_h[st])] for st in sorted(lay_h, key=_strategy_rank)],
+                      caption="Largest block walked over with the balance layer under the controller, beside the "
+                              "open loop (one run)", notes=notes)]
+    rows = []
+    for key, label in (("with_reset", "with reset"), ("without_reset", "without reset")):
+        a, b = figs.get(key) or {}, bal.get(key) or {}
+        yn = lambda x: "yes" if x.get("completed") else "no"  # noqa: E731
+        seeds = lambda x: (f"{x['seeds_completed']} of {figs.get('seeds')}"  # noqa: E731
+                           if _num(x.get("seeds_completed")) else "—")
+        rows.append([label, yn(a), yn(b), seeds(a), seeds(b)])
+    return [Table(["phase reset", "completed, open loop", "completed, with the layer", "seeds completed, open loop",
+                   "seeds completed, with the layer"], rows,
+                  caption="Stairs with the balance layer under the controller, beside the open loop (one run)",
+                  notes=notes)]
 
 
 def _summary_row(name: str, doc: dict) -> list[str]:
@@ -238,6 +276,8 @@ def experiments_section(folder: Path) -> list[Section]:
         blocks.append(_comparison(n, doc))
         if n == "push":
             blocks.extend(_push_blocks(doc))
+        elif n in ("step_up", "stairs"):
+            blocks.extend(_terrain_balance_blocks(n, doc.get("figures") or {}))
         png = d / str(doc["png"]) if doc.get("png") else rf.experiment_png(n).path
         if png.is_file():
             try:

@@ -59,11 +59,12 @@ def test_experiments_stage_writes_json_and_png_and_the_robot_turns(lab, g1_walk_
         shutil.copy(g1_walk_folder / "g1" / f, out / "g1" / f)
     with caplog.at_level(logging.INFO, logger="stages.experiments"):
         # the mesh renders are test_experiment_renders' (this test's time stays as it was)
-        # --balance: turn has no run with the balance layer, and says so (push has: test_push_experiment)
+        # --balance: turn has no run with the balance layer, and says so (test_push_experiment and
+        # test_balance_experiments for those that have)
         assert stage.cli(["turn", "--short", "--no-render", "--balance", "--out", str(out)]) == 0
     # its progress, not on a terminal: plain lines (which simulation of how many), no bar's control characters
     assert "experiment 1 of 1, turn" in caplog.text and "turn: 1/1 simulations" in caplog.text
-    assert "turn: open loop only (the balance layer is measured in: push)" in caplog.text
+    assert "turn: open loop only (the balance layer is measured in: step_up, stairs, push)" in caplog.text
     assert not any(c in capsys.readouterr().err for c in "\r\x1b")
     doc = json.loads((out / "g1" / "experiments" / "turn.json").read_text())
     assert doc["schema"] == "experiment/1" and doc["name"] == "turn" and doc["short"] is True

@@ -180,3 +180,31 @@ def test_push_with_the_balance_layer_has_its_own_table(tmp_path):
     write_experiment(folder / "experiments", "push", figures, thesis)
     (sec,) = _sections({"robot_dir": folder})
     assert not any(isinstance(b, Table) and "balance layer" in b.caption for b in sec.blocks)
+
+
+def test_step_up_and_stairs_with_the_balance_layer(tmp_path):
+    """Step-up's heights and the stairs' outcomes with the balance layer (figures.balance) beside the open loop;
+    none of that without it."""
+    folder = tmp_path / "robots" / "g1"
+    settings = {"foot_force_gain": 0.1, "ankle_roll_gain": 0.0}
+    figures, thesis = FIGURES["step_up"]
+    write_experiment(folder / "experiments", "step_up", {**figures, "balance": {
+        "settings": settings, "max_height_m": {"none": 0.008, "rhythmic": None, "discrete": 0.07}}}, thesis)
+    stairs = {"with_reset": {"completed": True, "seeds_completed": 6}, "without_reset": {"completed": False,
+              "seeds_completed": 2}, "seeds": 8,
+              "balance": {"settings": settings, "with_reset": {"completed": True, "seeds_completed": 8},
+                          "without_reset": {"completed": True, "seeds_completed": 5}}}
+    write_experiment(folder / "experiments", "stairs", stairs, {"with_reset": {"completed": True}})
+    (sec,) = _sections({"robot_dir": folder})
+    heights = _table(sec, "Largest block walked over with the balance layer")
+    assert heights.rows == [["none", "0.4", "0.8"], ["rhythmic", "2.1", "none"], ["discrete", "6.2", "7.0"]]
+    assert heights.notes == "The layer's gains: foot_force_gain 0.1."
+    assert _table(sec, "Stairs with the balance layer").rows == [["with reset", "yes", "yes", "6 of 8", "8 of 8"],
+                                                               ["without reset", "no", "yes", "2 of 8", "5 of 8"]]
+    comparison = _table(sec, "Stairs up and down: ours vs thesis")
+    assert not any(r[0].startswith("balance") for r in comparison.rows)
+    write_experiment(folder / "experiments", "step_up", figures, thesis)
+    write_experiment(folder / "experiments", "stairs", {k: v for k, v in stairs.items() if k != "balance"},
+                     {"with_reset": {"completed": True}})
+    (sec,) = _sections({"robot_dir": folder})
+    assert not any(isinstance(b, Table) and "balance layer" in b.caption for b in sec.blocks)

@@ -103,31 +103,33 @@ def fork_map(fn, items, jobs: int) -> list:
 
 
 def run_terrain(lab: Lab, boxes, strategy: str, *, reset: bool, lateral: bool = False, after_s: float = 3.0,
-                 step_length: float | None = None, landings: list | None = None, resume=None):
+                 step_length: float | None = None, landings: list | None = None, resume=None, balance=None):
     """One walk over terrain ``boxes`` with the :class:`TerrainPlanner` of ``strategy``, until ``after_s`` [s]
     past the last landing short of 0.3 m beyond the boxes: (result, planner, survived past them). ``resume``: the
     flat walk's checkpoint before the swing onto the first box (:func:`approach_checkpoint`), continued instead of
-    walking up to it again."""
+    walking up to it again; ``balance``: the balance layer under the controller (None: open loop)."""
     lands = lab.calibration["landings"] if landings is None else landings
     planner = TerrainPlanner(lab, boxes, strategy, lateral, step_length=step_length, landings=lands)
     x_end = max(b.x_range()[1] for b in boxes)
     t_last = max(l["t_s"] for l in lands if l["x_m"] < x_end + 0.3)
-    res = lab.run(duration_s=t_last + after_s, boxes=boxes, planner=planner, phase_reset=reset, resume=resume)
+    res = lab.run(duration_s=t_last + after_s, boxes=boxes, planner=planner, phase_reset=reset, resume=resume,
+                  balance=balance)
     return res, planner, survived(res, x_end + 0.1)
 
 
 APPROACH_LEAD_S = 0.1   # the checkpoint's lead on the double support before the swing onto the terrain [s]
 
 
-def approach_checkpoint(lab: Lab, landing: dict, reset: bool):
+def approach_checkpoint(lab: Lab, landing: dict, reset: bool, balance=None):
     """The flat walk paused :data:`APPROACH_LEAD_S` before the other leg's landing that precedes ``landing`` (a
     calibration landing: its ``t_s``), i.e. before the double support where a :class:`TerrainPlanner` issues its
     first directive for a box under ``landing``, and before a foot can reach that box (a
     :class:`~pipeline.control.sim.Checkpoint`; ``reset``: the phase reset setting of the runs it serves). The runs
     of one bisection share it: each continues from it with its own box and planner, to the bit the run walked
-    from the hand-over (test). ``None`` when the flat walk fell before it. Release it when done."""
+    from the hand-over (test). ``None`` when the flat walk fell before it. Release it when done. ``balance``: the
+    balance layer of those runs (None: open loop)."""
     t = max(l["t_s"] for l in lab.calibration["landings"] if l["t_s"] < landing["t_s"]) - APPROACH_LEAD_S
-    res = lab.run(duration_s=t + 0.05, planner=Planner(), phase_reset=reset, checkpoints=[t])
+    res = lab.run(duration_s=t + 0.05, planner=Planner(), phase_reset=reset, checkpoints=[t], balance=balance)
     return res.checkpoints.get(t)
 
 

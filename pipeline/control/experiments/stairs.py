@@ -26,19 +26,41 @@ def _stairs_scene(lab: Lab):
     return step, flat, boxes
 
 
-def _stairs_walk(lab: Lab, reset: bool, step, flat, boxes):
-    """One walk over the stairs of :func:`_stairs_scene`: the run, its planner and its outcome."""
-    res, planner, good = run_terrain(lab, boxes, "discrete", reset=reset, step_length=step, landings=flat)
+def _stairs_walk(lab: Lab, reset: bool, step, flat, boxes, balance=None):
+    """One walk over the stairs of :func:`_stairs_scene` (``balance``: with the balance layer): the run, its
+    planner and its outcome."""
+    res, planner, good = run_terrain(lab, boxes, "discrete", reset=reset, step_length=step, landings=flat,
+                                     balance=balance)
     return res, planner, {"completed": bool(good), "fell": res.fell, "fall_time_s": res.fall_time_s}
 
 
-def _stairs_trial(lab: Lab, seed: int, reset: bool, step, flat, boxes) -> dict:
+def _stairs_trial(lab: Lab, seed: int, reset: bool, step, flat, boxes, balance=None) -> dict:
     """One stairs walk of ``lab`` with perception seed ``seed`` (with or without reset)."""
-    _, _, walked = _stairs_walk(replace(lab, seed=seed), reset, step, flat, boxes)
+    _, _, walked = _stairs_walk(replace(lab, seed=seed), reset, step, flat, boxes, balance)
     return {"seed": seed, "phase_reset": reset, **walked}
 
 
-def run(lab: Lab, *, short: bool = False, jobs: int = 2) -> dict:
+def runs(lab: Lab, short: bool, balance: bool = False) -> int:
+    """Simulations of :func:`run` at most: the flat walk, the stairs with and without reset (and the seeds'
+    walks when not ``short``), twice those with the balance layer."""
+    walks = 2 + (0 if short else 2 * PERCEPTION_SEEDS)
+    return 1 + walks * (2 if balance else 1)
+
+
+def _seeded(lab: Lab, jobs: int, step, flat, boxes, first: dict, balance=None) -> dict:
+    """The stairs walked with the perception noise of the next seeds, with and without reset, beside ``first``
+    (``{"with_reset": ..., "without_reset": ...}`` of the lab's own seed): per case the seeds completed; the
+    trials."""
+    seeds = [lab.seed + k for k in range(1, PERCEPTION_SEEDS + 1)]
+    trials = fork_map(lambda a: _stairs_trial(lab, *a), [(sd, r, step, flat, boxes, balance) for sd in seeds
+                                                          for r in (True, False)], jobs)
+    for r, key in ((True, "with_reset"), (False, "without_reset")):
+        done = [first[key]["completed"]] + [t["completed"] for t in trials if t["phase_reset"] == r]
+        first[key]["seeds_completed"] = sum(done)
+    return {"seeds": len(seeds) + 1, "perception_seeds": trials}
+
+
+def run(lab: Lab, *, short: bool = False, jobs: int = 2, balance=None) -> dict:
     """7.5.1, Fig. 7.19: two steps up and two down, 2 cm each, across the whole path, each tread one stride
     deep (two footholds); clearance and step size from perception; with and without phase reset.
 
@@ -48,7 +70,10 @@ def run(lab: Lab, *, short: bool = False, jobs: int = 2) -> dict:
     (foot clearance and step size)"), the tread edges midway in the toe-to-heel gaps of a flat run with them.
 
     The full run also walks the stairs with the perception noise of the next seven seeds (``perception_seeds``):
-    whether it completes depends on the draw, so one seed alone says little."""
+    whether it completes depends on the draw, so one seed alone says little.
+
+    ``balance`` (issue 21): every walk again with the balance layer under the controller, in the same run
+    (``figures.balance``); the open-loop figures are the same without it."""
     step, flat, boxes = _stairs_scene(lab)
     out = {"step_height_m": STAIR_RISE_M, "step_length_m": step}
     keep = None
@@ -60,13 +85,16 @@ def run(lab: Lab, *, short: bool = False, jobs: int = 2) -> dict:
         if reset:
             keep = (res, planner)
     if not short:
-        seeds = [lab.seed + k for k in range(1, PERCEPTION_SEEDS + 1)]
-        trials = fork_map(lambda a: _stairs_trial(lab, *a), [(sd, r, step, flat, boxes) for sd in seeds
-                                                              for r in (True, False)], jobs)
-        for r, key in ((True, "with_reset"), (False, "without_reset")):
-            done = [out[key]["completed"]] + [t["completed"] for t in trials if t["phase_reset"] == r]
-            out[key]["seeds_completed"] = sum(done)
-        out["seeds"], out["perception_seeds"] = len(seeds) + 1, trials
+        out.update(_seeded(lab, jobs, step, flat, boxes, out))
+    if balance is not None:
+        layered = {"settings": balance.as_dict()}
+        for reset in (True, False):
+            res, _, walked = _stairs_walk(lab, reset, step, flat, boxes, balance)
+            layered["with_reset" if reset else "without_reset"] = {
+                **walked, "resets": sum(1 for c in res.contacts if c["reset"])}
+        if not short:
+            layered.update(_seeded(lab, jobs, step, flat, boxes, layered, balance))
+        out["balance"] = layered
     return {"figures": out, "thesis": {"with_reset": {"completed": True}, "step_height_m": STAIR_RISE_M},
             "outcome": "ok" if out["with_reset"]["completed"] else "failed",
             "series": series(*keep), "boxes": [b.as_dict() for b in boxes],
@@ -81,4 +109,4 @@ def plot(doc: dict, path: Path) -> None:
 
 EXPERIMENT = Experiment("stairs", run, plot, title="Stairs up and down", thesis_figures="Fig. 7.19",
                         key=("completed with reset", "with_reset.completed", "with_reset.completed"),
-                        runs=lambda lab, short: 3 + (0 if short else 2 * PERCEPTION_SEEDS))
+                        runs=runs, balance=True)

@@ -63,11 +63,13 @@ def test_with_the_balance_layer_each_instant_is_bisected_again_beside_the_open_l
     """push.run(balance=...) bisects every instant and direction twice more, with the layer (without and with
     phase reset), in the same run, and compares them with the open loop without reset; the open-loop figures come
     from the open-loop cases alone (without the layer the run is test_push_phase_reset_raises_the_forward_force's).
-    The bisection is stubbed (forces by case: 100 N, +20 with reset, +30 with
-    the layer); Fig. 7.21's two runs are real."""
+    The bisection is stubbed (forces by case: 100 N, +20 with reset, +30 with the layer), and one short real run
+    stands in for Fig. 7.21's two."""
     from pipeline.validate.pybullet_check.balance import Balance
 
-    calls = []
+    calls, fig_runs = [], []
+    stand_in = lab.run(duration_s=0.3)
+    monkeypatch.setattr(lab, "run", lambda **kw: fig_runs.append(kw) or stand_in)
 
     def bisect(lab_, cases, hi, iters, jobs, after, layer=None):
         calls.append((list(cases), layer))
@@ -93,3 +95,4 @@ def test_with_the_balance_layer_each_instant_is_bisected_again_beside_the_open_l
     assert [r["max_force_n"] for r in table if "balance" not in r] == [100.0, 120.0]
     assert [r["max_force_n"] for r in table if r.get("balance")] == [130.0, 150.0]
     assert E.push.runs(lab, True, balance=True) > E.push.runs(lab, True)
+    assert [(k["phase_reset"], k.get("balance")) for k in fig_runs] == [(False, None), (True, None)]   # open loop

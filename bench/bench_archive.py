@@ -70,7 +70,7 @@ def tree_with(archive: Path, dest: Path, code: Path) -> Path:
 
 def measure(n: int, work: Path, code: Path, *, identity: bool = False) -> dict:
     """{(stage, jobs): run_make's figures} for one archive size, each -j in a tree of its own, stage by stage from
-    an empty processed/. With ``identity``: also ("robot and report", jobs), ("snakemake", 2), and "identity":
+    an empty processed/ (each stage at every -j before the next stage). With ``identity``: also ("robot and report", jobs), ("snakemake", 2), and "identity":
     {"builds": their names, "artifacts": how many the first wrote, "differ": [(build, paths that differ from the
     first's)]}."""
     root = work / f"archive_{n}"
@@ -78,8 +78,10 @@ def measure(n: int, work: Path, code: Path, *, identity: bool = False) -> dict:
     trees = {j: tree_with(archive, root / f"make_j{j}", code) for j in JOBS}
     build(root, n, trees[JOBS[0]])
     out = {}
-    for jobs, tree in trees.items():
-        for stage in STAGES:
+    # stage by stage, each -j in turn: the two runs of a stage are minutes apart, not an hour, so a machine whose
+    # speed drifts (a shared host) moves both alike
+    for stage in STAGES:
+        for jobs, tree in trees.items():
             out[stage, jobs] = r = run_make(tree, [stage], jobs=jobs, manifest=MANIFEST)
             log.info("%d trials, make -j %d %s: %.1f s, %.0f MiB", n, jobs, stage, r["wall_s"], r["max_rss_mb"])
     if not identity:

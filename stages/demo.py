@@ -27,30 +27,38 @@ log = logging.getLogger("stages.demo")
 
 
 def main(args) -> int:
-    items, inputs, used = [], {}, []
     named = [Path(f) for f in args.trial]
-    for f in named or layout.trial_artifacts(Path(args.trials)):
+    files = named or layout.trial_artifacts(Path(args.trials))
+    for f in files:
         if not f.exists():
             raise InputError(f, "trial missing (run the ingest stage on it first)")
-        t = load_trial(f)
-        if not named and (t.condition != args.condition or t.meta.get("export_of")):
-            continue
-        ev_path = layout.events_json(Path(args.events_dir), f.stem)
-        if not ev_path.exists():
-            raise InputError(ev_path, f"events of {f.name} missing (run the events stage on it first)")
-        ev = read_json(ev_path, "events/1")
-        strides = find_strides(ev["events"], t_first=float(t.times[0]), t_last=float(t.times[-1])).kept
-        items.append((t, strides))
-        used += [f, layout.companion(f, ".json"), ev_path]
-        inputs[f.stem] = t.sha256
-    if not items:
+    meta = {f: read_json(layout.companion(f, ".json"), "trial/1") for f in files}
+    # the trials used: named ones whatever their condition, else the condition's (not another export of a pass)
+    chosen = [f for f in files if named or (meta[f].get("condition") == args.condition
+                                             and not (meta[f].get("meta") or {}).get("export_of"))]
+    if not chosen:
         raise InputError(args.trials, f"no trial of condition {args.condition!r} to make a demonstration from")
-    condition = args.condition if not named else (sorted({t.condition for t, _ in items if t.condition}) or
-                                                  [args.condition])[0]
-    demo = extract_demonstration(items, condition)
+    condition = args.condition if not named else (sorted({meta[f]["condition"] for f in chosen
+                                                         if meta[f].get("condition")}) or [args.condition])[0]
+    used, inputs = [], {}
+
+    def items():
+        """(trial, kept strides) of each chosen trial, loaded one at a time: an archive's demonstration holds
+        at most two trials' arrays at a time (extract_demonstration keeps only the strides' normalised curves)."""
+        for f in chosen:
+            ev_path = layout.events_json(Path(args.events_dir), f.stem)
+            if not ev_path.exists():
+                raise InputError(ev_path, f"events of {f.name} missing (run the events stage on it first)")
+            t = load_trial(f)
+            ev = read_json(ev_path, "events/1")
+            used.extend([f, layout.companion(f, ".json"), ev_path])
+            inputs[f.stem] = t.sha256
+            yield t, find_strides(ev["events"], t_first=float(t.times[0]), t_last=float(t.times[-1])).kept
+
+    demo = extract_demonstration(items(), condition)
     save_demo(demo, output_file(args.output, ".npz", used), inputs)
     log.info("demonstration from %d strides of %d trials (%s): cycle %.3f s, stride %.3f m; CoP: %s", demo.n_strides,
-             len(items), condition, demo.cycle_time_s, demo.stride_length_m, demo.cop_source)
+             len(chosen), condition, demo.cycle_time_s, demo.stride_length_m, demo.cop_source)
     return 0
 
 

@@ -23,6 +23,7 @@ sample, so there is no step at the seam. Time is rescaled to the mean cycle time
 """
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -177,21 +178,25 @@ class StanceProfile:
     n: int
 
 
-def stance_profile(items) -> StanceProfile | None:
-    """Average every plate contact seen whole in ``items`` ((trial, strides) pairs); None without any."""
-    loads, cops, dists = [], [], []
-    for trial, strides in items:
-        for c in plate_contacts(trial, strides):
-            cop, d = cop_in_foot_frame(trial, c)
-            if not np.isfinite(d):
-                continue
-            if c.side == "right":
-                cop = cop * [1, -1]
-            loads.append(grf_curves(trial, c)["grf_vertical_bw"])
-            cops.append(cop)
-            dists.append(d / 2)  # the sole point is midway between the heel and toe markers
-    if not loads:
+def _stance_contacts(trial, strides) -> list[tuple]:
+    """Each plate contact of ``trial`` seen whole in its ``strides``: (vertical load [body weights, N samples], CoP
+    in the foot frame [N, 2] (a right foot's mirrored), half the heel-toe distance [m])."""
+    out = []
+    for c in plate_contacts(trial, strides):
+        cop, d = cop_in_foot_frame(trial, c)
+        if not np.isfinite(d):
+            continue
+        if c.side == "right":
+            cop = cop * [1, -1]
+        out.append((grf_curves(trial, c)["grf_vertical_bw"], cop, d / 2))  # the sole point: midway heel to toe
+    return out
+
+
+def _profile(contacts: list[tuple]) -> StanceProfile | None:
+    """The mean of :func:`_stance_contacts`' contacts; None without any."""
+    if not contacts:
         return None
+    loads, cops, dists = (list(x) for x in zip(*contacts))
     import warnings
 
     with warnings.catch_warnings():
@@ -202,6 +207,11 @@ def stance_profile(items) -> StanceProfile | None:
     idx = np.arange(N)
     cop = np.column_stack([np.interp(idx, idx[ok], cop[ok, k]) for k in range(2)])
     return StanceProfile(np.mean(loads, axis=0), cop, float(np.median(dists)), len(loads))
+
+
+def stance_profile(items) -> StanceProfile | None:
+    """Average every plate contact seen whole in ``items`` ((trial, strides) pairs); None without any."""
+    return _profile([c for trial, strides in items for c in _stance_contacts(trial, strides)])
 
 
 def cop_from_profile(profile: StanceProfile, sole_l: np.ndarray, sole_r: np.ndarray, off: float,
@@ -229,13 +239,17 @@ def cop_from_profile(profile: StanceProfile, sole_l: np.ndarray, sole_r: np.ndar
     return total / weight[:, None]
 
 
-def extract_demonstration(items: list[tuple[object, list[Stride]]], condition: str, *,
+def extract_demonstration(items: Iterable[tuple[object, list[Stride]]], condition: str, *,
                           foot_length_m: float | None = None) -> Demonstration:
-    """Average the left strides of ``items`` ((trial, kept strides) pairs, trials in the progression frame)."""
+    """Average the left strides of ``items`` ((trial, kept strides) pairs, trials in the progression frame). The
+    pairs are read once, in order, and only each stride's normalised curves are kept: ``items`` may be a generator
+    that loads one trial at a time, so an archive's demonstration takes the memory of two trials (the one just
+    used and the next), whatever the archive's size."""
     ankles, soles, cops, heights, modelled, events, durations, widths, names = [], [], [], [], [], [], [], [], []
-    lifts, heel_peaks = [], []
+    lifts, heel_peaks, contacts = [], [], []
     strides_len, widths_step, heights_subject = [], [], []
     for trial, strides in items:
+        contacts.extend(_stance_contacts(trial, strides))
         left = [s for s in strides if s.side == "left"]
         if not left:
             continue
@@ -293,7 +307,7 @@ def extract_demonstration(items: list[tuple[object, list[Stride]]], condition: s
         stride_length = belt
     sole[:, 2] = np.maximum(sole[:, 2], 0.0)
     lift = make_periodic(np.maximum(np.mean(lifts, axis=0), 0.0))
-    profile = stance_profile(items)
+    profile = _profile(contacts)
     if cops:
         cop_source = f"plates ({len(cops)} strides with the whole load on the plates)"
         cop = np.mean(cops, axis=0)

@@ -229,3 +229,28 @@ def test_replay_needs_the_walk(tmp_path, capsys):
     code = replay_stage.cli(["-q", "--robot", "g1", "--robots", str(ROOT / "robots"), "--out", str(tmp_path)])
     err = _err(capsys)
     assert code == 2 and len(err) == 1 and "walk_nominal.npz" in err[0]
+
+
+def test_demo_reads_only_its_conditions_trials_and_names_missing_events(built, tmp_path, capsys):
+    """The demo stage chooses its trials by their metadata and loads only those, one at a time: another
+    condition's trial with unreadable arrays does not stop it, and the demonstration is the same bytes; a chosen
+    trial without its events is refused in one line, with no demonstration written."""
+    import shutil
+
+    trials = tmp_path / "trials"
+    shutil.copytree(built / "trials", trials)
+    assert ingest_stage.cli(["-q", str(RAW / "S01_normal_01.c3d"), "-o", str(trials / "S01_normal_01.npz"),
+                             "--condition", "normal", "--height", "1.85", "--mass", "76"]) == 0
+    (trials / "S01_normal_01.npz").write_bytes(b"not an npz")
+    out = tmp_path / "demo.npz"
+    assert demo_stage.cli(["-q", "--trials", str(trials), "--events-dir", str(built / "events"), "-o", str(out)]) == 0
+    assert out.read_bytes() == (built / "demo.npz").read_bytes()
+    events = tmp_path / "events"
+    shutil.copytree(built / "events", events)
+    (events / "S01_robot_02.json").unlink()
+    capsys.readouterr()
+    assert demo_stage.cli(["-q", "--trials", str(trials), "--events-dir", str(events),
+                           "-o", str(tmp_path / "d2.npz")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("error: ") and "events of S01_robot_02.npz missing" in err
+    assert not (tmp_path / "d2.npz").exists()

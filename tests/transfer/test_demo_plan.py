@@ -31,8 +31,39 @@ def _items(condition: str):
 
 
 @pytest.fixture(scope="module")
-def demo():
-    return extract_demonstration(_items("robot-like"), "robot-like")
+def items():
+    return _items("robot-like")
+
+
+@pytest.fixture(scope="module")
+def demo(items):
+    return extract_demonstration(items, "robot-like")
+
+
+def test_the_demonstration_holds_one_trial_at_a_time(items, demo):
+    """Trials one at a time (issue 19: an archive's demonstration in bounded memory): fed by a generator,
+    extract_demonstration holds at most the trial it has just used while the next one loads (its loop variable),
+    never the ones before, and gives the demonstration it gives from the list."""
+    import copy
+    import gc
+    import weakref
+
+    refs = []
+
+    def one_at_a_time():
+        for t, strides in items:
+            gc.collect()
+            assert all(r() is None for r in refs[:-1]), "an earlier trial is still held"
+            t = copy.deepcopy(t)   # a trial of its own, as a stage loads it, that only the consumer refers to
+            refs.append(weakref.ref(t))
+            yield t, strides
+            del t
+
+    streamed = extract_demonstration(one_at_a_time(), "robot-like")
+    assert len(refs) == len(items) >= 2
+    for k in ("sole", "ankle", "cop", "pelvis_height", "lift"):
+        assert np.array_equal(getattr(streamed, k), getattr(demo, k)), k
+    assert streamed.cop_source == demo.cop_source and streamed.n_strides == demo.n_strides
 
 
 def test_demonstration_is_periodic_and_flat_footed(demo):

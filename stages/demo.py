@@ -32,14 +32,14 @@ def main(args) -> int:
     for f in files:
         if not f.exists():
             raise InputError(f, "trial missing (run the ingest stage on it first)")
-    meta = {f: read_json(layout.companion(f, ".json"), "trial/1") for f in files}
+    # (condition, another export of a pass) of each trial, from its metadata: nothing more of it is kept
+    meta = {f: _condition(read_json(layout.companion(f, ".json"), "trial/1")) for f in files}
     # the trials used: named ones whatever their condition, else the condition's (not another export of a pass)
-    chosen = [f for f in files if named or (meta[f].get("condition") == args.condition
-                                             and not (meta[f].get("meta") or {}).get("export_of"))]
+    chosen = [f for f in files if named or (meta[f][0] == args.condition and not meta[f][1])]
     if not chosen:
         raise InputError(args.trials, f"no trial of condition {args.condition!r} to make a demonstration from")
-    condition = args.condition if not named else (sorted({meta[f]["condition"] for f in chosen
-                                                         if meta[f].get("condition")}) or [args.condition])[0]
+    condition = args.condition if not named else (sorted({meta[f][0] for f in chosen if meta[f][0]})
+                                                  or [args.condition])[0]
     used, inputs = [], {}
 
     def items():
@@ -60,6 +60,11 @@ def main(args) -> int:
     log.info("demonstration from %d strides of %d trials (%s): cycle %.3f s, stride %.3f m; CoP: %s", demo.n_strides,
              len(chosen), condition, demo.cycle_time_s, demo.stride_length_m, demo.cop_source)
     return 0
+
+
+def _condition(meta: dict) -> tuple:
+    """A trial's (condition, whether it is another export of a pass) from its metadata document."""
+    return meta.get("condition"), bool((meta.get("meta") or {}).get("export_of"))
 
 
 def cli(argv=None) -> int:

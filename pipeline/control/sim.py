@@ -418,15 +418,11 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
             push_now = np.zeros(2)
             if layer is not None:
                 on = {s: controller.in_stance(s) for s in SIDES}
-                layer.plan(controller.q, obs.root[:2], obs.yaw, on, st.dt)
-                cy, sy = math.cos(obs.yaw), math.sin(obs.yaw)
-                cop_plan = controller.gait.rhythmic["cop"].y[:2]
-                cop_world = obs.root[:2] + np.array([cy * cop_plan[0] - sy * cop_plan[1],
-                                                     sy * cop_plan[0] + cy * cop_plan[1]])
+                layer.plan(controller.q, obs.root[:2], obs.yaw, on, st.dt, cop=controller.gait.rhythmic["cop"].y)
             for i, (qt, vt) in enumerate(_ramp(q_prev, q_next, v_prev, v, n_sub)):
                 ts = t + (i + 1) * h
                 if layer is not None:
-                    qt = qt + layer.offsets(ts, cop_world, on, controller.weight_n)
+                    qt = qt + layer.offsets(ts, layer.cop_ref, on, controller.weight_n)
                 command(qt, vt)
                 f = np.zeros(2)
                 for pu in pushes:

@@ -312,8 +312,9 @@ def test_the_pdf_does_not_carry_the_time_it_was_written(monkeypatch):
 
     monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
     sections = [Section("Fonts", [Text("Text, so that a font is subset and embedded."), Table(["a"], [["1"]])])]
+    day = 1_700_000_000.0   # a fixed instant: the test never reads the clock
+    monkeypatch.setattr(time, "time", lambda: day)
     first = render_pdf(sections, title="T")
-    now = time.time()
-    monkeypatch.setattr(time, "time", lambda: now + 86400.0)
+    monkeypatch.setattr(time, "time", lambda: day + 86400.0)
     assert render_pdf(sections, title="T") == first
     assert "SOURCE_DATE_EPOCH" not in os.environ   # the caller's environment as it was

@@ -284,10 +284,12 @@ class OnlineBalanceState(BalanceState):
         self._com_rel = self._stance = None
         self._comd = np.zeros(2)
 
-    def plan(self, q, origin_xy, yaw: float, on_floor: dict, dt_plan: float) -> None:
+    def plan(self, q, origin_xy, yaw: float, on_floor: dict, dt_plan: float, cop=None) -> None:
         """This control step's plan: ``q`` the commanded configuration (heading frame at the origin; its soles and
         CoM are the planned ones), ``origin_xy`` [m] and ``yaw`` [rad] the measured pelvis' heading frame in the
-        world, ``on_floor`` side → the plan has that foot on the floor, ``dt_plan`` the control period [s]."""
+        world, ``on_floor`` side → the plan has that foot on the floor, ``dt_plan`` the control period [s];
+        ``cop`` the planned CoP (x, y) in the heading frame, placed in the world as :attr:`cop_ref` for
+        :meth:`offsets`."""
         model, data, L = self.robot.model, self.data, self.layer
         com = np.array(pin.centerOfMass(model, data, q))   # forward kinematics too: the soles' frames below
         pin.updateFramePlacements(model, data)
@@ -297,6 +299,9 @@ class OnlineBalanceState(BalanceState):
         self._yaw_t = R.T
         o = np.asarray(origin_xy, dtype=float)[:2]
         self._ref_sole = {s: o + R @ soles[s][:2] for s in self.sides}
+        if cop is not None:   # written out, not R @ cop: the bytes of the runs measured before this was moved here
+            x, y = float(cop[0]), float(cop[1])
+            self.cop_ref = o + np.array([c * x - sn * y, sn * x + c * y])
         if self.omega is None:   # the plan's CoM height over its soles, fixed at the first step
             z = com[2] - float(np.mean([soles[s][2] for s in self.sides]))
             self.omega = float(np.sqrt(GRAVITY / max(z, 1e-3)))

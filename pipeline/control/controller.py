@@ -87,6 +87,9 @@ class GaitController:
         self.cadence = float(self.gait.nominal["cadence"])
         self.curvature = 0.0
         self.overrides: dict = {}            # (side, axis) -> {"baseline": v | None, "amplitude": v | None}
+        # per leg, additions to its task parameters on top of the directives (the balance layer's step
+        # adjustment, :meth:`~pipeline.validate.pybullet_check.balance.OnlineBalanceState.step_offsets`); empty: none
+        self.task_offsets: dict = {s: {} for s in SIDES}
         self.contacts: list[Contact] = []
         self.t = 0.0
         self._armed = [False, False]
@@ -160,6 +163,8 @@ class GaitController:
     # ------------------------------------------------------------------------------------------ running
     def _leg_parameters(self, side: str, s_f: float, s_p: float) -> dict:
         task = dict(self.task[side])
+        for k, v in self.task_offsets[side].items():
+            task[k] += v
         if self.curvature:
             task["step_length"] *= 1.0 + (1 if side == "right" else -1) * self.curvature * task["lateral_offset"]
         # the lateral sway keeps its ratio to the stance width, the mean of the legs' lateral offsets (a LIPM's

@@ -413,6 +413,8 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
             controller.sense(obs.fz)
             if planner is not None:
                 planner(obs, controller)
+            if layer is not None and balance.step_gain > 0:
+                controller.task_offsets = layer.step_offsets(controller)
             q_next = controller.step()[qidx]
             v = (q_next - q_prev) / st.dt
             push_now = np.zeros(2)
@@ -435,7 +437,7 @@ def simulate(robot, controller: GaitController, *, duration_s: float, boxes=(), 
                 p.stepSimulation(physicsClientId=cid)
                 if layer is not None:
                     mom, fz_all, soles_xy, fz_feet = feet_now()
-                    q_meas = configuration(world.root_pose()) if balance.dcm_gain > 0 else None
+                    q_meas = configuration(world.root_pose()) if balance.measures_dcm else None
                     layer.measure(mom, fz_all, q_meas, soles_xy, fz_feet)
             q_prev, v_prev = q_next, v
             obs, R, non_foot, touch, q_sim = observe(t + st.dt)

@@ -178,3 +178,24 @@ def test_bisect_finds_a_threshold_either_way():
     assert down["last_ok"] == pytest.approx(0.6, abs=1e-3)
     assert bisect(lambda v: False, 0.0, 1.0)["last_ok"] is None
     assert bisect(lambda v: True, 0.0, 1.0)["bounded"] is False
+
+
+def test_task_offsets_add_to_the_directives_and_leave_the_walk_alone_when_empty(g1_robot, control_gait):
+    """The balance layer's step adjustment reaches the gait through ``task_offsets``: a leg's offset is the same
+    as that much more of its task parameter, and with none the controller steps as before (the same commands,
+    to the bit)."""
+    def walk(n=60, **setup):
+        c = GaitController(g1_robot, control_gait, ControllerSettings())
+        c.start()
+        c.start_walking()   # steady walking: the step length is past its start ramp
+        for k, v in setup.items():
+            setattr(c, k, v) if k != "task" else c.set_task(**v)
+        return np.array([c.step() for _ in range(n)])
+
+    plain = walk()
+    assert np.array_equal(walk(task_offsets={"left": {}, "right": {}}), plain)
+    d = 0.03
+    longer = dict(control_gait.nominal)
+    by_offset = walk(task_offsets={"left": {"step_length": d}, "right": {"step_length": d}})
+    by_task = walk(task={"step_length": float(longer["step_length"]) + d})
+    assert np.allclose(by_offset, by_task, atol=1e-12) and not np.allclose(by_offset, plain, atol=1e-6)

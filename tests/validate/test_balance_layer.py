@@ -159,3 +159,40 @@ def test_under_the_controller_the_layer_reads_its_plan_from_each_command(g1_robo
     d = turned.offsets(t, target_turned, on, weight)
     ankles = [c for cols in online.ankles.values() for c in cols]
     assert d[ankles] == pytest.approx(online.delta[ankles], abs=1e-12)
+
+
+def test_step_adjustment_follows_the_dcm_error_along_the_heading(g1_robot, walk):
+    """Under the controller the layer changes both legs' step length by step_gain × the measured DCM's error
+    along the heading (measured minus planned, the stance feet where the plan has them), bounded by
+    step_max_m: ahead of the plan longer steps, behind it shorter; a sideways error alone changes nothing; the
+    heading is the measured pelvis' (turned by 90°, an error along +y is along the heading). Nothing before the
+    first measurement."""
+    from pipeline.validate.pybullet_check.balance import OnlineBalanceState
+
+    g1, w = g1_robot, walk
+    joints = [n for s in ("left", "right") for n in g1.leg_joints[s]]
+    sides = ("left", "right")
+    k = int(np.flatnonzero(w["support"] == "left")[0]) + 5
+    qk = np.array(w["q"][k], dtype=float)
+
+    class Legs:   # the controller's side of it: which legs are in stance
+        @staticmethod
+        def in_stance(side):
+            return side == "left"
+
+    def offsets(error, yaw=0.0, layer=Balance(step_gain=1.5, step_max_m=0.05)):
+        st = OnlineBalanceState(layer, g1, joints, sides, 1e-3)
+        assert st.step_offsets(Legs) == {"left": {}, "right": {}}
+        st.plan(qk, np.zeros(2), yaw, {"left": True, "right": False}, 0.01)
+        st.sole = {s: st._ref_sole[s].copy() for s in sides}      # the feet where the plan has them
+        st.prev_c = np.r_[st._xi + np.asarray(error, dtype=float), 0.6]
+        st.cd = np.zeros(3)                                         # at rest: ξ = c
+        out = st.step_offsets(Legs)
+        assert out["left"] == out["right"]
+        return out["left"]["step_length"]
+
+    assert offsets((0.02, 0.0)) == pytest.approx(0.03, abs=1e-12)
+    assert offsets((-0.02, 0.0)) == pytest.approx(-0.03, abs=1e-12)
+    assert offsets((0.2, 0.0)) == pytest.approx(0.05, abs=1e-12) and offsets((-0.2, 0.0)) == pytest.approx(-0.05)
+    assert offsets((0.0, 0.03)) == pytest.approx(0.0, abs=1e-12)
+    assert offsets((0.0, 0.02), yaw=np.pi / 2) == pytest.approx(0.03, abs=1e-12)

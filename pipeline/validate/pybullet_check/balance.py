@@ -29,6 +29,15 @@ Per control step (the physics step, 1 ms), from the simulated robot's measured s
    ``foot_lift_max_m``. Each sole is moved by ±z/2 through its leg's joints, J_leg⁻¹ e_z (Pinocchio's sole
    frame Jacobian at the planned configuration, world-aligned, the pelvis held).
 
+4. **Step adjustment** (under the ch. 7 controller only, :meth:`OnlineBalanceState.step_offsets`: a walk
+   generated ahead, as the PyBullet check replays, has no steps left to change). Every control step (10 ms) the
+   measured DCM's error along the heading, e_x (measured minus planned, carried with the stance feet as in 1.),
+   changes both legs' step length, a DMP task parameter of thesis ch. 7.2, by ``step_gain`` × e_x, bounded by
+   ``step_max_m``: a push forward lengthens the steps and one backward shortens them, so the next landings
+   move towards the capture point (ξ is where the LIPM comes to rest over a point foot), and back as the
+   error decays. The primitives low-pass a parameter change (their ``smoothing``), so the feet's paths stay
+   smooth.
+
 Open loop the soles slip and the walk drifts from the plan; the plan's CoP and DCM are carried with the stance
 feet (their measured minus planned position), which is where the ankles can put the CoP.
 
@@ -53,7 +62,10 @@ class Balance:
     nominal walk (docs/decisions.md): the foot force difference control alone (CoP RMS 34.8 mm against 74.7 open
     loop); the ankle admittance and the DCM feedback are there, off, because on a stiff position-servoed robot
     they fed the sole's 7 Hz rocking after each landing instead of damping it (the roll admittance alone,
-    50.8 mm, was the default before; with the foot force control on it costs 5 mm)."""
+    50.8 mm, was the default before; with the foot force control on it costs 5 mm). Under the controller the
+    step adjustment is on: without it the foot force control alone lowered the backward pushes survived late
+    in the step (it holds the CoP on the plan's feet against the push), with it every backward instant but one
+    was raised."""
 
     ankle_roll_gain: float = 0.0       # [rad / (m s)]: roll joints' speed per metre of lateral CoP error
     ankle_pitch_gain: float = 0.0      # [rad / (m s)]: pitch joints' speed per metre of forward CoP error
@@ -70,6 +82,14 @@ class Balance:
     foot_lift_max_m: float = 0.02      # bound on the feet's height difference [m]
     foot_force_lowpass_s: float = 0.0  # the load split error's low-pass time constant [s] (0: none)
     foot_force_deadband: float = 0.15  # load split errors below this [body weight] are taken as zero
+    step_gain: float = 1.0             # (0: off) under the ch. 7 controller only: the step length's change per
+    #                                    metre of forward DCM error (step adjustment, module docstring, 4.)
+    step_max_m: float = 0.1            # bound on the step length's change [m]
+
+    @property
+    def measures_dcm(self) -> bool:
+        """Whether the layer needs the measured CoM (the DCM feedback or the step adjustment)."""
+        return self.dcm_gain > 0 or self.step_gain > 0
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -193,6 +213,16 @@ class BalanceState:
             self.cd = (1 - a) * self.cd + a * (c - self.prev_c) / self.dt
         self.prev_c = c
 
+    def _drift(self, t: float, on_floor: dict) -> np.ndarray:
+        """The stance feet's measured minus planned (x, y) [m], their mean (zero before a measurement)."""
+        drift = [self.sole[s] - self._sole_ref(s, t) for s in self.sides if on_floor[s] and self.sole[s] is not None]
+        return np.mean(drift, axis=0) if drift else np.zeros(2)
+
+    def _dcm_error(self, t: float, drift: np.ndarray) -> np.ndarray:
+        """The measured DCM ξ = c + ċ/ω minus the plan's, carried with the stance feet (world x, y) [m]."""
+        xi = self.prev_c[:2] + self.cd[:2] / self.omega
+        return xi - self._xi_ref(t) - drift
+
     def offsets(self, t: float, cop_ref_xy, on_floor: dict, weight: float) -> np.ndarray:
         """Joint offsets [rad] (the servos' order) at trajectory time ``t`` [s]: ``cop_ref_xy`` the plan's CoP,
         ``on_floor`` side → the plan has that foot on the floor."""
@@ -200,12 +230,10 @@ class BalanceState:
         k = self._index(t)
         # the feet's drift from the plan (open loop, the soles slip and the walk drifts): the plan's CoP and
         # DCM are carried with the stance feet, which is where the ankles can put the CoP
-        drift = [self.sole[s] - self._sole_ref(s, t) for s in self.sides if on_floor[s] and self.sole[s] is not None]
-        drift = np.mean(drift, axis=0) if drift else np.zeros(2)
+        drift = self._drift(t, on_floor)
         target = np.asarray(cop_ref_xy, dtype=float) + drift
         if L.dcm_gain > 0 and self.prev_c is not None:
-            xi = self.prev_c[:2] + self.cd[:2] / self.omega
-            shift = L.dcm_gain * (xi - self._xi_ref(t) - drift)
+            shift = L.dcm_gain * self._dcm_error(t, drift)
             n = float(np.linalg.norm(shift))
             if n > L.zmp_shift_max_m:
                 shift *= L.zmp_shift_max_m / n
@@ -320,6 +348,19 @@ class OnlineBalanceState(BalanceState):
         if L.foot_force_gain > 0:
             pin.updateFramePlacements(model, data)
             self._ref_lift = {s: _sole_lift(self.robot, data, s) for s in self.sides}
+
+    def step_offsets(self, controller) -> dict:
+        """The step adjustment (module docstring, 4.): per leg, the addition to the controller's step length
+        [m] from the measured DCM's error along the heading, ``step_gain`` × the error, bounded by
+        ``step_max_m``; both legs alike, so the whole gait lengthens (a forward push) or shortens its steps
+        (backward) until the error is gone. Nothing before the first measurement."""
+        L = self.layer
+        if self.prev_c is None or self.omega is None:
+            return {s: {} for s in self.sides}
+        on = {s: controller.in_stance(s) for s in self.sides}
+        ex = float((self._yaw_t @ self._dcm_error(0.0, self._drift(0.0, on)))[0])
+        d = float(np.clip(L.step_gain * ex, -L.step_max_m, L.step_max_m))
+        return {s: {"step_length": d} for s in self.sides}
 
     def _index(self, t: float) -> int:
         return 0

@@ -6,8 +6,8 @@ BIN := $(VENV)/bin
 PYTHON := $(BIN)/python
 ROBOT ?= g1
 Q ?=
-# BALANCE=1: the dynamics stage also walks with the balance layer, and step_up, stairs and push also run with it,
-# beside the open loop (issue 21)
+# BALANCE=1: the dynamics stage also walks with the balance layer, the sweep bisects its rows with it, and step_up,
+# stairs and push also run with it, beside the open loop (issue 21)
 BALANCE ?=
 STAGE = $(PYTHON) -m stages
 
@@ -169,8 +169,8 @@ $(DYNAMICS_JSON): $(WALK_NPZ) stages/dynamics.py $(VALIDATE_SRC) $(SETTINGS)/BAL
 
 sweep: $(SWEEP_CSV) ## Table 6-1 analogue: largest step length / cadence walked in PyBullet → sweep.csv (minutes; not in all)
 
-$(SWEEP_CSV): $(DMP_JSON) stages/sweep.py $(VALIDATE_SRC)
-	$(STAGE).sweep --robot $(ROBOT) $(Q)
+$(SWEEP_CSV): $(DMP_JSON) stages/sweep.py $(VALIDATE_SRC) $(SETTINGS)/BALANCE.var
+	$(STAGE).sweep --robot $(ROBOT) $(if $(BALANCE),--balance) $(Q)
 
 experiments: $(EXPERIMENTS_STAMP) ## thesis ch. 7 experiments with the online controller in PyBullet → experiments/<name>.json, .png, mesh renders (minutes; not in all)
 

@@ -11,7 +11,10 @@ first screen. Each row is what a later section shows in full; a check whose arti
 - replay and PyBullet (per robot, per gait): :func:`pipeline.validate.checks.folder_checks`, the checks `make
   all` ends with;
 - Table 6-1 sweep (per robot): the rows that give a maximum, against the thesis' (every row);
-- ch. 7 experiments (per robot): each experiment's own outcome.
+- ch. 7 experiments (per robot): each experiment's own outcome;
+- the balance layer (per robot, where it ran; issue 21's goals, not the thesis'): its PyBullet check's CoP error
+  ≤ :data:`BALANCE_COP_MAX_M` RMS (raw, the low-passed figure beside it), every sweep row a maximum with it, and
+  the push raised by it with phase reset at ≥ :data:`BALANCE_PUSH_SHARE` of the instants.
 """
 from __future__ import annotations
 
@@ -26,6 +29,8 @@ from pipeline.validate.checks import folder_checks
 EVENTS_MIN_F1 = 0.95
 IK_MAX_ERR_M = 1e-3
 ORDERING_MIN_REL = 0.05   # thesis differences below this share of its normal value are not judged
+BALANCE_COP_MAX_M = 0.025  # issue 21: the check's CoP tracking with the balance layer
+BALANCE_PUSH_SHARE = 0.75  # issue 21: 12 of the 16 instants raised by the layer with phase reset
 
 
 def _read(path: Path) -> dict | None:
@@ -105,6 +110,7 @@ def _robot_rows(folder: Path) -> list[list]:
         rows.append([f"{name}: Table 6-1 sweep", len(got) == len(sweep["rows"]),
                      f"{len(got)} of {len(sweep['rows'])} rows give a maximum ({', '.join(got) or 'none'})",
                      f"Table 6-1: all {len(sweep['rows'])} rows"])
+    rows += _balance_rows(rf, name, sweep)
     if rf.experiments.is_dir():
         from pipeline.report.experiments import NAMES
 
@@ -118,6 +124,40 @@ def _robot_rows(folder: Path) -> list[list]:
             rows.append([f"{name}: ch. 7 experiments", not bad,
                          f"{len(outcomes) - len(bad)} of {len(outcomes)} as in the thesis"
                          + (f"; not: {', '.join(bad)}" if bad else ""), "ch. 7 (Figs. 7.3-7.21)"])
+    return rows
+
+
+def _balance_rows(rf: RobotFolder, name: str, sweep: dict | None) -> list[list]:
+    """The balance layer's rows (module docstring), from dynamics.json's, sweep.json's and push.json's
+    ``balance`` entries; none where the layer did not run."""
+    rows = []
+    dyn = rf.dynamics.read_optional() if rf.dynamics.exists() else None
+    bal = (dyn or {}).get("balance")
+    if isinstance(bal, dict) and isinstance(bal.get("cop_rms_m"), (int, float)):
+        ours = f"{1e3 * bal['cop_rms_m']:.1f} mm RMS"
+        low = bal.get("cop_rms_filtered_m")
+        if isinstance(low, (int, float)):
+            ours += f" ({1e3 * low:.1f} mm low-passed at 10 Hz)"
+        if bal.get("fell"):
+            ours += "; fell"
+        ref = f"≤ {1e3 * BALANCE_COP_MAX_M:.0f} mm RMS (issue 21)"
+        if isinstance(dyn.get("cop_rms_m"), (int, float)):
+            ref += f"; open loop {1e3 * dyn['cop_rms_m']:.1f} mm"
+        rows.append([f"{name}: balance layer, CoP tracking", bal["cop_rms_m"] <= BALANCE_COP_MAX_M and not bal.get("fell"),
+                     ours, ref])
+    layered = [r for r in (sweep or {}).get("rows") or [] if isinstance(r, dict) and isinstance(r.get("balance"), dict)]
+    if layered:
+        got = [r["row"] for r in layered if r["balance"].get("max") is not None]
+        rows.append([f"{name}: balance layer, Table 6-1 sweep", len(got) == len(layered),
+                     f"{len(got)} of {len(layered)} rows give a maximum ({', '.join(got) or 'none'})",
+                     f"all {len(layered)} rows (issue 21)"])
+    push = rf.experiment("push").read_optional() if rf.experiment("push").exists() else None
+    pb = ((push or {}).get("figures") or {}).get("balance")
+    if isinstance(pb, dict) and pb.get("instants"):
+        n, up = int(pb["instants"]), int(pb.get("instants_raised", 0))
+        rows.append([f"{name}: balance layer, pushes", up >= BALANCE_PUSH_SHARE * n,
+                     f"raised with phase reset at {up} of {n} instants (against the open loop without reset)",
+                     f"≥ {BALANCE_PUSH_SHARE * n:g} of {n} (issue 21)"])
     return rows
 
 

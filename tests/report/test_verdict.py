@@ -63,3 +63,29 @@ def test_a_failed_walk_and_poor_events_fail(tmp_path):
 
 def test_nothing_built_no_section(tmp_path):
     assert verdict(ReportContext(paths={})) == []
+
+
+def test_the_balance_layer_s_goals_where_it_ran(tmp_path):
+    """Where the layer ran (dynamics.json's, sweep.json's and push.json's ``balance``), its three goals of issue 21
+    get a row each: CoP tracking ≤ 25 mm raw (the low-passed figure beside it), every sweep row a maximum with
+    it, the push raised with phase reset at ≥ 3/4 of the instants; without it, no such rows."""
+    ctx = _build(tmp_path, outside=0, fell=False)
+    assert not any(k.startswith("g1: balance layer") for k in _rows(ctx)[1])
+    g1 = tmp_path / "robots" / "g1"
+    write_json(g1 / "dynamics.json", {"schema": "dynamics/2", "gait": "nominal", "fell": False, "fall_time_s": None,
+                                      "fall_reason": None, "distance_ratio": 0.99, "mean_speed_mps": 0.3,
+                                      "cop_rms_m": 0.0747, "balance": {"fell": False, "cop_rms_m": 0.0348,
+                                                                       "cop_rms_filtered_m": 0.0188}})
+    write_json(g1 / "sweep.json", {"schema": "sweep/1", "rows": [{"row": "1", "max": None, "balance": {"max": 0.2}},
+                                                                 {"row": "3", "max": 0.2, "balance": {"max": 0.3}}]})
+    write_json(g1 / "experiments" / "push.json", {"schema": "experiment/1", "name": "push", "outcome": "ok",
+                                                  "figures": {"balance": {"instants": 16, "instants_raised": 12}}})
+    head, rows = _rows(ctx)
+    assert rows["g1: balance layer, CoP tracking"] == [
+        "FAIL", "34.8 mm RMS (18.8 mm low-passed at 10 Hz)", "≤ 25 mm RMS (issue 21); open loop 74.7 mm"]
+    assert rows["g1: balance layer, Table 6-1 sweep"][:2] == ["PASS", "2 of 2 rows give a maximum (1, 3)"]
+    assert rows["g1: balance layer, pushes"][:2] == [
+        "PASS", "raised with phase reset at 12 of 16 instants (against the open loop without reset)"]
+    write_json(g1 / "experiments" / "push.json", {"schema": "experiment/1", "name": "push", "outcome": "ok",
+                                                  "figures": {"balance": {"instants": 16, "instants_raised": 11}}})
+    assert _rows(ctx)[1]["g1: balance layer, pushes"][0] == "FAIL"

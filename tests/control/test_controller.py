@@ -182,8 +182,8 @@ def test_bisect_finds_a_threshold_either_way():
 
 def test_task_offsets_add_to_the_directives_and_leave_the_walk_alone_when_empty(g1_robot, control_gait):
     """The balance layer's step adjustment reaches the gait through ``task_offsets``: a leg's offset is the same
-    as that much more of its task parameter, and with none the controller steps as before (the same commands,
-    to the bit)."""
+    as that much more of its task parameter, and zero offsets step as without any (the same commands, to the
+    bit)."""
     def walk(n=60, **setup):
         c = GaitController(g1_robot, control_gait, ControllerSettings())
         c.start()
@@ -193,7 +193,7 @@ def test_task_offsets_add_to_the_directives_and_leave_the_walk_alone_when_empty(
         return np.array([c.step() for _ in range(n)])
 
     plain = walk()
-    assert np.array_equal(walk(task_offsets={"left": {}, "right": {}}), plain)
+    assert np.array_equal(walk(task_offsets={"left": {"step_length": 0.0}, "right": {"step_length": 0.0}}), plain)
     d = 0.03
     longer = dict(control_gait.nominal)
     by_offset = walk(task_offsets={"left": {"step_length": d}, "right": {"step_length": d}})

@@ -99,10 +99,11 @@ def test_with_the_balance_layer_each_instant_is_bisected_again_beside_the_open_l
 
 
 def test_the_layer_s_step_adjustment_survives_a_backward_push_the_open_loop_does_not(lab):
-    """Late in the step (0.3 s after the left foot-off, 16 full-run instants' seventh) a backward push of 235 N
-    for 0.1 s: the open loop falls with phase reset (its largest, full run: 219 N), the balance layer with its
-    step adjustment walks on (shorter steps towards the capture point; full run: 250 N), and without the step
-    adjustment the layer falls too (167 N): what raises the backward pushes is the step adjustment."""
+    """Late in the step (0.3 s after the left foot-off, the seventh of the full run's 16 instants) a backward push
+    of 240 N for 0.1 s: the open loop falls with phase reset (its largest in the full run: 219 N), the balance
+    layer with its step adjustment walks on (shorter steps towards the capture point; full run: 261 N), and
+    without the step adjustment the layer falls too (167 N, 4 bisection steps): what raises the backward pushes
+    is the step adjustment. 240 N is midway, about 20 N from either threshold."""
     from pipeline.validate.pybullet_check.balance import Balance
 
     t_off, instants, *_ = E.push._plan(lab, False)
@@ -110,7 +111,7 @@ def test_the_layer_s_step_adjustment_survives_a_backward_push_the_open_loop_does
     assert t - t_off == pytest.approx(0.3, abs=1e-3)   # the instants are rounded to the ms
 
     def survived(layer):
-        return E.push._push_trial(lab, t, -235.0, True, 0.0, 2.5, layer)[0]
+        return E.push._push_trial(lab, t, -240.0, True, 0.0, 2.5, layer)[0]
 
     assert not survived(None)
     assert survived(Balance())

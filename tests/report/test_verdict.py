@@ -89,3 +89,11 @@ def test_the_balance_layer_s_goals_where_it_ran(tmp_path):
     write_json(g1 / "experiments" / "push.json", {"schema": "experiment/1", "name": "push", "outcome": "ok",
                                                   "figures": {"balance": {"instants": 16, "instants_raised": 11}}})
     assert _rows(ctx)[1]["g1: balance layer, pushes"][0] == "FAIL"
+    write_json(g1 / "dynamics.json", {"schema": "dynamics/2", "gait": "nominal", "fell": False, "fall_time_s": None,
+                                      "fall_reason": None, "distance_ratio": 0.99, "mean_speed_mps": 0.3,
+                                      "balance": {"fell": False, "cop_rms_m": 0.0214}})
+    write_json(g1 / "sweep.json", {"schema": "sweep/1", "rows": [{"row": "1", "max": None, "balance": {"max": None}},
+                                                                 {"row": "3", "max": 0.2, "balance": {"max": 0.3}}]})
+    rows = _rows(ctx)[1]
+    assert rows["g1: balance layer, CoP tracking"] == ["PASS", "21.4 mm RMS", "≤ 25 mm RMS (issue 21)"]
+    assert rows["g1: balance layer, Table 6-1 sweep"][:2] == ["FAIL", "1 of 2 rows give a maximum (3)"]

@@ -175,24 +175,38 @@ def test_step_adjustment_follows_the_dcm_error_along_the_heading(g1_robot, walk)
     k = int(np.flatnonzero(w["support"] == "left")[0]) + 5
     qk = np.array(w["q"][k], dtype=float)
 
-    class Legs:   # the controller's side of it: which legs are in stance
+    class Legs:   # the controller's side of it: which legs are in stance, the task and the demonstration's
+        def __init__(self, nominal=0.2, right=None):
+            self.gait = type("Gait", (), {"nominal": {"step_length": nominal}})
+            self.task = {"left": {"step_length": nominal}, "right": {"step_length": right or nominal}}
+
         @staticmethod
         def in_stance(side):
             return side == "left"
 
-    def offsets(error, yaw=0.0, layer=Balance(step_gain=1.5, step_max_m=0.05)):
+    def offsets(error, yaw=0.0, layer=Balance(step_gain=1.5, step_max_m=0.05), legs=Legs(), drift=(0.0, 0.0)):
         st = OnlineBalanceState(layer, g1, joints, sides, 1e-3)
-        assert st.step_offsets(Legs) == {"left": {}, "right": {}}
+        assert st.step_offsets(legs) == {"left": {}, "right": {}}
         st.plan(qk, np.zeros(2), yaw, {"left": True, "right": False}, 0.01)
-        st.sole = {s: st._ref_sole[s].copy() for s in sides}      # the feet where the plan has them
-        st.prev_c = np.r_[st._xi + np.asarray(error, dtype=float), 0.6]
-        st.cd = np.zeros(3)                                         # at rest: ξ = c
-        out = st.step_offsets(Legs)
+        # the stance foot ``drift`` from where the plan has it, the other one on it; the CoM moving at 0.1 m/s
+        st.sole = {s: st._ref_sole[s] + np.asarray(drift) * (s == "left") for s in sides}
+        st.cd = np.array([0.1, 0.0, 0.0])
+        st.prev_c = np.r_[st._xi + np.asarray(error, dtype=float) + drift - st.cd[:2] / st.omega, 0.6]
+        return st.step_offsets(legs)
+
+    def length(out):
         assert out["left"] == out["right"]
         return out["left"]["step_length"]
 
-    assert offsets((0.02, 0.0)) == pytest.approx(0.03, abs=1e-12)
-    assert offsets((-0.02, 0.0)) == pytest.approx(-0.03, abs=1e-12)
-    assert offsets((0.2, 0.0)) == pytest.approx(0.05, abs=1e-12) and offsets((-0.2, 0.0)) == pytest.approx(-0.05)
-    assert offsets((0.0, 0.03)) == pytest.approx(0.0, abs=1e-12)
-    assert offsets((0.0, 0.02), yaw=np.pi / 2) == pytest.approx(0.03, abs=1e-12)
+    assert length(offsets((0.02, 0.0))) == pytest.approx(0.03, abs=1e-12)
+    assert length(offsets((-0.02, 0.0))) == pytest.approx(-0.03, abs=1e-12)
+    assert length(offsets((0.2, 0.0))) == pytest.approx(0.05, abs=1e-12)
+    assert length(offsets((-0.2, 0.0))) == pytest.approx(-0.05, abs=1e-12)
+    assert length(offsets((0.0, 0.03))) == pytest.approx(0.0, abs=1e-12)
+    assert length(offsets((0.0, 0.02), yaw=np.pi / 2)) == pytest.approx(0.03, abs=1e-12)
+    # the error is the DCM's relative to the stance foot: a foot that has slid by as much carries it along
+    assert length(offsets((0.02, 0.0), drift=(0.05, -0.01))) == pytest.approx(0.03, abs=1e-12)
+    # never a negative step; a leg whose step length a planner set is the planner's
+    assert length(offsets((-0.2, 0.0), legs=Legs(nominal=0.03))) == pytest.approx(-0.03, abs=1e-12)
+    out = offsets((0.02, 0.0), legs=Legs(right=0.25))
+    assert out["right"] == {} and out["left"]["step_length"] == pytest.approx(0.03, abs=1e-12)

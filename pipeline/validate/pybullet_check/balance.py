@@ -1,6 +1,7 @@
 """A switchable balance layer on top of the open-loop walk (issue 21): capture-point (DCM) feedback that sets the
-ZMP to aim at, stance-ankle admittance that moves the measured CoP there, and foot force difference control that
-shares the load between the feet as the plan's CoP asks. Off by default: the thesis' walks
+ZMP to aim at, stance-ankle admittance that moves the measured CoP there, foot force difference control that
+shares the load between the feet as the plan's CoP asks, and, under the ch. 7 controller, step adjustment
+through the step length. Off by default: the thesis' walks
 are open loop, and :func:`pipeline.validate.pybullet_check.run_check` without a layer is unchanged.
 
 Per control step (the physics step, 1 ms), from the simulated robot's measured state:
@@ -35,8 +36,9 @@ Per control step (the physics step, 1 ms), from the simulated robot's measured s
    changes both legs' step length, a DMP task parameter of thesis ch. 7.2, by ``step_gain`` × e_x, bounded by
    ``step_max_m``: a push forward lengthens the steps and one backward shortens them, so the next landings
    move towards the capture point (ξ is where the LIPM comes to rest over a point foot), and back as the
-   error decays. The primitives low-pass a parameter change (their ``smoothing``), so the feet's paths stay
-   smooth.
+   error decays. The offset changes every control step; the feet's DMPs, second order, keep their positions and
+   velocities continuous through it. A leg whose step length a planner has set (a foothold on terrain, a
+   stop) is left to the planner, and no step becomes shorter than zero.
 
 Open loop the soles slip and the walk drifts from the plan; the plan's CoP and DCM are carried with the stance
 feet (their measured minus planned position), which is where the ankles can put the CoP.
@@ -64,8 +66,8 @@ class Balance:
     they fed the sole's 7 Hz rocking after each landing instead of damping it (the roll admittance alone,
     50.8 mm, was the default before; with the foot force control on it costs 5 mm). Under the controller the
     step adjustment is on: without it the foot force control alone lowered the backward pushes survived late
-    in the step (it holds the CoP on the plan's feet against the push), with it every backward instant but one
-    was raised."""
+    in the step (it holds the CoP on the plan's feet against the push); with it the layer and phase reset
+    raised all 16 instants of G1's push, forward and backward."""
 
     ankle_roll_gain: float = 0.0       # [rad / (m s)]: roll joints' speed per metre of lateral CoP error
     ankle_pitch_gain: float = 0.0      # [rad / (m s)]: pitch joints' speed per metre of forward CoP error
@@ -353,14 +355,18 @@ class OnlineBalanceState(BalanceState):
         """The step adjustment (module docstring, 4.): per leg, the addition to the controller's step length
         [m] from the measured DCM's error along the heading, ``step_gain`` × the error, bounded by
         ``step_max_m``; both legs alike, so the whole gait lengthens (a forward push) or shortens its steps
-        (backward) until the error is gone. Nothing before the first measurement."""
+        (backward) until the error is gone. Nothing before the first measurement, and nothing for a leg whose
+        step length is a planner's directive (``controller.task`` differs from the demonstration's: a foothold
+        on terrain or a stop is the planner's to place); a step never becomes shorter than zero."""
         L = self.layer
         if self.prev_c is None or self.omega is None:
             return {s: {} for s in self.sides}
         on = {s: controller.in_stance(s) for s in self.sides}
         ex = float((self._yaw_t @ self._dcm_error(0.0, self._drift(0.0, on)))[0])
         d = float(np.clip(L.step_gain * ex, -L.step_max_m, L.step_max_m))
-        return {s: {"step_length": d} for s in self.sides}
+        nominal = float(controller.gait.nominal["step_length"])
+        return {s: ({"step_length": max(d, -nominal)} if controller.task[s]["step_length"] == nominal else {})
+                for s in self.sides}
 
     def _index(self, t: float) -> int:
         return 0

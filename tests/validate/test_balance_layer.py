@@ -206,7 +206,7 @@ def test_step_adjustment_follows_the_dcm_error_along_the_heading(g1_robot, walk)
     assert length(offsets((0.0, 0.02), yaw=np.pi / 2)) == pytest.approx(0.03, abs=1e-12)
     # the error is the DCM's relative to the stance foot: a foot that has slid by as much carries it along
     assert length(offsets((0.02, 0.0), drift=(0.05, -0.01))) == pytest.approx(0.03, abs=1e-12)
-    # never a negative step; a leg whose step length a planner set is the planner's
+    # on top of a planner's step length too, and never a negative step
     assert length(offsets((-0.2, 0.0), legs=Legs(nominal=0.03))) == pytest.approx(-0.03, abs=1e-12)
-    out = offsets((0.02, 0.0), legs=Legs(right=0.25))
-    assert out["right"] == {} and out["left"]["step_length"] == pytest.approx(0.03, abs=1e-12)
+    out = offsets((-0.2, 0.0), legs=Legs(right=0.01))
+    assert out["left"]["step_length"] == pytest.approx(-0.05) and out["right"]["step_length"] == pytest.approx(-0.01)

@@ -37,8 +37,8 @@ Per control step (the physics step, 1 ms), from the simulated robot's measured s
    ``step_max_m``: a push forward lengthens the steps and one backward shortens them, so the next landings
    move towards the capture point (ξ is where the LIPM comes to rest over a point foot), and back as the
    error decays. The offset changes every control step; the feet's DMPs, second order, keep their positions and
-   velocities continuous through it. A leg whose step length a planner has set (a foothold on terrain, a
-   stop) is left to the planner, and no step becomes shorter than zero.
+   velocities continuous through it. It adds to a planner's step length too (a foothold on terrain), and no
+   step becomes shorter than zero.
 
 Open loop the soles slip and the walk drifts from the plan; the plan's CoP and DCM are carried with the stance
 feet (their measured minus planned position), which is where the ankles can put the CoP.
@@ -355,18 +355,15 @@ class OnlineBalanceState(BalanceState):
         """The step adjustment (module docstring, 4.): per leg, the addition to the controller's step length
         [m] from the measured DCM's error along the heading, ``step_gain`` × the error, bounded by
         ``step_max_m``; both legs alike, so the whole gait lengthens (a forward push) or shortens its steps
-        (backward) until the error is gone. Nothing before the first measurement, and nothing for a leg whose
-        step length is a planner's directive (``controller.task`` differs from the demonstration's: a foothold
-        on terrain or a stop is the planner's to place); a step never becomes shorter than zero."""
+        (backward) until the error is gone, on top of a planner's step length too (a foothold moved towards
+        the capture point); a step never becomes shorter than zero. Nothing before the first measurement."""
         L = self.layer
         if self.prev_c is None or self.omega is None:
             return {s: {} for s in self.sides}
         on = {s: controller.in_stance(s) for s in self.sides}
         ex = float((self._yaw_t @ self._dcm_error(0.0, self._drift(0.0, on)))[0])
         d = float(np.clip(L.step_gain * ex, -L.step_max_m, L.step_max_m))
-        nominal = float(controller.gait.nominal["step_length"])
-        return {s: ({"step_length": max(d, -nominal)} if controller.task[s]["step_length"] == nominal else {})
-                for s in self.sides}
+        return {s: {"step_length": max(d, -float(controller.task[s]["step_length"]))} for s in self.sides}
 
     def _index(self, t: float) -> int:
         return 0

@@ -49,6 +49,7 @@ import math
 
 import numpy as np
 import pinocchio as pin
+from numpy._core.umath import clip as _clip   # np.clip's own ufunc, without its argument checks (~4 µs a call)
 from scipy.linalg.lapack import dposv
 
 from pipeline.transfer.ik.model import _MAX_STEP, LWA, _base_limb, _initial_guess, _prepared, _rz
@@ -184,6 +185,9 @@ def solve_ik(robot: Robot, targets: IKTargets, *, damping: float = 1e-6, tol: fl
     tol2 = tol * tol
     slow2 = _CHORD_RATE ** 2
     E = np.zeros(18)
+    # views of E's blocks, written in place (a slice assignment from a temporary costs twice as much)
+    E_pb, E_rb, E_ps, E_rs, E_c, E_ro = E[0:3], E[3:6], E[6:9], E[9:12], E[12:15], E[15:18]
+    subtract = np.subtract
     K = np.zeros((m.nv, 18))
     work = _GainWork()
     frames, cols = prep.sole, prep.cols
@@ -208,12 +212,12 @@ def solve_ik(robot: Robot, targets: IKTargets, *, damping: float = 1e-6, tol: fl
             Mb, Ms, Mo = updF(m, d, fb), updF(m, d, fs), oMi[1]
             pb, ps, c = Mb.translation, Ms.translation, d.com[0]
             # --- task errors = desired motions ẏ_1,d, ẏ_2,d, ċ_d, ω_o,d of this Newton step
-            E[0:3] = pbd - pb
-            E[3:6] = log3(Rbd @ Mb.rotation.T)
-            E[6:9] = psd - ps
-            E[9:12] = log3(Rsd @ Ms.rotation.T)
-            E[12:15] = cd - c
-            E[15:18] = log3(Rod @ Mo.rotation.T)
+            subtract(pbd, pb, out=E_pb)
+            E_rb[:] = log3(Rbd @ Mb.rotation.T)
+            subtract(psd, ps, out=E_ps)
+            E_rs[:] = log3(Rsd @ Ms.rotation.T)
+            subtract(cd, c, out=E_c)
+            E_ro[:] = log3(Rod @ Mo.rotation.T)
             e2 = E @ E
             if e2 < tol2 or it >= limit:
                 break
@@ -229,7 +233,7 @@ def solve_ik(robot: Robot, targets: IKTargets, *, damping: float = 1e-6, tol: fl
                     dv *= _MAX_STEP / norm
             q = integrate(m, q, dv)
             legs = q[7:]
-            np.clip(legs, lo, hi, out=legs)
+            _clip(legs, lo, hi, out=legs)
             e2_last = e2
             it += 1
         if q_prev is None:

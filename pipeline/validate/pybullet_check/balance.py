@@ -67,7 +67,7 @@ class Balance:
     50.8 mm, was the default before; with the foot force control on it costs 5 mm). Under the controller the
     step adjustment is on: without it the foot force control alone lowered the backward pushes survived late
     in the step (it holds the CoP on the plan's feet against the push); with it the layer and phase reset
-    raised all 16 instants of G1's push, forward and backward."""
+    raised all 16 instants of the default robot's push, forward and backward."""
 
     ankle_roll_gain: float = 0.0       # [rad / (m s)]: roll joints' speed per metre of lateral CoP error
     ankle_pitch_gain: float = 0.0      # [rad / (m s)]: pitch joints' speed per metre of forward CoP error

@@ -648,9 +648,10 @@ def verify_walks(robot: Robot, scaled: Demonstration, size: GaitSize, *, dt: flo
     except (IKError, ValueError) as e:
         return Evaluation(False, f"the fitted plan does not transfer ({e})", "position")
     worst = Evaluation(True, None, None, float("inf"))
+    walks = {}
     for name, task in (("nominal", {}), ("modulated", {k: gait.nominal[k] * f for k, f in modulation.items()})):
         try:
-            w = generate_walk(robot, gait, strides=2, dt=dt, task=task)
+            w = walks[name] = generate_walk(robot, gait, strides=2, dt=dt, task=task)
         except (IKError, ValueError) as e:
             where = _walk_phase(gait, dt, task, getattr(e, "frame", None))
             return Evaluation(False, f"the {name} walk cannot be generated{where} ({getattr(e, 'problem', e)})",
@@ -668,7 +669,9 @@ def verify_walks(robot: Robot, scaled: Demonstration, size: GaitSize, *, dt: flo
         from pipeline.validate.pybullet_check import run_check
 
         try:
-            w = generate_walk(robot, gait, strides=simulate_strides, dt=dt)
+            # a 2-stride simulation walks the nominal walk just replayed (generate_walk is deterministic)
+            w = walks["nominal"] if simulate_strides == 2 else generate_walk(robot, gait, strides=simulate_strides,
+                                                                             dt=dt)
         except (IKError, ValueError) as e:
             return Evaluation(False, f"the nominal walk cannot be generated ({getattr(e, 'problem', e)})", "position")
         sim = run_check(robot, w.t, w.q, support=w.support, cop_ref=w.cop)

@@ -14,7 +14,8 @@ Rows:
   our factor / the baseline's (what the per-step commands, contact queries and measurements cost).
 
 The walk is ``generate_walk(robot, export.load("processed/robots/g1/dmp.json"), strides=2)``; without that file
-the bench is skipped with a message (`make dmp` writes it). ``python -m bench validate`` runs it alone.
+the bench is skipped with a message (`make dmp` writes it). The PyBullet rows are the best of
+:data:`REPEAT` runs of each, alternated. ``python -m bench validate`` runs it alone.
 """
 from __future__ import annotations
 
@@ -27,6 +28,7 @@ from bench.timing import best_of
 ROOT = Path(__file__).resolve().parents[1]
 ROBOT = "g1"
 STRIDES = 2
+REPEAT = 3          # PyBullet rows: best of 3 runs of each
 
 
 def _bare_pybullet(robot, q0, sim_s: float, dt: float = 1e-3, solver_iterations: int = 100) -> tuple[float, float]:
@@ -100,9 +102,15 @@ def bench_validate(rows: list) -> None:
         return
     from pipeline.validate.pybullet_check import run_check
 
-    res = run_check(robot, t, q, support=w.support, cop_ref=w.cop)
-    sim_s = res["realtime_factor"] * res["wall_s"]          # simulated seconds, settling included
-    wall_b, z_end = _bare_pybullet(robot, q[0], sim_s)
+    # best of REPEAT each, alternating: one run of each swings by ±30 % on a shared machine (the bare baseline
+    # once 1.0×, once 1.7× real time), more than the difference measured
+    runs, bare = [], []
+    for _ in range(REPEAT):
+        runs.append(run_check(robot, t, q, support=w.support, cop_ref=w.cop))
+        sim_s = runs[-1]["realtime_factor"] * runs[-1]["wall_s"]          # simulated seconds, settling included
+        bare.append(_bare_pybullet(robot, q[0], sim_s))
+    res = max(runs, key=lambda r: r["realtime_factor"])
+    wall_b, z_end = min(bare)
     rtf_b = sim_s / wall_b
     rtf = res["realtime_factor"]
     plab = f"{ROBOT}: {sim_s:.2f} s simulated at 1 kHz"

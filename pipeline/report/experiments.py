@@ -145,7 +145,8 @@ def _push_blocks(doc: dict) -> list:
             return str(n) if _num(n) else "—"
 
         raised = _of_direction(figs.get("instants_raised_by_direction"), gains)
-        quiet = _of_direction(figs.get("instants_without_early_contact_by_direction"), gains)
+        no_early = figs.get("instants_without_early_contact_by_direction")
+        quiet = _of_direction(no_early, gains) if isinstance(no_early, dict) and any(no_early.values()) else ""
         out.append(Table(["direction", "after left foot-off [ms]", "without reset [N]", "with reset [N]",
                           "gain [N]", "with reset [N/kg]", "gain [N/kg]", "early contacts, with reset"],
                          [[str(g.get("direction", "")), ms(g.get("after_foot_off_s")),
@@ -155,6 +156,7 @@ def _push_blocks(doc: dict) -> list:
                          notes=f"Raised by the reset at {figs.get('instants_raised', '—')} of "
                                f"{figs.get('instants', len(gains))} instants ("
                                + (f"{raised}; " if raised else "") + "Fig. 7.20 analogue)."
+                               + _push_criterion(figs.get("instants_raised_by_direction"), gains)
                                + (f" No contact came sooner than expected after the push at {quiet}: there the "
                                   "reset, which acts on early contacts only, leaves the run as it is without it."
                                   if quiet else "")))
@@ -172,6 +174,19 @@ def _push_blocks(doc: dict) -> list:
                         f"push survived with phase resetting at the middle instant, against the thesis' "
                         f"{fmt('_n', tn)} on Asti's {fmt('_kg', tm)} ({bare('_n_per_kg', tn / tm)} N/kg)."))
     return out
+
+
+def _push_criterion(counts, gains: list[dict]) -> str:
+    """The thesis' criterion for Fig. 7.20 and whether it is met: phase resetting raises the tolerated forward
+    push at most instants (7.5.2 and 7.6 claim it for pushes in the direction of locomotion; the backward gains
+    are measured beside it); "" without per-direction counts (an older experiment file)."""
+    n = sum(1 for g in gains if g.get("direction") == "forward")
+    if not isinstance(counts, dict) or not _num(counts.get("forward")) or n == 0:
+        return ""
+    met = counts["forward"] > n / 2
+    return (f" The thesis' criterion (7.5.2, 7.6): the reset raises the tolerated forward push at most "
+            f"instants; {'met' if met else 'not met'} here ({counts['forward']} of {n} forward). The backward "
+            f"pushes are measured beside it; the thesis claims nothing for them.")
 
 
 def _push_balance_blocks(bal, ms, kg) -> list:

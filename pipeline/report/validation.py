@@ -32,7 +32,7 @@ import numpy as np
 from matplotlib.figure import Figure as MplFigure
 
 from pipeline.io.layout import RobotFolder
-from pipeline.thesis_reference import ASTI_HEIGHT_M, ASTI_LEG_RATIO
+from pipeline.thesis_reference import ASTI_HEIGHT_M, ASTI_LEG_M, ASTI_LEG_RATIO
 from pipeline.runs import double_support_spans
 from pipeline.report.sections import Figure, Html, Section, Table, Text, register
 
@@ -487,11 +487,23 @@ def sweep_section(folder: Path) -> list[Section]:
     ours = ""
     meta = RobotFolder(folder).sweep.read_optional()   # optional: the robot's leg length the per-leg values use
     balanced: list = []
+    scaling = ("The fixed values are Asti's (thesis Table 6-1) scaled to the robot by equal Froude number: "
+               "lengths × k (leg of the robot / leg of Asti), cadence × 1/√k.")
     if meta is not None:
         leg = meta.get("leg_length_m")
         if _finite(leg):
             ours = f"Ours are divided by the robot's leg length, {leg:.3f} m. "
+            k = leg / ASTI_LEG_M
+            scaling = scaling[:-1] + f", with k = {leg:.3f} / {ASTI_LEG_M:.3f} m = {k:.3f}."
+        thesis_fixed = {r.get("row"): r.get("fixed_thesis") for r in meta.get("rows") or [] if isinstance(r, dict)}
+        for line, r in zip(absolute, rows):
+            f = thesis_fixed.get(r.get("row"))
+            line.insert(2, "; ".join(f"{k_}={v:.4g}" for k_, v in sorted(f.items())) if isinstance(f, dict) and f
+                        else "—")
         balanced = _balance_rows(meta, {r.get("row") for r in rows})
+    else:
+        for line in absolute:
+            line.insert(2, "—")
     extra = [] if not balanced else [
         Table(["row", "varied", "open loop", "with the balance layer", "speed open loop [m/s]",
                "speed with the layer [m/s]", "evaluations with the layer"], balanced,
@@ -501,8 +513,9 @@ def sweep_section(folder: Path) -> list[Section]:
         Text("How far one demonstration stretches (thesis Table 6-1): each row varies task parameters of the gait "
              "DMPs with the others fixed and gives the largest gait the robot reached; the thesis' values for Asti "
              "beside ours, absolute and divided by the leg length, so that robots of different size compare."),
-        Table(["row", "fixed", "varied", "step length [m]", "Asti [m]", "speed [m/s]", "Asti [m/s]",
-               "cadence [steps/min]", "Asti [steps/min]", "evaluations"], absolute,
+        Text(scaling),
+        Table(["row", "fixed (scaled)", "fixed on Asti", "varied", "step length [m]", "Asti [m]", "speed [m/s]",
+               "Asti [m/s]", "cadence [steps/min]", "Asti [steps/min]", "evaluations"], absolute,
               caption="Largest gait reached (ours beside the thesis' Table 6-1)"),
         *extra,
         Table(["row", "fixed", "varied", "step length / leg", "Asti", "speed / leg [1/s]", "Asti [1/s]"], per_leg,

@@ -108,6 +108,9 @@ def test_push_gains_and_fig_7_21(robot):
     assert gains.rows[-1][-1] == "0"
     assert "at 5 of 6 instants (forward 3 of 3, backward 2 of 3;" in gains.notes
     assert "No contact came sooner than expected after the push at forward 0 of 3, backward 1 of 3" in gains.notes
+    # the thesis' criterion stated, and judged on the forward pushes
+    assert "The thesis' criterion (7.5.2, 7.6): the reset raises the tolerated forward push at most instants; " \
+           "met here (3 of 3 forward)." in gains.notes
     assert _table(sec, "Delay of the phase reset").rows == [["0", "120"], ["50", "100"]]
     text = "\n".join(b.text for b in sec.blocks if isinstance(b, Text))
     assert "140 N (4.00 N/kg)" in text and "500 N on Asti's 73.0 kg (6.85 N/kg)" in text
@@ -208,3 +211,20 @@ def test_step_up_and_stairs_with_the_balance_layer(tmp_path):
                      {"with_reset": {"completed": True}})
     (sec,) = _sections({"robot_dir": folder})
     assert not any(isinstance(b, Table) and "balance layer" in b.caption for b in sec.blocks)
+
+
+def test_push_criterion_and_the_early_contact_note():
+    """Judged on the forward instants (more than half raised), stated either way; no note on early contacts
+    where every instant had one."""
+    from pipeline.report.experiments import _push_blocks, _push_criterion
+
+    gains = [{"direction": d, "after_foot_off_s": t} for d in ("forward", "backward") for t in (0.0, 0.05, 0.1, 0.15)]
+    assert "met here (3 of 4 forward)" in _push_criterion({"forward": 3, "backward": 0}, gains)
+    assert "not met here (2 of 4 forward)" in _push_criterion({"forward": 2, "backward": 4}, gains)
+    assert _push_criterion(None, gains) == "" and _push_criterion({"forward": 1}, []) == ""
+    doc = {"figures": {"gains": gains, "instants": 8, "instants_raised": 2,
+                       "instants_raised_by_direction": {"forward": 2, "backward": 0},
+                       "instants_without_early_contact_by_direction": {"forward": 0, "backward": 0}}}
+    notes = _push_blocks(doc)[0].notes
+    assert "No contact came sooner" not in notes and "not met here (2 of 4 forward)" in notes
+

@@ -236,18 +236,25 @@ def test_fallen_robot_shows_fell_and_time(robots):
 def test_sweep_table_beside_the_thesis(robots):
     (sw,) = [s for s in _sections({"robot_dir": robots / "g1"}) if s.title.startswith("Range")]
     a = _table(sw, "Largest gait")
-    assert a.columns[3:9] == ["step length [m]", "Asti [m]", "speed [m/s]", "Asti [m/s]", "cadence [steps/min]",
-                              "Asti [steps/min]"]
-    assert a.rows[0] == ["1", "cadence", "step length", "0.312", "0.180", "0.500", "0.210", "—", "—", "9"]
-    assert a.rows[1][7:10] == ["123.4", "110.0", "7"]
+    assert a.columns[:3] == ["row", "fixed (scaled)", "fixed on Asti"]
+    assert a.columns[4:10] == ["step length [m]", "Asti [m]", "speed [m/s]", "Asti [m/s]", "cadence [steps/min]",
+                               "Asti [steps/min]"]
+    # without sweep.json the thesis' own fixed values are not known
+    assert a.rows[0] == ["1", "cadence", "—", "step length", "0.312", "0.180", "0.500", "0.210", "—", "—", "9"]
+    assert a.rows[1][8:11] == ["123.4", "110.0", "7"]
     p = _table(sw, "Per leg length")
     assert p.rows[0][3:] == ["0.543", "0.265", "0.869", "0.310"] and p.rows[1][3:5] == ["—", "—"]
     text = _text(sw)
     assert "0.53 × its 1.28 m height = 0.678 m" in text and "Winter" in text and "does not give it" in text
     assert "robot's leg length" not in text
-    write_json(robots / "g1" / "sweep.json", {"schema": "sweep/1", "leg_length_m": 0.6892})
+    assert "scaled to the robot by equal Froude number: lengths × k" in text and "cadence × 1/√k" in text
+    write_json(robots / "g1" / "sweep.json", {"schema": "sweep/1", "leg_length_m": 0.6892, "rows": [
+        {"row": "1", "fixed_thesis": {"cadence": 58.0}}, {"row": "2", "fixed_thesis": {"step_length": 0.18}}]})
     (sw,) = [s for s in _sections({"robot_dir": robots / "g1"}) if s.title.startswith("Range")]
     assert "divided by the robot's leg length, 0.689 m" in _text(sw)
+    # the scaling used, with this robot's factor: 0.6892 / (0.53 × 1.28) = 1.016
+    assert "with k = 0.689 / 0.678 m = 1.016." in _text(sw)
+    assert [r[2] for r in _table(sw, "Largest gait").rows] == ["cadence=58", "step_length=0.18"]
     assert not [t for t in sw.blocks if getattr(t, "caption", "").startswith("The same rows with the balance")]
     # stages.sweep --balance: the rows bisected with the balance layer too, beside the open loop
     write_json(robots / "g1" / "sweep.json", {"schema": "sweep/1", "leg_length_m": 0.6892, "rows": [

@@ -103,6 +103,11 @@ def test_the_layer_runs_beside_the_open_loop_which_it_leaves_unchanged(g1_robot,
     again = run_check(*args, **kw, balance=None)
     strip = lambda r: {k: v for k, v in r.items() if k not in ("wall_s", "realtime_factor", "series")}
     assert strip(open_loop) == strip(again) and "balance" not in open_loop["settings"]
+    # and every recorded series to the bit
+    assert open_loop["series"].keys() == again["series"].keys()
+    for k, v in open_loop["series"].items():
+        a, b = np.asarray(v), np.asarray(again["series"][k])
+        assert a.shape == b.shape and a.tobytes() == b.tobytes(), k
     on = run_check(*args, **kw, balance=Balance())
     assert on["settings"]["balance"]["ankle_roll_gain"] == Balance().ankle_roll_gain
     assert on["tracking_leg_rms_rad"] != open_loop["tracking_leg_rms_rad"]

@@ -58,3 +58,10 @@ def test_sweep_stage_short_run(g1_gait, tmp_path, caplog):
     if r["max_cadence_steps_min"]:                       # the speed is step length × cadence
         assert float(r["max_speed_mps"]) == pytest.approx(
             float(r["max_cadence_steps_min"]) / 60 * 0.0508, rel=0.02)
+    # the open loop beside the layer is the sweep without it, to the byte (issue 21: off, nothing changes)
+    export.save(g1_gait, tmp_path / "off" / "g1")
+    assert sweep_stage.cli(["-q", "--out", str(tmp_path / "off"), "--rows", "3", "--strides", "1", "--iterations",
+                            "0", "--jobs", "1"]) == 0
+    assert (tmp_path / "off" / "g1" / "sweep.csv").read_bytes() == (tmp_path / "g1" / "sweep.csv").read_bytes()
+    off = json.loads((tmp_path / "off" / "g1" / "sweep.json").read_text())
+    assert [{k: v for k, v in row.items() if k != "balance"} for row in doc["rows"]] == off["rows"]

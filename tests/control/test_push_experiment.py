@@ -116,3 +116,24 @@ def test_the_layer_s_step_adjustment_survives_a_backward_push_the_open_loop_does
     assert not survived(None)
     assert survived(Balance())
     assert not survived(Balance(step_gain=0.0))
+
+
+def test_the_layer_with_every_gain_zero_is_the_open_loop_to_the_bit(lab):
+    """Issue 21, layer off: under the controller the layer changes a run only through its gains; with the foot
+    force control, the ankles, the DCM feedback and the step adjustment all at zero, a pushed run with phase
+    reset is the open loop's, every recorded series and contact the same."""
+    from pipeline.control.sim import Push
+    from pipeline.validate.pybullet_check.balance import Balance
+
+    kw = dict(duration_s=2.0, pushes=[Push(1.0, (60.0, 0.0))], phase_reset=True)
+    off = lab.run(**kw)
+    zero = lab.run(**kw, balance=Balance(foot_force_gain=0.0, step_gain=0.0, dcm_gain=0.0, ankle_roll_gain=0.0,
+                                         ankle_pitch_gain=0.0))
+    assert off.contacts == zero.contacts and off.fell == zero.fell
+    arrays = {k for k, v in off.series.items() if isinstance(v, np.ndarray)}
+    assert arrays and arrays == {k for k, v in zero.series.items() if isinstance(v, np.ndarray)}
+    for k in sorted(arrays):
+        assert off.series[k].tobytes() == zero.series[k].tobytes(), k
+    # and a layer that acts does change it (the comparison can fail)
+    on = lab.run(**kw, balance=Balance())
+    assert any(off.series[k].tobytes() != on.series[k].tobytes() for k in arrays)

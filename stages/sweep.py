@@ -27,7 +27,7 @@ from pipeline.errors import InputError
 from pipeline.io.layout import RobotFolder
 from pipeline.transfer.robot import load_robot
 from pipeline.validate.pybullet_check.balance import Balance
-from pipeline.validate.sweep import ASTI_LEG_M, TABLE_6_1, bisect_max, scaled_fixed
+from pipeline.validate.sweep import ASTI_LEG_M, TABLE_6_1, bisect_max, format_fixed, scaled_fixed
 from pipeline.io.robot_files import load_gait
 from pipeline.progress import Progress
 from stages._cli import parser, robot_options, run
@@ -90,7 +90,7 @@ def table_csv(results: list[dict], leg_m: float) -> str:
         step = r.get("step_length_m") if r["varied"] == "step_length" else None
         cad = r.get("cadence_steps_min") if r["varied"] == "cadence" else None
         speed = r.get("speed_mps")
-        fixed = "; ".join(f"{k}={v:.4g}" for k, v in sorted(r["fixed"].items()))
+        fixed = format_fixed(r["fixed"])
         wr.writerow([r["row"], fixed, r["varied"] + ("" if r["bounded"] else " (≥, upper bound walked)"),
                      _fmt(step), _fmt(speed), _fmt(cad), _fmt(step / leg_m if step else None),
                      _fmt(speed / leg_m if speed else None), _fmt(th.get("step_length")), _fmt(th.get("speed")),

@@ -21,6 +21,7 @@ import math
 from pathlib import Path
 
 from pipeline.control.experiments import EXPERIMENTS
+from pipeline.control.experiments.push import forward_criterion_met
 from pipeline.thesis_reference import ASTI_MASS_KG, CH7_PUSH_FORCE_N
 from pipeline.report.sections import Section, Table, Text, register
 from pipeline.io.layout import RobotFolder
@@ -183,7 +184,7 @@ def _push_criterion(counts, gains: list[dict]) -> str:
     n = sum(1 for g in gains if g.get("direction") == "forward")
     if not isinstance(counts, dict) or not _num(counts.get("forward")) or n == 0:
         return ""
-    met = counts["forward"] > n / 2
+    met = forward_criterion_met(counts["forward"], n)
     return (f" The thesis' criterion (7.5.2, 7.6): the reset raises the tolerated forward push at most "
             f"instants; {'met' if met else 'not met'} here ({counts['forward']} of {n} forward). The backward "
             f"pushes are measured beside it; the thesis claims nothing for them.")

@@ -33,6 +33,7 @@ from matplotlib.figure import Figure as MplFigure
 
 from pipeline.io.layout import RobotFolder
 from pipeline.thesis_reference import ASTI_HEIGHT_M, ASTI_LEG_M, ASTI_LEG_RATIO
+from pipeline.validate.sweep import format_fixed, leg_ratio
 from pipeline.runs import double_support_spans
 from pipeline.report.sections import Figure, Html, Section, Table, Text, register
 
@@ -476,34 +477,25 @@ def sweep_section(folder: Path) -> list[Section]:
     rows = _read_sweep(path)
     if not rows:
         return []
+    meta = RobotFolder(folder).sweep.read_optional()   # optional: the robot's leg length, Asti's fixed values
+    leg = meta.get("leg_length_m") if meta is not None else None
+    on_asti = {r.get("row"): format_fixed(r["fixed_thesis"]) for r in (meta or {}).get("rows") or []
+               if isinstance(r, dict) and isinstance(r.get("fixed_thesis"), dict) and r["fixed_thesis"]
+               and all(_finite(v) for v in r["fixed_thesis"].values())}
     lead = lambda r: [r.get("row") or "", r.get("fixed") or "", r.get("varied") or ""]  # noqa: E731
-    absolute = [[*lead(r), _cell(r, "max_step_length_m", ".3f"), _cell(r, "thesis_step_length_m", ".3f"),
+    absolute = [[*lead(r)[:2], on_asti.get(r.get("row"), "—"), lead(r)[2],
+                 _cell(r, "max_step_length_m", ".3f"), _cell(r, "thesis_step_length_m", ".3f"),
                  _cell(r, "max_speed_mps", ".3f"), _cell(r, "thesis_speed_mps", ".3f"),
                  _cell(r, "max_cadence_steps_min", ".1f"), _cell(r, "thesis_cadence_steps_min", ".1f"),
                  _cell(r, "evaluations", ".0f")] for r in rows]
     per_leg = [[*lead(r), _cell(r, "step_length_per_leg", ".3f"), _cell(r, "thesis_step_length_per_leg", ".3f"),
                 _cell(r, "speed_per_leg_1_s", ".3f"), _cell(r, "thesis_speed_per_leg_1_s", ".3f")] for r in rows]
     asti_leg = ASTI_LEG_RATIO * ASTI_HEIGHT_M
-    ours = ""
-    meta = RobotFolder(folder).sweep.read_optional()   # optional: the robot's leg length the per-leg values use
-    balanced: list = []
+    ours = f"Ours are divided by the robot's leg length, {leg:.3f} m. " if _finite(leg) else ""
+    factor = f", with k = {leg:.3f} / {ASTI_LEG_M:.3f} m = {leg_ratio(leg):.3f}" if _finite(leg) else ""
     scaling = ("The fixed values are Asti's (thesis Table 6-1) scaled to the robot by equal Froude number: "
-               "lengths × k (leg of the robot / leg of Asti), cadence × 1/√k.")
-    if meta is not None:
-        leg = meta.get("leg_length_m")
-        if _finite(leg):
-            ours = f"Ours are divided by the robot's leg length, {leg:.3f} m. "
-            k = leg / ASTI_LEG_M
-            scaling = scaling[:-1] + f", with k = {leg:.3f} / {ASTI_LEG_M:.3f} m = {k:.3f}."
-        thesis_fixed = {r.get("row"): r.get("fixed_thesis") for r in meta.get("rows") or [] if isinstance(r, dict)}
-        for line, r in zip(absolute, rows):
-            f = thesis_fixed.get(r.get("row"))
-            line.insert(2, "; ".join(f"{k_}={v:.4g}" for k_, v in sorted(f.items())) if isinstance(f, dict) and f
-                        else "—")
-        balanced = _balance_rows(meta, {r.get("row") for r in rows})
-    else:
-        for line in absolute:
-            line.insert(2, "—")
+               f"lengths × k (leg of the robot / leg of Asti), cadence × 1/√k{factor}.")
+    balanced = _balance_rows(meta, {r.get("row") for r in rows}) if meta is not None else []
     extra = [] if not balanced else [
         Table(["row", "varied", "open loop", "with the balance layer", "speed open loop [m/s]",
                "speed with the layer [m/s]", "evaluations with the layer"], balanced,

@@ -29,9 +29,19 @@ MIN_DISTANCE_RATIO = 0.9
 UNITS = {"step_length": "m", "foot_clearance": "m", "cadence": "steps/min", "lateral_sway": "fraction"}
 
 
+def leg_ratio(robot_leg_m: float) -> float:
+    """k = the robot's leg length / Asti's (:data:`ASTI_LEG_M`, an estimate): the factor of :func:`scaled_fixed`."""
+    return robot_leg_m / ASTI_LEG_M
+
+
+def format_fixed(fixed: dict) -> str:
+    """A row's fixed values as one cell, ``"cadence=57.54; foot_clearance=0.03556"`` (sweep.csv, the report)."""
+    return "; ".join(f"{k}={v:.4g}" for k, v in sorted(fixed.items()))
+
+
 def scaled_fixed(fixed: dict, robot_leg_m: float) -> dict:
     """The row's fixed values on the robot: lengths × leg ratio, cadence × √(1 / leg ratio)."""
-    k = robot_leg_m / ASTI_LEG_M
+    k = leg_ratio(robot_leg_m)
     out = {}
     for name, v in fixed.items():
         out[name] = v * k if UNITS[name] == "m" else (v / math.sqrt(k) if name == "cadence" else v)

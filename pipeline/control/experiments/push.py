@@ -14,6 +14,13 @@ from pipeline.thesis_reference import ASTI_MASS_KG, CH7_PHASE_DIFFERENCE_PEAK_DE
 from pipeline.validate.pybullet_check.balance import Balance
 
 
+def forward_criterion_met(raised_forward: int, n_forward: int) -> bool:
+    """The thesis' criterion for Fig. 7.20 (7.5.2 and 7.6 claim the gain for pushes in the direction of
+    locomotion; issue 21's decision): phase resetting raises the tolerated forward push at more than half of the
+    ``n_forward`` forward instants."""
+    return raised_forward > n_forward / 2
+
+
 def _push_trial(lab: Lab, t_push: float, force: float, reset: bool, delay: float, after: float,
                 layer: Balance | None = None, prefixes: dict | None = None) -> tuple[bool, int]:
     """(survived, early contacts from the push on): with the reset on, each early contact resets a phase; with
@@ -207,7 +214,7 @@ def run(lab: Lab, *, short: bool = False, jobs: int = 2, balance: Balance | None
                        "shape": "phase resetting raises the tolerated forward push at most instants (Fig. 7.20; "
                                 "7.5.2 and 7.6 claim it for pushes in the direction of locomotion)"},
             # the thesis' criterion (issue 21's decision): forward pushes; the backward gains are measured beside
-            "outcome": "ok" if by_direction["forward"] > n_forward / 2 and final_err is not None and final_err <= 5.0
+            "outcome": "ok" if forward_criterion_met(by_direction["forward"], n_forward) and final_err is not None and final_err <= 5.0
             else "failed",
             "series": {"with_reset": series(rw), "without_reset": series(runs["without_reset"])},
             "render": render_track(rw, f"the Fig. 7.21 push: {f21:.0f} N forward at the CoM for 0.1 s from "

@@ -4,11 +4,12 @@ plan of N strides, and the CoG from the plan's CoP by the linear inverted pendul
 
     python -m stages.scale [--robot g1] [--rule height|leg|froude] [--strides 10] [--no-fit] [--no-sim] [--keep-cadence]
 
-The fit (pipeline/transfer/fit.py) finds the largest part of the scaled stride, clearance and cadence that the
-robot's kinematics, joint limits and balance allow; plan.json records each adaptation with the constraint that
-bound it (``fit.lines``). The fit ends by walking the nominal walk the walk stage will generate in PyBullet,
-open loop as the dynamics stage does; where it falls, the step width narrows and the cadence falls
-(``fit.simulation`` records the last run; ``--no-sim`` skips it). The robot config's ``[walking]`` caps and ``--max-stride`` / ``--max-clearance`` /
+The fit (pipeline/transfer/fit.py) is one constrained search over stride, clearance, cadence, step width, hip
+height and the pelvis' oscillation: it keeps first the scaled demonstration's speed, then its shape, within
+what the robot's kinematics, joint limits and balance allow; plan.json records each adaptation with the
+constraint that binds it (``fit.lines``). The fit ends by walking the nominal walk the walk stage will generate
+in PyBullet, open loop as the dynamics stage does; a walk that falls rules out the gaits at least as long,
+quick and wide, and the search runs again (``fit.simulation`` records the last run; ``--no-sim`` skips it). The robot config's ``[walking]`` caps and ``--max-stride`` / ``--max-clearance`` /
 ``--pelvis-offset`` are user overrides: the fit never exceeds them.
 """
 from __future__ import annotations
@@ -107,11 +108,12 @@ def cli(argv=None) -> int:
     p.add_argument("--no-fit", action="store_true",
                    help="plan the scaled demonstration as it is (within the caps), without fitting it to the robot")
     p.add_argument("--keep-cadence", action="store_true",
-                   help="walk at the scaled cadence even where the stride is cut (default: a stride cut by a "
-                        "joint or reach limit walks faster, up to the scaled speed, where joint speeds allow)")
+                   help="walk at most at the scaled cadence (default: the search may quicken the rhythm to keep "
+                        "the scaled speed where the stride is cut, or where a slow rhythm is too slow for the "
+                        "robot's soles)")
     p.add_argument("--no-sim", action="store_true",
                    help="fit without walking the nominal walk in PyBullet (faster; the dynamics stage may then "
-                        "find a fall the fit would have narrowed and slowed the gait for)")
+                        "find a fall the fit would have searched its way out of)")
     p.add_argument("--sim-strides", type=int,
                    help="strides of the fit's PyBullet walk: the walk stage's --strides (default: --strides)")
     p.add_argument("--demo", default=str(DEMO))

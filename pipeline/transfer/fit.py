@@ -1,73 +1,43 @@
-"""Fit the scaled demonstration to the robot: the largest part of the human gait the robot can walk (thesis
+"""Fit the scaled demonstration to the robot: the gait the robot walks that keeps the most of the human's (thesis
 ch. 6.1.1 carried to its end).
 
 The scaling rules of ch. 6.1.1 give the robot the human's stride, clearance, step width and cadence in its own
 proportions (:func:`pipeline.transfer.scaling.scale_demonstration`). A real walk scaled to a small humanoid asks
 for more than its joints allow: a 1.3 m human stride becomes 1 m on a 1.3 m robot, and no flat-footed robot
-leg reaches that. :func:`fit_gait` finds, by bisection, how much of the scaled gait the robot can do.
+leg reaches that. :func:`fit_gait` finds the walkable gait that keeps the most of it, as one constrained
+search (:mod:`pipeline.transfer.search`: the variables, the objective and the solver).
 
-The test (:func:`evaluate`) is the transfer itself on a short walk (``strides`` strides from standing to
-standing, the stride taken ``headroom`` × longer, so that the walk stage's modulated gait fits too):
+**The constraints**, cheap to dear:
 
-1. the plan at that size (:func:`pipeline.transfer.scaling.make_plan`; the single-support CoP within the
-   robot's support rectangle less its margin);
-2. the CoG from the CoP by the LIPM (eq. 6.2, :func:`plan_cog`);
-3. the CoG-Jacobian IK (eqs. 6.6-6.31): every frame solved, no leg joint at a position limit, every joint
-   speed within its URDF velocity limit;
-4. the dynamics filter of the generation path (:mod:`pipeline.transfer.generate`) and the multibody ZMP
-   (:func:`pipeline.validate.replay.replay_metrics`): inside the support polygon (by ``zmp_margin_m``, default
-   0) on every sample.
+1. the plan's test (:func:`evaluate`), the search's constraint: the transfer itself on a short walk
+   (``strides`` strides from standing to standing, the stride taken ``headroom`` × longer, so that the walk
+   stage's modulated gait fits too): the plan at that size (:func:`pipeline.transfer.scaling.make_plan`; the
+   single-support CoP within the robot's support rectangle less its margin); the CoG from the CoP by the LIPM
+   (eq. 6.2, :func:`plan_cog`); the CoG-Jacobian IK (eqs. 6.6-6.31): every frame solved, no leg joint within
+   :data:`LIMIT_MARGIN_RAD` of a position limit, every joint speed within its URDF velocity limit; the
+   dynamics filter of the generation path (:mod:`pipeline.transfer.generate`) and the multibody ZMP
+   (:func:`pipeline.validate.replay.replay_metrics`) inside the support polygon by ``zmp_margin_m`` on every
+   sample. Its ``score`` is graded (a near miss from a far one), so that the solver can follow it;
+2. the walks the plan becomes (:func:`verify_walks`): the plan's IK gives the feet, gait DMPs are fitted to
+   them, and the walk stage's two gaits (nominal and :data:`MODULATION`) are generated from them
+   (:func:`pipeline.transfer.generate.generate_walk`, 2 strides) and replayed: every sample's multibody ZMP
+   inside the support polygon;
+3. with ``simulate`` (the scale stage's default), the nominal walk of the stage's length in PyBullet, open
+   loop, as the dynamics stage will walk it: no fall, the planned distance covered. The multibody ZMP of the
+   kinematic replay is necessary, not sufficient: the servos track the joints with an error and an ankle's
+   torque saturates, which a wide, fast gait's lateral sway turns into a roll about the stance sole's outer
+   edge (measured: docs/decisions.md).
 
-The search (:func:`fit_gait`), each fraction relative to the scaled value:
+The search runs on the first; the answer then goes through the second and third. Where a walk fails, that
+failure becomes a constraint of the next search (:func:`walk_cut`): a fall rules out every gait as long, as
+quick and as wide (within :data:`WALK_CUT`), and the objective chooses the cheapest way out; a DMP walk stopped
+by a limit rules out every gait whose swing (stride and clearance) is not uniformly smaller; a DMP walk that
+left the support polygon also raises the plan test's ZMP margin (:data:`ZMP_TIGHTEN_M`). At most
+:data:`TIGHTEN_ROUNDS` such rounds. So the simulation is spent on the search's answers only, a handful per fit.
 
-- the scaled gait as it is, if it passes;
-- else a *uniform* bisection on ``s`` ∈ [``floor``, 1]: stride, clearance and the pelvis' vertical oscillation
-  all × s, which keeps the demonstration's proportions (the spirit of ch. 6.1.1's uniform scaling), at each
-  hip height of :data:`HEIGHT_STEPS` (the robot's nominal posture plus ``pelvis_offset_m``, the user's setting,
-  plus a few hundredths of the leg length either way: a lower pelvis reaches further, a higher one leaves an
-  ankle or knee more room); the height that keeps the largest ``s`` wins, the user's on a tie;
-- then each parameter alone, by bisection in [s, 1] with the others held: the stride first (it sets the
-  speed), then the clearance;
-- the cadence throughout: where a joint would exceed its velocity limit, the cadence is lowered by that
-  ratio (joint speeds scale with it for the same path, ch. 4.4.2) and the test repeated, down to
-  ``min_cadence`` of the scaled one;
-- speed before clearance: where the cadence was lowered so, the clearance is lowered instead as far as that
-  buys the cadence back (bisection, down to :data:`CLEARANCE_FLOOR_LEG` × the leg length): a flat sole on flat
-  ground needs little lift, and stride × cadence is the walk's speed; a heel-toe demonstration's clearance is
-  its heel's peak (F_c), 15-20 cm on a human, and swinging a robot's foot that high at the human's rhythm is
-  what binds its knee's and hip's speed (measured on a 1.75 m robot: 55 % of the cadence at 81 % of the clearance);
-  then the pelvis' vertical oscillation the same way, down to none (the LIPM holds the CoG at one height);
-- the speed (``keep_speed``): where a joint or reach limit cut the stride and the scaled cadence held, the
-  cadence rises instead, up to the one that restores the scaled speed (stride × cadence) and to
-  :data:`CADENCE_CEILING` at :data:`CADENCE_CEILING_LEG_M`, × √(that leg / the robot's) (dynamic similarity:
-  equal Froude numbers), as far as joint speeds allow; the thesis' scaling keeps the human's rhythm, but a
-  robot leg that cannot take the human's stride at that rhythm walks at a fraction of the speed (a slow
-  treadmill walk on a 0.69 m leg: 61 % of the stride, 104 steps/min for 63), and a walk that falls in PyBullet
-  at the faster rhythm returns to the scaled one first;
-- the step width: the scaled one, widened only where the soles would come closer than
-  :data:`FOOT_GAP_M`.
-
-Then the fitted gait is checked through the generation path it will be walked by (:func:`verify_walks`): its
-plan's IK gives the feet, gait DMPs are fitted to them, and the walk stage's two gaits (nominal and
-:data:`MODULATION`) are generated from them (:func:`pipeline.transfer.generate.generate_walk`, 2 strides) and
-replayed: every sample's multibody ZMP inside the support polygon. The DMP walk starts and stops by ramps the
-plan does not have, and the modulated gait asks for more; where either fails, stride and clearance shrink
-together by :data:`VERIFY_SHRINK` until both pass (at most :data:`VERIFY_ROUNDS` rounds); where a leg of the DMP
-walk is out of reach (its weight shift stretches the far leg further than the plan did), the pelvis is lowered
-by :data:`REACH_LOWER` of the leg instead (at most :data:`REACH_ROUNDS` times); where a roll joint (ankle or
-hip, by its axis) stops the DMP walk at a limit, the step width narrows by :data:`SIM_WIDTH` instead (at most
-:data:`SIM_ROUNDS` times). With ``simulate``
-(the scale stage's default), the nominal walk of the stage's length is then walked in PyBullet, open loop, as
-the dynamics stage will walk it; where it falls, the step width narrows and the cadence falls
-(:data:`SIM_WIDTH`, :data:`SIM_CADENCE`, at most :data:`SIM_ROUNDS` rounds); once it walks, the last round's
-narrower step is tried at the cadence before that round, which is kept where it walks too (one more
-simulation: a slow, short-stepped walk falls by its width, not its rhythm). The multibody ZMP of the
-kinematic replay is necessary, not sufficient: the servos track the joints with an error and an ankle's torque
-saturates (35 N m on the default robot), which a wide, fast gait's lateral sway turns into a roll about the stance sole's
-outer edge (measured: docs/decisions.md).
-
-Every adaptation is recorded with its size and the constraint that bound it (joint, limit, cycle phase), as
-:class:`Adaptation`; the search is deterministic (same inputs, same result).
+Every parameter's adaptation is recorded with its size and the constraint that binds it (:func:`_binding`:
+the failing test of one step the way the objective would have the parameter go), as :class:`Adaptation`; the
+search is deterministic (same inputs, same result).
 
 Frames and units: world frame of DESIGN §3 (x forward, y left, z up); metres, seconds, radians.
 """
@@ -85,6 +55,7 @@ from pipeline.transfer.ik import IKError, IKTargets, UnreachableError, solve_ik
 from pipeline.transfer.lipm import SineHeight, cog_from_cop
 from pipeline.transfer.robot import Robot
 from pipeline.transfer.scaling import GaitSize, Plan, demo_clearance, make_plan
+from pipeline.transfer.search import FitSpace, Record, cached, objective, solve
 
 log = logging.getLogger(__name__)
 
@@ -95,19 +66,21 @@ COP_MARGIN = (0.4, 0.9)  # the plan's single-support CoP keeps these fractions o
 LIMIT_MARGIN_RAD = 0.05  # a leg joint closer than this to a position limit binds: the DMP's reproduction of the
                           # plan (and its modulated gait) moves the joints by a few hundredths of a radian
 MODULATION = {"step_length": 1.2, "foot_clearance": 0.8}  # the walk stage's default modulated gait (factors)
-VERIFY_SHRINK = 0.93    # stride and clearance factor per failed verification round
-VERIFY_ROUNDS = 6
-HEIGHT_STEPS = (0.0, -0.02, 0.02, -0.04, 0.04)  # hip heights searched, relative to the user's, × leg length
-REACH_LOWER = 0.01      # pelvis lowering per DMP walk out of reach, × leg length
-REACH_ROUNDS = 3
-SIM_ROUNDS = 3          # PyBullet rounds after the first (fit_gait's ``simulate``)
-SIM_WIDTH = 0.75        # step-width factor per fallen PyBullet walk (measured: a fall of a 0.21 m gait, default robot
-SIM_CADENCE = 0.85      # became a walk at 0.6 × the width and 0.8 × the cadence, neither alone sufficed)
+HEIGHT_RANGE = 0.04     # the hip height searched about the user's, × the leg length [m]
+TIGHTEN_ROUNDS = 4      # searches after the first where a walk failed what the plan's test passed (each one
+                        # PyBullet walk of the stage's length at most: 10-15 s on G1 here)
+ZMP_TIGHTEN_M = 0.005   # the least ZMP margin added to the plan's test per walk that fell or left the polygon
+                        # (half the walk's own deficit where that is more) [m]
+WALK_CUT = 0.9          # a failed walk rules out the gaits at least this × as demanding in every dimension below
+CUTS = {"dynamics": ("any", ("stride", "cadence", "step_width")),   # a fall: out by any one of them
+        "walk": ("all", ("stride", "clearance"))}                    # a DMP walk: its swing, uniformly
+CUT_WORDS = {"stride": "long", "clearance": "high", "cadence": "quick", "step_width": "wide"}
+WARM_START = {"radius": 1.0 / 16, "max_tests": 40}  # the search again from the ways out of a walk's cut
 FILTER_PASSES = 3       # dynamics-filter passes of the test (the walk stage runs 3)
+ZMP_SCALE_M = 0.01      # the ZMP slack's unit in the search's score [m]
+IK_RESIDUAL_SCALE_M = 0.02  # the unit of an unsolved IK frame's residual in the search's score [m]
 CADENCE_CEILING = 140.0     # steps/min: about the fastest rhythm of human walking (fast walking, 120-140 steps/min;
 CADENCE_CEILING_LEG_M = 0.9  # faster, humans run), at a human leg length [m]; step 5 scales it by dynamic similarity
-CLEARANCE_FLOOR_LEG = 0.05   # the least swing clearance step 4 lowers to, × the leg length (3 cm on a 0.6 m leg:
-                              # a flat sole over flat ground; a human's minimum toe clearance is 1-2 cm)
 
 
 class FitError(PipelineError):
@@ -153,6 +126,8 @@ class Evaluation:
     velocity_ratio: float = float("nan")
     simulation: dict | None = None   # the PyBullet walk of :func:`verify_walks`: fell, fall time, distance ratio
     joints: tuple = ()               # the joints at a position limit where the IK stopped (names)
+    score: float = float("nan")      # the graded slack the search's constraint reads (:func:`evaluate`): ≥ 0
+                                      # where the test passes, the least of its slacks; below 0, how far off
 
 
 @dataclass
@@ -216,42 +191,46 @@ def _phase(plan: Plan, k: int) -> str:
 
 
 def evaluate(robot: Robot, scaled: Demonstration, size: GaitSize, *, strides: int = 2, dt: float = 0.01,
-             pelvis_offset_m: float = 0.0, zmp_margin_m: float = 0.0, headroom: float = 1.2) -> Evaluation:
-    """Test one gait size on the robot (module docstring, steps 1-4)."""
+             pelvis_offset_m: float = 0.0, zmp_margin_m: float = 0.0, headroom: float = 1.2,
+             limit_margin_rad: float = LIMIT_MARGIN_RAD) -> Evaluation:
+    """Test one gait size on the robot (module docstring, steps 1-4).
+
+    The result's ``score`` is the search's constraint (:mod:`pipeline.transfer.search`), graded so that a
+    solver can tell a near miss from a far one: where the test passes, the least of the joints' slack to their
+    position limits (in units of ``limit_margin_rad``), the joint speeds' slack to their URDF limits (1 − the
+    speed ratio) and the ZMP's slack to ``zmp_margin_m`` (in units of :data:`ZMP_SCALE_M`); where it fails,
+    the failing one's slack (below 0), or -1 - the IK's residual where it stopped (in units of
+    :data:`IK_RESIDUAL_SCALE_M`, at most -2), or -3 where the LIPM cannot hold the CoG."""
     from pipeline.transfer.multibody import multibody_zmp
     from pipeline.validate.replay import replay_metrics
 
     test = replace(size, stride_m=size.stride_m * headroom)
     plan = make_plan(scaled, n_strides=strides, dt=dt, size=test, cop_box_m=cop_box(robot))
+    unsolved = lambda e: -1.0 - min(1.0, e.residual_m / IK_RESIDUAL_SCALE_M) if np.isfinite(e.residual_m) else -2.0  # noqa: E731
     try:
         cog, height, _ = plan_cog(robot, plan, pelvis_offset_m)
     except ValueError as e:  # a CoG height the LIPM cannot hold
-        return Evaluation(False, f"the LIPM cannot hold the CoG ({e})", "balance")
+        return Evaluation(False, f"the LIPM cannot hold the CoG ({e})", "balance", score=-3.0)
     tg = plan_targets(plan, cog)
     try:
         res = solve_ik(robot, tg, time_scaling=False)
     except UnreachableError as e:
-        return Evaluation(False, f"the {e.joints[0][0]} out of reach {_phase(plan, e.frame)}", "reach")
+        return Evaluation(False, f"the {e.joints[0][0]} out of reach {_phase(plan, e.frame)}", "reach",
+                          score=unsolved(e))
     except IKError as e:
         if e.frame is None:
             raise
         what = ", ".join(f"{n} at its {w} limit ({v:+.2f} rad)" for n, v, w in e.joints) or "no IK solution"
-        return Evaluation(False, f"{what} {_phase(plan, e.frame)}", "position")
-    m = robot.model
-    names = list(res.leg_joints)
-    iq = np.array([m.joints[m.getJointId(n)].idx_q for n in names], dtype=int)
-    legs = res.q[:, iq]
-    lo, hi = m.lowerPositionLimit[iq] + LIMIT_MARGIN_RAD, m.upperPositionLimit[iq] - LIMIT_MARGIN_RAD
-    near = (legs < lo) | (legs > hi)
-    if near.any():
-        k, i = (int(x) for x in np.argwhere(near)[0])
-        side = "lower" if legs[k, i] < lo[i] else "upper"
-        return Evaluation(False, f"{names[i]} at its {side} limit ({legs[k, i]:+.2f} rad, within "
-                                 f"{LIMIT_MARGIN_RAD:g} rad) {_phase(plan, k)}", "position")
+        return Evaluation(False, f"{what} {_phase(plan, e.frame)}", "position",
+                          joints=tuple(j[0] for j in e.joints), score=unsolved(e))
+    position = _position_slack(robot, res, plan, limit_margin_rad)
+    if not position.ok:
+        return position
     if res.velocity_ratio > 1.0:
         k = int(np.argmax(np.max(np.abs(np.diff(res.q[:, 7:], axis=0)), axis=1)))
         return Evaluation(False, f"{res.limiting_joint} at {res.velocity_ratio:.2f} × its velocity limit "
-                                 f"{_phase(plan, k)}", "velocity", velocity_ratio=res.velocity_ratio)
+                                 f"{_phase(plan, k)}", "velocity", velocity_ratio=res.velocity_ratio,
+                          joints=(res.limiting_joint,), score=1.0 - res.velocity_ratio)
     # the dynamics filter of the generation path: the multibody ZMP error fed back into the CoG
     cog_xy = cog.pos.copy()
     cop = plan.cop
@@ -264,18 +243,90 @@ def evaluate(robot: Robot, scaled: Demonstration, size: GaitSize, *, strides: in
         try:
             res = solve_ik(robot, tg, time_scaling=False)
         except IKError as e:
-            return Evaluation(False, f"the balanced CoG is out of reach ({e.problem})", "balance")
+            return Evaluation(False, f"the balanced CoG is out of reach ({e.problem})", "balance", score=-1.0)
     m = replay_metrics(robot, res.t, res.q, targets=tg, support=plan.support)
     margin = float(m["zmp_margin_min_m"])
     vr = float(res.velocity_ratio)
+    zmp_slack = (margin - zmp_margin_m) / ZMP_SCALE_M if np.isfinite(margin) else -1.0
     if not margin >= zmp_margin_m:
         k = int(np.nanargmin(m["zmp_margin"]))
         return Evaluation(False, f"the multibody ZMP {1e3 * margin:.1f} mm from the support polygon's edge "
-                                 f"({plan.support[k]} support) {_phase(plan, k)}", "balance", margin, vr)
+                                 f"({plan.support[k]} support) {_phase(plan, k)}", "balance", margin, vr,
+                          score=zmp_slack)
     if vr > 1.0:
         return Evaluation(False, f"{res.limiting_joint} at {vr:.2f} × its velocity limit once balanced",
-                          "velocity", margin, vr)
-    return Evaluation(True, None, None, margin, vr)
+                          "velocity", margin, vr, joints=(res.limiting_joint,), score=1.0 - vr)
+    return Evaluation(True, None, None, margin, vr, score=min(position.score, 1.0 - vr, zmp_slack))
+
+
+def _position_slack(robot: Robot, res, plan: Plan, limit_margin_rad: float) -> Evaluation:
+    """Whether every leg joint of the IK result ``res`` stays ``limit_margin_rad`` from its position limits;
+    ``score``: the least slack in units of that margin (below 0: within it)."""
+    m = robot.model
+    names = list(res.leg_joints)
+    iq = np.array([m.joints[m.getJointId(n)].idx_q for n in names], dtype=int)
+    legs = res.q[:, iq]
+    lo, hi = m.lowerPositionLimit[iq] + limit_margin_rad, m.upperPositionLimit[iq] - limit_margin_rad
+    slack = np.minimum(legs - lo, hi - legs) / limit_margin_rad
+    k, i = np.unravel_index(int(np.argmin(slack)), slack.shape)
+    score = float(slack[k, i])
+    if score >= 0:
+        return Evaluation(True, score=score)
+    side = "lower" if legs[k, i] < lo[i] else "upper"
+    return Evaluation(False, f"{names[i]} at its {side} limit ({legs[k, i]:+.2f} rad, within "
+                             f"{limit_margin_rad:g} rad) {_phase(plan, int(k))}", "position",
+                      joints=(names[i],), score=score)
+
+
+def fit_space(robot: Robot, full: GaitSize, *, caps: dict, pelvis_offset_m: float, floor: float,
+              min_cadence: float, search_height: bool, keep_speed: bool) -> tuple[FitSpace, float]:
+    """The search's bounds (:class:`~pipeline.transfer.search.FitSpace`) about the scaled gait ``full``, and
+    the step width [m] its width fraction is relative to (the scaled one, widened where the soles would come
+    closer than :data:`FOOT_GAP_M`).
+
+    Stride and clearance up to the user's caps and down to ``floor`` × those; the cadence from ``min_cadence`` up to
+    :data:`CADENCE_CEILING` at :data:`CADENCE_CEILING_LEG_M` × √(that leg / the robot's) (about the fastest
+    human walking rhythm, carried to the robot's leg by equal Froude numbers), or to the scaled cadence with
+    ``keep_speed`` off; the step width down to the soles' least gap; the hip height within
+    ±:data:`HEIGHT_RANGE` of the leg about the user's (``search_height``)."""
+    leg = float(robot.leg_length_m)
+    narrowest = robot.foot_width_m + FOOT_GAP_M
+    width = max(full.step_width_m, narrowest)
+    cap_s = min(1.0, caps.get("stride_m", math.inf) / full.stride_m)
+    cap_c = min(1.0, caps.get("clearance_m", math.inf) / full.clearance_m) if full.clearance_m > 0 else 1.0
+    lo_c = floor * cap_c
+    ceiling = CADENCE_CEILING * math.sqrt(CADENCE_CEILING_LEG_M / leg) / (120.0 / full.cycle_time_s)
+    hi_k = max(1.0, ceiling) if keep_speed else 1.0
+    dh = HEIGHT_RANGE * leg if search_height else 0.0
+    bounds = {"stride": (min(floor, cap_s), cap_s), "clearance": (lo_c, cap_c), "cadence": (min_cadence, hi_k),
+              "step_width": (min(1.0, narrowest / width), 1.0), "hip_height_oscillation": (0.0, 1.0),
+              "hip_height": (pelvis_offset_m - dh, pelvis_offset_m + dh)}
+    start = {"stride": cap_s, "clearance": cap_c, "cadence": 1.0, "step_width": 1.0, "hip_height_oscillation": 1.0,
+             "hip_height": pelvis_offset_m}
+    return FitSpace(bounds, start, height_scale_m=max(dh, 1e-9), speed_reference=cap_s), width
+
+
+def conservative_corners(space: FitSpace) -> list:
+    """Points of the search's space that ask least of the robot, tried in order where the scaled gait fails
+    (:func:`pipeline.transfer.search.anchor`): the demonstration's proportions shrunk uniformly to the
+    search's floor (stride, clearance and the pelvis' oscillation, as ch. 6.1.1's uniform scaling), then
+    also the narrowest step, then also a quicker rhythm (a small sole holds a short, quick sway better than
+    a long, slow one); one group of these at each of the user's hip height, the lowest and the highest."""
+    b = space.bounds
+    small = {**space.start, "stride": b["stride"][0], "clearance": b["clearance"][0], "hip_height_oscillation": 0.0}
+    narrow = {**small, "step_width": b["step_width"][0]}
+    quick = {**narrow, "cadence": min(b["cadence"][1], max(1.0, math.sqrt(b["cadence"][1])))}
+    return [[{k: round(v, 9) for k, v in {**c, "hip_height": h}.items()} for c in (small, narrow, quick)]
+            for h in dict.fromkeys((space.start["hip_height"], b["hip_height"][0], b["hip_height"][1]))]
+
+
+def size_at(full: GaitSize, width_m: float, values: dict) -> GaitSize:
+    """The gait size at a point of the search: fractions of the scaled gait ``full``, the width of
+    ``width_m`` [m], the pelvis' oscillation × the stride fraction (it never outgrows the step)."""
+    fs = values["stride"]
+    return GaitSize(stride_m=full.stride_m * fs, clearance_m=full.clearance_m * values["clearance"],
+                    step_width_m=width_m * values["step_width"], cycle_time_s=full.cycle_time_s / values["cadence"],
+                    bob=min(fs, 1.0) * values["hip_height_oscillation"])
 
 
 def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strides: int = 2, dt: float = 0.01,
@@ -283,322 +334,206 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
              floor: float = 0.1, min_cadence: float = 0.5, steps: int = 6,
              caps: dict | None = None, walk_strides: int = 4, simulate: bool = False,
              sim_strides: int | None = None, search_height: bool = True, keep_speed: bool = True) -> GaitFit:
-    """The largest part of the scaled gait ``scaled`` that ``robot`` walks (module docstring).
+    """The gait the robot walks that keeps the most of the scaled demonstration ``scaled`` (module docstring):
+    one constrained search (:func:`pipeline.transfer.search.solve`) over stride, clearance, cadence, step
+    width, the pelvis' oscillation and the hip height, the plan's test (:func:`evaluate`) its constraint, then
+    the walks the plan becomes (:func:`verify_walks`, in PyBullet with ``simulate``) as the final word.
 
-    ``human`` is the demonstration before scaling (for the record). ``caps``: user overrides,
-    ``{"stride_m", "clearance_m"}`` upper bounds that the search never exceeds. ``steps``: bisection steps per
-    search (resolution 2^-steps of the searched range). Raises :class:`FitError` if the gait at ``floor`` × the
-    scaled stride and clearance, at ``min_cadence`` × its cadence, still fails.
-
-    ``walk_strides``: strides of the plan the DMP walks are fitted to (the scale stage's, so that they are the
-    walks the walk stage will generate). ``simulate``: the nominal walk of ``sim_strides`` strides (default
-    ``walk_strides``; the walk stage's ``--strides``) must also
-    walk in PyBullet (:func:`verify_walks`); where it falls, the step width narrows by :data:`SIM_WIDTH`
-    (down to the soles' least gap) and the cadence falls by :data:`SIM_CADENCE` (down to ``min_cadence``),
-    at most :data:`SIM_ROUNDS` times: a narrower, slower gait asks less of the open-loop lateral balance."""
+    Where a walk fails what the plan's test passed, that failure cuts the search (:func:`walk_cut`; a DMP
+    walk out of the support polygon also raises the test's ZMP margin by :data:`ZMP_TIGHTEN_M`) and the
+    search runs again from the ways out of the cut (:func:`ways_out`), at most :data:`TIGHTEN_ROUNDS` times. ``human`` is the demonstration before scaling (for the record); ``caps``: the user's upper bounds
+    ``{"stride_m", "clearance_m"}``; ``steps``: the search's resolution, 2^-steps of each variable's range;
+    ``keep_speed`` off keeps the cadence at most the scaled one. Raises :class:`FitError` where no point of the
+    search's space passes the plan's test."""
     caps = {k: v for k, v in (caps or {}).items() if v is not None}
     full = GaitSize.of(scaled)
     if not (np.isfinite(full.stride_m) and full.stride_m > 0 and full.cycle_time_s > 0):
         raise FitError(None, f"the demonstration's stride ({full.stride_m:.3f} m) and cycle "
                              f"({full.cycle_time_s:.3f} s) must be positive: not a walk to transfer")
-    width = full.step_width_m
-    notes = []
-    gap = width - robot.foot_width_m
-    width_binding = None
-    if gap < FOOT_GAP_M:
-        width_binding = (f"the soles ({robot.foot_width_m:.3f} m wide) would come within {1e3 * gap:.0f} mm of "
-                         f"each other; widened to a {1e3 * FOOT_GAP_M:.0f} mm gap")
-        width = robot.foot_width_m + FOOT_GAP_M
-    cap_s = min(1.0, caps.get("stride_m", math.inf) / full.stride_m)
-    cap_c = min(1.0, caps.get("clearance_m", math.inf) / full.clearance_m) if full.clearance_m > 0 else 1.0
-    n_tests = 0
-    cache: dict = {}
-    offset = pelvis_offset_m   # the hip height the tests run at (searched in step 2)
+    space, width = fit_space(robot, full, caps=caps, pelvis_offset_m=pelvis_offset_m, floor=floor,
+                             min_cadence=min_cadence, search_height=search_height, keep_speed=keep_speed)
+    margins = {"zmp": zmp_margin_m}
+    notes, n_tests, starts, failed = [], 0, None, []
 
-    bob_cap = None   # the pelvis oscillation's factor where step 4 lowered it (else it follows the stride)
+    def plan_test(values):
+        cut = walk_cut(failed, values)
+        if cut is not None:
+            return cut
+        return evaluate(robot, scaled, size_at(full, width, values), strides=strides, dt=dt,
+                        pelvis_offset_m=values["hip_height"], zmp_margin_m=margins["zmp"], headroom=headroom)
 
-    def size_of(fs, fc, cad, bob=None):
-        bob = min(fs, 1.0) if bob is None and bob_cap is None else (bob_cap if bob is None else bob)
-        return GaitSize(stride_m=full.stride_m * fs, clearance_m=full.clearance_m * fc, step_width_m=width,
-                        cycle_time_s=full.cycle_time_s / cad, bob=min(bob, fs, 1.0))
+    def walks_test(values):
+        return verify_walks(robot, scaled, size_at(full, width, values), dt=dt, pelvis_offset_m=values["hip_height"],
+                            plan_strides=walk_strides,
+                            simulate_strides=(sim_strides or walk_strides) if simulate else None)
 
-    def test(fs, fc, cad=1.0, bob=None):
-        """Evaluate at stride / clearance fractions (fs, fc), lowering the cadence from ``cad`` where a joint
-        speed binds; returns (Evaluation, cadence fraction)."""
-        nonlocal n_tests
-        key = (round(fs, 9), round(fc, 9), round(cad, 9), round(offset, 9),
-               None if bob is None and bob_cap is None else round(bob_cap if bob is None else bob, 9))
-        if key in cache:
-            return cache[key]
-        ev = None
-        for _ in range(4):
-            n_tests += 1
-            ev = evaluate(robot, scaled, size_of(fs, fc, cad, bob), strides=strides, dt=dt,
-                          pelvis_offset_m=offset, zmp_margin_m=zmp_margin_m, headroom=headroom)
-            log.debug("fit test stride ×%.3f clearance ×%.3f cadence ×%.3f: %s", fs, fc, cad,
-                      "passes" if ev.ok else ev.binding)
-            if ev.kind != "velocity" or not np.isfinite(ev.velocity_ratio):
-                break
-            new = cad / (ev.velocity_ratio * 1.03)
-            if new < min_cadence:
-                break
-            cad = new
-        cache[key] = (ev, cad)
-        return ev, cad
-
-    def bisect(ok_at, lo, hi, fn):
-        """Largest x in [lo, hi] with fn(x) passing, given fn(lo) passes (``ok_at`` its result); returns
-        (x, its result, the result of the smallest failing x tried or None)."""
-        best, fail = ok_at, None
-        if hi - lo <= 1e-9:
-            return lo, best, fail
-        r = fn(hi)
-        if r[0].ok:
-            return hi, r, None
-        fail = r
-        for _ in range(steps):
-            mid = 0.5 * (lo + hi)
-            r = fn(mid)
-            if r[0].ok:
-                lo, best = mid, r
-            else:
-                hi, fail = mid, r
-        return lo, best, fail
-
-    # 1. the scaled gait (within the user's caps)
-    fs, fc = cap_s, cap_c
-    ev, cad = test(fs, fc)
-    binding = {"stride": None, "clearance": None}
-    height_binding = None
-    if not ev.ok:
-        # 2. uniform: stride, clearance and the pelvis bob together, at each candidate hip height; the height
-        # that keeps the most wins (the user's on a tie within the bisection's resolution)
-        leg = float(robot.leg_length_m)
-        results = {}
-        for f in (HEIGHT_STEPS if search_height else (0.0,)):
-            offset = pelvis_offset_m + f * leg
-            base = test(floor * cap_s, floor * cap_c)
-            if not base[0].ok:
-                results[offset] = (-1.0, base, base)
-                continue
-            x, r, fail = bisect(base, floor, 1.0, lambda v: test(v * cap_s, v * cap_c))
-            results[offset] = (x, r, fail)
-        best = max(results, key=lambda o: (results[o][0] - (0.0 if o == pelvis_offset_m else 1.5 * 2.0 ** -steps),
-                                           -abs(o - pelvis_offset_m)))
-        s_best, r, fail = results[best]
-        if s_best < 0:
-            raise FitError(None, f"{robot.name} cannot walk even {100 * floor:.0f} % of the demonstration's "
-                                 f"stride ({floor * cap_s * full.stride_m:.3f} m) and clearance "
-                                 f"({floor * cap_c * full.clearance_m:.3f} m) at any hip height within "
-                                 f"±{100 * max(HEIGHT_STEPS):.0f} % of the leg: {results[pelvis_offset_m][1][0].binding}. "
-                                 f"Check the robot config's posture and feet")
-        offset = best
-        if best != pelvis_offset_m:
-            s_user = results[pelvis_offset_m][0]
-            height_binding = (f"keeps {100 * s_best:.0f} % of the stride and clearance (uniformly) against "
-                              + (f"{100 * s_user:.0f} %" if s_user >= 0 else "none") + " at the nominal height")
-        s, (ev, cad) = s_best, r
-        fs, fc = s * cap_s, s * cap_c
-        uniform_fail = fail[0].binding if fail else None
-        # 3. each alone: the stride, then the clearance
-        x, (ev, cad), fail = bisect((ev, cad), fs, cap_s, lambda v: test(v, fc, cad))
-        binding["stride"] = fail[0].binding if fail else None
-        fs = x
-        x, (ev, cad), fail = bisect((ev, cad), fc, cap_c, lambda v: test(fs, v, cad))
-        binding["clearance"] = fail[0].binding if fail else None
-        fc = x
-        if uniform_fail and not binding["stride"] and fs < cap_s:
-            binding["stride"] = uniform_fail
-    def at_least_scaled(r):
-        """A test's (Evaluation, cadence) passing only where it kept at least the scaled cadence."""
-        e, c = r
-        return replace(e, ok=e.ok and c >= 1.0 - 1e-9), c
-
-    def trade_for_cadence(at, low, high, r_low, cad_now):
-        """Step 4's trade: where the test at ``low`` (its result ``r_low``) walks faster than ``cad_now``, the
-        largest value in [low, high] that walks at the scaled cadence (bisection), else ``low``; returns
-        (value, its (Evaluation, cadence)), or None where lowering buys nothing. ``at(v)`` is the test at v."""
-        if not (r_low[0].ok and r_low[1] > cad_now + 1e-9):
-            return None
-
-        at_full_cadence = lambda v: at_least_scaled(at(v))   # noqa: E731
-        x = bisect(at_full_cadence(low), low, high, at_full_cadence)[0] if r_low[1] >= 1.0 - 1e-9 else low
-        return x, at(x)
-
-    if cad < 1.0 - 1e-9 and ev.ok and full.clearance_m > 0:
-        # 4. speed before clearance: where joint speeds bind the cadence, a lower swing (the knee and hip flex
-        # less, and less fast) buys it back; the largest clearance, down to CLEARANCE_FLOOR_LEG × the leg, that
-        # walks at the scaled cadence, else the floor where that walks faster
-        low = min(fc, CLEARANCE_FLOOR_LEG * float(robot.leg_length_m) / full.clearance_m)
-        traded = trade_for_cadence(lambda v: test(fs, v), low, fc,
-                                   test(fs, low) if low < fc - 1e-9 else (ev, cad), cad)
-        if traded is not None:
-            before = cad
-            x, (ev, cad) = traded
-            binding["clearance"] = (f"lowered for the cadence ({100 * cad:.0f} % of the scaled one, against "
-                                    f"{100 * before:.0f} % at {100 * fc:.0f} % of the clearance): joint speeds "
-                                    "bind a higher swing")
-            fc = x
-    bob_binding = None
-    if cad < 1.0 - 1e-9 and ev.ok:
-        # ... and the pelvis' vertical oscillation likewise (down to none: the LIPM of eq. 6.2 holds the CoG at
-        # one height; the human's bob is what the knee must follow at the human's rhythm)
-        traded = trade_for_cadence(lambda v: test(fs, fc, bob=v), 0.0, min(fs, 1.0), test(fs, fc, bob=0.0), cad)
-        if traded is not None:
-            before = cad
-            bob_cap, (ev, cad) = traded
-            bob_binding = (f"lowered for the cadence ({100 * cad:.0f} % of the scaled one, against {100 * before:.0f} % "
-                           f"with the oscillation following the stride)")
-    raised_binding = None
-    if keep_speed and cad >= 1.0 - 1e-9 and ev.ok and fs < cap_s - 1e-9:
-        # 5. the speed: a stride cut by a joint or reach limit (not by the user's cap) at the scaled cadence walks
-        # slower than the scaled demonstration; a faster rhythm buys the speed back (stride × cadence), up to the
-        # scaled speed and to the fastest human walking rhythm at the robot's leg length (dynamic similarity:
-        # cadence ∝ √(g / leg)), where joint speeds allow
-        scaled_cadence = 120.0 / full.cycle_time_s
-        ceiling = CADENCE_CEILING * math.sqrt(CADENCE_CEILING_LEG_M / float(robot.leg_length_m))
-        top = min(cap_s / fs, ceiling / scaled_cadence)
-        if top > 1.0 + 1e-9:
-            at_cadence = lambda v: at_least_scaled(test(fs, fc, v))   # noqa: E731
-            # the top first (bisect tries it first): where only joint speeds bind, the test itself lowers the
-            # cadence to their limit
-            _, raised, fail = bisect(at_cadence(1.0), 1.0, top, at_cadence)
-            why = fail[0].binding if fail else None
-            if fail is None and raised[1] < top - 1e-9:
-                why = "joint velocity limits"
-            elif fail is None and top < cap_s / fs - 1e-9:
-                why = f"the fastest rhythm of human walking at the robot's leg length ({ceiling:.0f} steps/min)"
-            if raised[1] > 1.0 + 1e-9:
-                ev, cad = raised
-                raised_binding = (f"raised to keep the scaled speed (the stride kept {100 * fs / cap_s:.0f} % of "
-                                  f"the scaled one)" + (f"; {why}" if why else ""))
-    if fs < 1.0 and binding["stride"] is None and cap_s < 1.0:
-        binding["stride"] = "the user's cap (stride_max_m / --max-stride)"
-    if fc < 1.0 and binding["clearance"] is None and cap_c < 1.0:
-        binding["clearance"] = "the user's cap (foot_clearance_max_m / --max-clearance)"
-    # the generation path: the DMP walks (nominal and modulated) of the fitted gait, and in PyBullet
-    rounds = sim_rounds = reach_rounds = 0
-    narrowest = robot.foot_width_m + FOOT_GAP_M
-    sim_binding = lateral_binding = None
-    width_rounds = 0
-    cad_before_sim = cad_fitted = cad    # the cadence before the last PyBullet round; before any
-    while True:
-        check = verify_walks(robot, scaled, size_of(fs, fc, cad), dt=dt, pelvis_offset_m=offset,
-                             plan_strides=walk_strides,
-                             simulate_strides=(sim_strides or walk_strides) if simulate else None)
+    for round_ in range(TIGHTEN_ROUNDS + 1):
+        record = Record()
+        best = solve(space, plan_test, record, starts=starts, corners=conservative_corners(space),
+                     resolution=2.0 ** -steps, **({} if starts is None else WARM_START))
+        n_tests += len(record.tests)
+        if best is None and margins["zmp"] > zmp_margin_m:
+            margins["zmp"] = zmp_margin_m   # a margin nothing passes: the cuts alone
+            best = solve(space, plan_test, record, starts=starts, corners=conservative_corners(space),
+                         resolution=2.0 ** -steps, **WARM_START)
+        if best is None:
+            if starts is None:
+                raise FitError(None, _nothing_walks(robot, space, full, record))
+            break   # nothing passes the cuts: the last answer stands, its walk's failure said
+        values, ev = best
+        check = walks_test(values)
         n_tests += 1
-        log.debug("fit verification (stride ×%.3f, clearance ×%.3f, width %.3f m, cadence ×%.3f): %s", fs, fc,
-                  width, cad, "passes" if check.ok else check.binding)
+        log.debug("fit round %d: %s → %s", round_, values, "passes" if check.ok else check.binding)
         if check.ok:
             break
-        if check.kind == "dynamics" and cad > 1.0 + 1e-9:
-            # a walk that falls at step 5's faster rhythm returns to the scaled cadence first (the walk the fit
-            # had before it)
-            notes.append(f"the cadence raised to × {cad:.3f} falls in PyBullet ({check.binding}); back to the "
-                         "scaled cadence")
-            cad = cad_before_sim = cad_fitted = 1.0
-            raised_binding = None
-            continue
-        if check.kind == "dynamics":
-            new_width, new_cad = max(narrowest, width * SIM_WIDTH), max(min_cadence, cad * SIM_CADENCE)
-            if sim_rounds >= SIM_ROUNDS or (new_width >= width - 1e-9 and new_cad >= cad - 1e-9):
-                break
-            sim_rounds += 1
-            cad_before_sim = cad
-            width, cad, sim_binding = new_width, new_cad, check.binding
-            continue
-        if (check.kind == "position" and check.joints and all(_lateral(robot, j) for j in check.joints)
-                and width > narrowest + 1e-9 and width_rounds < SIM_ROUNDS):
-            # a roll joint (ankle or hip) at its limit in the DMP walk's weight shift: the step is too wide for
-            # it, and a narrower step, not a shorter one, is what it asks for
-            width_rounds += 1
-            width = max(narrowest, width * SIM_WIDTH)
-            lateral_binding = check.binding
-            continue
-        if check.kind == "reach" and reach_rounds < REACH_ROUNDS:
-            # a leg a fraction of a millimetre short (the DMP walk's weight shift stretches the far leg further
-            # than the plan did): a lower pelvis, not a shorter stride
-            reach_rounds += 1
-            offset -= REACH_LOWER * float(robot.leg_length_m)
-            height_binding = f"{check.binding}; lowered ({reach_rounds} rounds)"
-            continue
-        if rounds >= VERIFY_ROUNDS:
-            break
-        rounds += 1
-        fs, fc = fs * VERIFY_SHRINK, fc * VERIFY_SHRINK
-        binding["stride"] = binding["clearance"] = check.binding
-    if check.ok and sim_rounds and cad < cad_before_sim - 1e-9:
-        # the last PyBullet round narrowed the step and lowered the cadence together: the narrower step alone
-        # may be enough (a slow, short-stepped walk's lateral sway is the width's), which keeps the speed
-        faster = verify_walks(robot, scaled, size_of(fs, fc, cad_before_sim), dt=dt, pelvis_offset_m=offset,
-                              plan_strides=walk_strides,
-                              simulate_strides=(sim_strides or walk_strides) if simulate else None)
-        n_tests += 1
-        if faster.ok:
-            notes.append(f"the last narrowing alone walks in PyBullet: cadence × {cad_before_sim:.3f} kept "
-                         f"(not × {cad:.3f})")
-            check, cad = faster, cad_before_sim
+        failed.append((values, check))
+        tightened = _tighten(margins, check)
+        notes.append(f"the walks failed at stride × {values['stride']:.3f}, cadence × {values['cadence']:.3f}, "
+                     f"width × {values['step_width']:.3f} ({check.binding}); {tightened}")
+        starts = ways_out(space, values, check)
     if not check.ok:
-        notes.append(f"the walks still fail after {rounds + sim_rounds + reach_rounds + width_rounds} rounds: "
-                     f"{check.binding}")
-    elif rounds:
-        notes.append(f"stride and clearance × {VERIFY_SHRINK ** rounds:.3f} for the DMP walks ({rounds} rounds)")
-    if lateral_binding:
-        width_binding = f"{lateral_binding}; narrowed ({width_rounds} rounds)"
-    if sim_binding:
-        width_binding = f"{sim_binding}; narrowed ({sim_rounds} rounds" + (
-            ", with the cadence)" if cad < cad_fitted - 1e-9 else ")")
-    cadence_binding = None
-    if sim_binding and cad < cad_fitted - 1e-9:
-        cadence_binding = f"{sim_binding}; lowered ({sim_rounds} rounds, with the step width)"
-    elif raised_binding and cad > 1.0 + 1e-9:
-        cadence_binding = raised_binding
-    elif cad < 1.0:
-        cadence_binding = "joint velocity limits (lowered until every joint speed is within its URDF limit)"
-    size = size_of(fs, fc, cad)
-    human_cad = 120.0 / human.cycle_time_s
-    pelvis0 = float(robot.frame_placement(robot.q_nominal, robot.root_frame_id).translation[2])
-    adaptations = [
-        Adaptation("stride", "m", float(human.stride_length_m), full.stride_m, size.stride_m, binding["stride"]),
-        Adaptation("clearance", "m", demo_clearance(human), full.clearance_m, size.clearance_m,
-                   binding["clearance"]),
-        Adaptation("step width", "m", float(human.step_width_m), full.step_width_m, size.step_width_m,
-                   width_binding),
-        Adaptation("cadence", "steps/min", human_cad, 120.0 / full.cycle_time_s, 120.0 / size.cycle_time_s,
-                   cadence_binding),
-        Adaptation("hip height", "m", float(np.mean(human.pelvis_height)), pelvis0 + pelvis_offset_m, pelvis0 + offset,
-                   height_binding),
-        Adaptation("hip height oscillation", "m", float(np.ptp(human.pelvis_height)), float(np.ptp(scaled.pelvis_height)),
-                   float(np.ptp(scaled.pelvis_height)) * size.bob,
-                   bob_binding or ("follows the stride" if size.bob < 1.0 else None)),
-    ]
+        notes.append(f"the walks still fail after {len(failed)} rounds: {check.binding}")
+    size = size_at(full, width, values)
+    adaptations = record_adaptations(robot, human, scaled, full, size, values, space,
+                                     probe=cached(plan_test, record), walks_failed=failed)
     if headroom != 1.0:
         notes.append(f"tested at {headroom:g} × the kept stride (room for the walk stage's modulated gait)")
     if pelvis_offset_m:
         notes.append(f"pelvis {1e3 * pelvis_offset_m:+.0f} mm from the nominal posture (the user's setting)")
-    fractions = {"stride": fs, "clearance": fc, "cadence": cad, "step_width": size.step_width_m / full.step_width_m,
-                 "hip_height_oscillation": size.bob}
+    fractions = {"stride": values["stride"], "clearance": values["clearance"], "cadence": values["cadence"],
+                 "step_width": size.step_width_m / full.step_width_m, "hip_height_oscillation": size.bob}
     return GaitFit(size=size, scaled=full, fractions=fractions, adaptations=adaptations, evaluation=ev,
                    tests=n_tests, notes=notes, simulation=check.simulation, passed=bool(check.ok),
-                   pelvis_offset_m=offset)
+                   pelvis_offset_m=values["hip_height"])
 
 
-def _lateral(robot: Robot, joint: str) -> bool:
-    """Whether ``joint`` turns about the forward axis (a roll joint: its axis within 45° of world x at the
-    nominal posture), from its column of the joint Jacobian."""
-    import pinocchio as pin
+def walk_cut(failed: list, values: dict) -> Evaluation | None:
+    """The search's cuts by the walks that failed (``failed``: their points and failures), :data:`CUTS` by the
+    failure's kind: a fall rules out every gait at least :data:`WALK_CUT` × as long, as quick and as wide
+    (the search must shorten, slow or narrow it by that much in one of the three at least: a fall is the
+    lateral balance's, and the objective chooses which); a DMP walk that a limit stopped rules out every gait
+    not at most :data:`WALK_CUT` × its stride and clearance both (its swing, shrunk uniformly as ch. 6.1.1
+    scales). None where ``values`` is clear of every cut; the score is the graded slack of the nearest way out
+    (in log units of 0.1)."""
+    for point, check in failed:
+        mode, dims = CUTS[_cut_kind(check)]
+        gaps = [math.log(WALK_CUT * point[n]) - math.log(values[n]) for n in dims]
+        slack = (max(gaps) if mode == "any" else min(gaps)) / 0.1
+        if slack < 0:
+            words = [CUT_WORDS[n] for n in dims]
+            what = " and ".join((", ".join(words[:-1]), words[-1]))
+            return Evaluation(False, f"as {what} as a gait whose walk failed ({check.binding})", check.kind,
+                              score=slack)
+    return None
 
-    m = robot.model
-    if not m.existJointName(joint):
-        return False
-    jid = m.getJointId(joint)
-    if m.joints[jid].nv != 1:
-        return False
-    data = m.createData()
-    pin.computeJointJacobians(m, data, robot.q_nominal)
-    axis = pin.getJointJacobian(m, data, jid, pin.ReferenceFrame.WORLD)[3:, m.joints[jid].idx_v]
-    n = float(np.linalg.norm(axis))
-    return n > 0 and abs(float(axis[0])) / n > math.cos(math.pi / 4)
+
+def _cut_kind(check: Evaluation) -> str:
+    return "dynamics" if check.kind == "dynamics" else "walk"
+
+
+def ways_out(space: FitSpace, values: dict, check: Evaluation) -> list:
+    """Where the search starts again after the walk of ``values`` failed (``check``): the nearest points out of
+    that failure's cut (:func:`walk_cut`), just past :data:`WALK_CUT` × the point along each of its
+    dimensions (a fall's), or along all of them at once (a DMP walk's), within the space's bounds."""
+    mode, dims = CUTS[_cut_kind(check)]
+    shrink = lambda p, n: {**p, n: round(max(space.bounds[n][0], WALK_CUT * values[n] * (1.0 - 1e-3)), 9)}  # noqa: E731
+    if mode == "all":
+        out = dict(values)
+        for n in dims:
+            out = shrink(out, n)
+        return [out]
+    return [shrink(values, n) for n in dims if n in space.free] or [values]
+
+
+def _tighten(margins: dict, check: Evaluation) -> str:
+    """Raise the plan test's ZMP margin where ``check`` (a failed walk) left the support polygon; every failure
+    also cuts the search (:func:`walk_cut`). Returns what was done."""
+    cut = f"gaits at least {WALK_CUT:g} × as demanding ruled out"
+    if check.kind != "balance":
+        return cut
+    deficit = -check.zmp_margin_m if np.isfinite(check.zmp_margin_m) else 0.0
+    margins["zmp"] += max(ZMP_TIGHTEN_M, 0.5 * deficit)
+    return f"{cut}, the plan's multibody ZMP kept {1e3 * margins['zmp']:.0f} mm inside the support polygon"
+
+
+def _nothing_walks(robot: Robot, space: FitSpace, full: GaitSize, record: Record) -> str:
+    """The FitError's problem: the search's bounds and the nearest miss's binding."""
+    near = max(record.tests.values(), key=lambda r: r[1].score)[1] if record.tests else None
+    lo = space.bounds
+    return (f"{robot.name} cannot walk any gait the search tried ({len(record.tests)} tests: stride "
+            f"{lo['stride'][0] * full.stride_m:.3f}-{lo['stride'][1] * full.stride_m:.3f} m, cadence "
+            f"{120 * lo['cadence'][0] / full.cycle_time_s:.0f}-{120 * lo['cadence'][1] / full.cycle_time_s:.0f} "
+            f"steps/min, hip height within ±{100 * HEIGHT_RANGE:.0f} % of the leg); the nearest: "
+            f"{near.binding if near else 'none tested'}. Check the robot config's posture and feet")
+
+
+CAP_WORDS = {"stride": "stride_max_m / --max-stride", "clearance": "foot_clearance_max_m / --max-clearance"}
+PROBE_STEP = 1.0 / 32    # the record's probe, in the search's unit coordinates (two resolution steps)
+PARAMETERS = (("stride", "stride", "m"), ("clearance", "clearance", "m"), ("step width", "step_width", "m"),
+              ("cadence", "cadence", "steps/min"), ("hip height", "hip_height", "m"),
+              ("hip height oscillation", "hip_height_oscillation", "m"))
+
+
+def record_adaptations(robot: Robot, human: Demonstration, scaled: Demonstration, full: GaitSize, size: GaitSize,
+                       values: dict, space: FitSpace, probe, walks_failed: list) -> list:
+    """One :class:`Adaptation` per task parameter: the human's, the scaled and the kept value, and what bound
+    the kept one (:func:`_binding`)."""
+    pelvis0 = float(robot.frame_placement(robot.q_nominal, robot.root_frame_id).translation[2])
+    user = space.start["hip_height"]
+    bob = float(np.ptp(scaled.pelvis_height))
+    figures = {
+        "stride": (float(human.stride_length_m), full.stride_m, size.stride_m),
+        "clearance": (demo_clearance(human), full.clearance_m, size.clearance_m),
+        "step_width": (float(human.step_width_m), full.step_width_m, size.step_width_m),
+        "cadence": (120.0 / human.cycle_time_s, 120.0 / full.cycle_time_s, 120.0 / size.cycle_time_s),
+        "hip_height": (float(np.mean(human.pelvis_height)), pelvis0 + user, pelvis0 + values["hip_height"]),
+        "hip_height_oscillation": (float(np.ptp(human.pelvis_height)), bob, bob * size.bob),
+    }
+    out = []
+    for label, name, unit in PARAMETERS:
+        binding = _binding(space, values, name, probe, walks_failed)
+        if name == "step_width" and full.step_width_m < size.step_width_m - 1e-9:
+            binding = (f"the soles ({robot.foot_width_m:.3f} m wide) would come within "
+                       f"{1e3 * (full.step_width_m - robot.foot_width_m):.0f} mm of each other; widened to a "
+                       f"{1e3 * FOOT_GAP_M:.0f} mm gap")
+        if name == "cadence" and values["cadence"] > 1.0 + 1e-6:
+            binding = (f"raised to keep the scaled speed (the stride kept {100 * values['stride']:.0f} % of the "
+                       f"scaled one)" + (f"; {binding}" if binding else ""))
+        if name == "hip_height_oscillation" and binding is None and size.bob < 1.0 - 1e-6:
+            binding = "follows the stride"
+        out.append(Adaptation(label, unit, *figures[name], binding))
+    return out
+
+
+def _binding(space: FitSpace, values: dict, name: str, probe, walks_failed: list) -> str | None:
+    """What holds ``name`` at its kept value: None where it is the scaled one; the user's cap where it is at
+    that cap; else the failing test of a step (:data:`PROBE_STEP`) the way the objective would have it go,
+    the search's bound where that step leaves the space, the last walk's failure where the step passes the
+    plan's test but a walk failed, or the objective's own balance of speed and shape."""
+    scaled = space.start[name] if name == "hip_height" else 1.0
+    if abs(values[name] - scaled) <= 1e-6 * max(1.0, abs(scaled)):
+        return None
+    hi = space.bounds[name][1]
+    if name in CAP_WORDS and hi < 1.0 and values[name] >= hi - 1e-6:
+        return f"the user's cap ({CAP_WORDS[name]})"
+    if name not in space.free:
+        return None
+    i = space.free.index(name)
+    u = space.unit(values)
+    steps = []
+    for sign in (1.0, -1.0):
+        v = u.copy()
+        v[i] += sign * PROBE_STEP
+        steps.append((objective(space, space.values(v)), sign, v))
+    j, sign, v = min(steps, key=lambda r: (r[0], r[1]))
+    if j >= objective(space, values) - 1e-12:
+        return "the balance of the walk's speed and its shape (the search's objective)"
+    if not 0.0 <= v[i] <= 1.0:
+        return f"the search's {'upper' if sign > 0 else 'lower'} bound"
+    ev = probe(space.values(v))
+    if not ev.ok:
+        return ev.binding
+    return walks_failed[-1][1].binding if walks_failed else "none: the search stopped short (a step further passes)"
 
 
 def _walk_phase(gait, dt: float, task: dict, frame) -> str:

@@ -197,75 +197,84 @@ def test_treadmill_stride_is_the_belt_travel(tmp_path):
     assert 0.2 < speed < 0.8 and d.cycle_time_s > 1.5   # a very slow walk on the belt (~2 s strides)
 
 
-def _fake_fit_tests(monkeypatch, evaluate_ok, verify):
-    """fit_gait with its two tests replaced (analytic cases of the search itself, in milliseconds)."""
+def _fake_fit_tests(monkeypatch, slack, verify):
+    """fit_gait with its two tests replaced (analytic cases of the search itself, in milliseconds): the plan's
+    test passes where ``slack(size, pelvis_offset_m)`` [m] is at least 0, its score graded by it as the real
+    test's is."""
     from pipeline.transfer import fit as fit_mod
 
     def fake_evaluate(robot, scaled, size, *, pelvis_offset_m=0.0, **kw):
-        return fit_mod.Evaluation(True, zmp_margin_m=0.01) if evaluate_ok(size, pelvis_offset_m) else \
-            fit_mod.Evaluation(False, f"knee at its limit (offset {pelvis_offset_m:+.3f})", "position")
+        x = slack(size, pelvis_offset_m) / 0.02
+        return fit_mod.Evaluation(True, zmp_margin_m=0.01, score=x) if x >= 0 else \
+            fit_mod.Evaluation(False, f"knee at its limit (offset {pelvis_offset_m:+.3f})", "position", score=x)
 
     monkeypatch.setattr(fit_mod, "evaluate", fake_evaluate)
     monkeypatch.setattr(fit_mod, "verify_walks", verify)
 
 
+def _space(g1, scaled, **kw):
+    from pipeline.transfer import fit as F
+
+    opts = dict(caps={}, pelvis_offset_m=0.0, floor=0.1, min_cadence=0.5, search_height=True, keep_speed=True)
+    return F.fit_space(g1, GaitSize.of(scaled), **{**opts, **kw})
+
+
 def test_hip_height_search_lowers_the_pelvis_where_that_keeps_more(demos, g1, monkeypatch):
-    """Where a lower pelvis lets the robot keep more of the stride (here, by construction, 0.3 + 2 × the
-    lowering over the leg), the fit walks there, records the hip height it chose and why, and the user's
-    height wins a tie."""
-    from pipeline.transfer.fit import Evaluation, HEIGHT_STEPS
+    """Where a lower pelvis lets the robot keep more of the stride (here, by construction, the tested stride
+    within 0.3 - 2 × the offset over the leg of the scaled one), the search walks at the lowest hip height it
+    may (the objective's hip term is small against the stride's), records the hip height and why; where the
+    height buys nothing, the user's stays."""
+    from pipeline.transfer.fit import HEIGHT_RANGE, Evaluation
 
     d = demos["robot-like"]
     scaled = _scaled(d, g1)
     full = GaitSize.of(scaled).stride_m
     leg = g1.leg_length_m
-    _fake_fit_tests(monkeypatch, lambda size, off: size.stride_m * 1.2 <= full * (0.3 - 2 * off / leg) + 1e-12,
+    _fake_fit_tests(monkeypatch, lambda size, off: full * (0.3 - 2 * off / leg) - size.stride_m * 1.2,
                     lambda *a, **k: Evaluation(True, zmp_margin_m=0.01))
     fit = fit_gait(g1, scaled, d)
-    assert fit.pelvis_offset_m == pytest.approx(min(HEIGHT_STEPS) * leg)
+    assert fit.pelvis_offset_m == pytest.approx(-HEIGHT_RANGE * leg, abs=0.05 * HEIGHT_RANGE * leg)
     hip = {a.parameter: a for a in fit.adaptations}["hip height"]
-    assert hip.kept == pytest.approx(hip.scaled + min(HEIGHT_STEPS) * leg) and "at the nominal height" in hip.binding
+    assert hip.kept == pytest.approx(hip.scaled + fit.pelvis_offset_m) and hip.binding
     assert fit.fractions["stride"] > 0.3 / 1.2
-    # a height that keeps no more than the user's: the user's stays
-    _fake_fit_tests(monkeypatch, lambda size, off: size.stride_m * 1.2 <= full * 0.3,
+    assert fit.size.stride_m * 1.2 <= full * (0.3 - 2 * fit.pelvis_offset_m / leg) + 1e-9   # feasible
+    _fake_fit_tests(monkeypatch, lambda size, off: full * 0.3 - size.stride_m * 1.2,
                     lambda *a, **k: Evaluation(True, zmp_margin_m=0.01))
     fit = fit_gait(g1, scaled, d)
-    assert fit.pelvis_offset_m == 0.0
-    assert {a.parameter: a for a in fit.adaptations}["hip height"].binding is None
+    assert abs(fit.pelvis_offset_m) <= 0.02 * HEIGHT_RANGE * leg
 
 
-def test_a_fall_in_pybullet_narrows_and_slows_the_gait(demos, g1, monkeypatch):
-    """Where the nominal walk falls in PyBullet (here, by construction, while the step width is over 0.15 m or
-    the cadence above 0.8 of the scaled one), the fit narrows the step width and lowers the cadence until it
-    walks, and says so; a walk that always falls stops after SIM_ROUNDS rounds and is not marked verified."""
-    from pipeline.transfer.fit import SIM_ROUNDS, Evaluation
+def test_a_fall_in_pybullet_cuts_the_search_to_a_narrower_gait(demos, g1, monkeypatch):
+    """Where the nominal walk falls in PyBullet (here, by construction, while the step is wider than 0.15 m),
+    the fall rules out every gait as long, quick and wide (within WALK_CUT), and the search walks again: the
+    cheapest way out in its objective is a narrower step, so the stride and the cadence stay. A walk that
+    always falls stops after TIGHTEN_ROUNDS rounds and is not marked verified."""
+    from pipeline.transfer.fit import TIGHTEN_ROUNDS, Evaluation
 
     d = demos["robot-like"]
-    scaled = _scaled(d, g1)
-    full = GaitSize.of(scaled)
-    wide = replace_width(scaled, 0.2)
+    wide = replace_width(_scaled(d, g1), 0.2)
     calls = []
 
     def verify(robot, sc, size, **kw):
-        calls.append((size.step_width_m, size.cycle_time_s, kw.get("simulate_strides")))
-        if size.step_width_m > 0.15 or size.cycle_time_s < full.cycle_time_s / 0.8:
+        calls.append((size.step_width_m, kw.get("simulate_strides")))
+        if size.step_width_m > 0.15:
             return Evaluation(False, "the nominal walk fell in PyBullet at 4.20 s (trunk tilt) of 15.0 s",
                               "dynamics", 0.01)
         return Evaluation(True, zmp_margin_m=0.01, simulation={"fell": False, "distance_ratio": 0.99})
 
-    _fake_fit_tests(monkeypatch, lambda size, off: True, verify)
+    _fake_fit_tests(monkeypatch, lambda size, off: 1.0, verify)
     fit = fit_gait(g1, wide, d, simulate=True, walk_strides=10)
-    assert all(c[2] == 10 for c in calls) and fit.passed and fit.simulation["fell"] is False
+    assert all(c[1] == 10 for c in calls) and 2 <= len(calls) <= TIGHTEN_ROUNDS + 1
+    assert fit.passed and fit.simulation["fell"] is False
     a = {x.parameter: x for x in fit.adaptations}
     assert a["step width"].kept <= 0.15 < a["step width"].scaled and "PyBullet" in a["step width"].binding
-    assert a["cadence"].fraction <= 0.8 + 1e-9 and "PyBullet" in a["cadence"].binding
-    assert a["stride"].fraction == pytest.approx(1.0)      # a fall does not shorten the stride
+    assert a["stride"].fraction == pytest.approx(1.0) and a["cadence"].fraction == pytest.approx(1.0)
+    assert any("fell in PyBullet" in n for n in fit.notes)
     calls.clear()
-    _fake_fit_tests(monkeypatch, lambda size, off: True,
+    _fake_fit_tests(monkeypatch, lambda size, off: 1.0,
                     lambda *a, **k: Evaluation(False, "the nominal walk fell in PyBullet", "dynamics", 0.01))
     fit = fit_gait(g1, wide, d, simulate=True, walk_strides=10)
     assert not fit.passed and any("still fail" in n for n in fit.notes)
-    assert fit.tests <= SIM_ROUNDS + 2
 
 
 def replace_width(demo, width_m: float):
@@ -289,153 +298,107 @@ def test_a_real_capture_fits_talos(tmp_path):
     assert fit.size.stride_m > 0.3      # [m]: a real stride on a 1.75 m robot, not a shuffle
 
 
-def _speed_model(full, ratio_at_scaled_cadence):
-    """A model of :func:`pipeline.transfer.fit.evaluate` whose only limit is a joint speed: the worst ratio to
-    its limit is ``ratio_at_scaled_cadence(size)`` times the cadence fraction; above 1 the test fails."""
+def _speed_model(full, ratio_at_scaled_cadence, reach=None):
+    """A model of :func:`pipeline.transfer.fit.evaluate` whose limits are a joint speed (the worst ratio to its
+    limit is ``ratio_at_scaled_cadence(size)`` × the cadence fraction; above 1 the test fails) and, with
+    ``reach``, the tested stride (× 1.2 headroom) within ``reach`` × the scaled one. Scores graded as the
+    real test's."""
     from pipeline.transfer import fit as F
 
     def model(robot, demo, size, **kw):
         ratio = ratio_at_scaled_cadence(size) * full.cycle_time_s / size.cycle_time_s
+        if reach is not None and size.stride_m * 1.2 > reach * full.stride_m:
+            return F.Evaluation(False, "the right leg out of reach at 40 % of the cycle", "reach",
+                                score=-1.0 - (size.stride_m * 1.2 - reach * full.stride_m) / 0.02)
         if ratio > 1.0:
-            return F.Evaluation(False, "a joint at its velocity limit", "velocity", velocity_ratio=ratio)
-        return F.Evaluation(True, None, None, 0.05, ratio)
+            return F.Evaluation(False, "a joint at its velocity limit", "velocity", velocity_ratio=ratio,
+                                score=1.0 - ratio)
+        return F.Evaluation(True, None, None, 0.05, ratio, score=1.0 - ratio)
     return model
 
 
-def test_speed_before_clearance_where_joint_speeds_bind(demos, g1, monkeypatch):
-    """Where the joint speeds bind the cadence, the fit lowers the clearance to buy the cadence back (step 4),
-    never below CLEARANCE_FLOOR_LEG × the leg. Known truth from a model of the test: the worst joint speed
-    ratio is 0.6 + 4 × clearance [m] at the scaled cadence, times the cadence fraction; every other check
-    passes. So the scaled cadence holds for clearance ≤ 0.1 m (ratio ≤ 1), which is what the fit must find."""
+def _true_optimum(space, feasible_on_boundary, grid):
+    """The least objective over the points ``feasible_on_boundary(x)`` gives for each ``x`` of ``grid`` (a
+    one-parameter family along the binding constraint: the known optimum, up to the grid's spacing)."""
+    from pipeline.transfer.search import objective
+
+    return min(objective(space, {**space.start, **feasible_on_boundary(x)}) for x in grid)
+
+
+def test_joint_speeds_trade_clearance_for_cadence(demos, g1, monkeypatch):
+    """Known truth from a model of the test: the worst joint speed ratio is (0.6 + 4 × clearance [m]) × the
+    cadence fraction, nothing else binds. The search's answer is feasible, on the constraint, and within 1 %
+    of the objective's true optimum along it (found by a dense scan), where the old rule (clearance down to
+    0.1 m, the cadence kept) and the cadence cut alone (clearance kept) both lie above it."""
     from pipeline.transfer import fit as F
+    from pipeline.transfer.search import objective
 
     scaled = _scaled(demos["normal"], g1)
     full = GaitSize.of(scaled)
-    assert full.clearance_m > 0.12        # the heel's peak: more than the model's 0.1 m
-
-    model = _speed_model(full, lambda size: 0.6 + 4.0 * size.clearance_m)
-
-    monkeypatch.setattr(F, "evaluate", model)
+    assert full.clearance_m > 0.12
+    monkeypatch.setattr(F, "evaluate", _speed_model(full, lambda size: 0.6 + 4.0 * size.clearance_m))
     monkeypatch.setattr(F, "verify_walks", lambda *a, **k: F.Evaluation(True))
     fit = fit_gait(g1, scaled, demos["normal"], steps=8)
-    assert fit.fractions["cadence"] == pytest.approx(1.0)
-    assert fit.size.clearance_m == pytest.approx(0.1, abs=full.clearance_m * 2 ** -7)
-    assert fit.size.clearance_m <= 0.1 + 1e-12
-    assert "lowered for the cadence" in {a.parameter: a for a in fit.adaptations}["clearance"].binding
-    # where even the floor cannot hold the scaled cadence, the floor is kept with the faster cadence it allows
-    floor = F.CLEARANCE_FLOOR_LEG * g1.leg_length_m
-    monkeypatch.setattr(F, "evaluate", lambda r, d, size, **kw: model(r, d, replace(size, clearance_m=size.clearance_m + 0.2)))
-    slow = fit_gait(g1, scaled, demos["normal"], steps=8)
-    assert slow.size.clearance_m == pytest.approx(floor)
-    assert slow.fractions["cadence"] == pytest.approx(1.0 / ((0.6 + 4.0 * (floor + 0.2)) * 1.03), rel=1e-6)
-
-
-def test_a_fall_narrows_the_step_and_keeps_the_cadence_where_the_width_was_enough(demos, g1, monkeypatch):
-    """PyBullet rounds (model): the walk falls while its step is wider than 75 % of the scaled one, whatever
-    the cadence. The first round narrows the step and lowers the cadence together; the narrower step alone is
-    then tried at the earlier cadence and kept, so the speed is kept."""
-    from pipeline.transfer import fit as F
-
-    scaled = _scaled(demos["normal"], g1)
-    full = GaitSize.of(scaled)
-    limit = max(full.step_width_m, g1.foot_width_m + F.FOOT_GAP_M) * F.SIM_WIDTH + 1e-9
-    monkeypatch.setattr(F, "evaluate", lambda *a, **k: F.Evaluation(True, None, None, 0.05, 0.5))
-    calls = []
-
-    def walks(robot, demo, size, **kw):
-        calls.append(size)
-        if size.step_width_m > limit:
-            return F.Evaluation(False, "the nominal walk fell in PyBullet at 3.00 s (trunk tilt)", "dynamics")
-        return F.Evaluation(True, simulation={"fell": False})
-
-    monkeypatch.setattr(F, "verify_walks", walks)
-    fit = fit_gait(g1, scaled, demos["normal"], simulate=True)
-    assert len(calls) == 3                                    # the fall, the narrower and slower walk, then faster
-    assert fit.passed and fit.fractions["cadence"] == pytest.approx(1.0)
-    assert fit.size.step_width_m <= limit
-    ad = {a.parameter: a for a in fit.adaptations}
-    assert ad["cadence"].binding is None and "narrowed (1 rounds)" in ad["step width"].binding
-    assert any("narrowing alone walks" in n for n in fit.notes)
-
-
-def test_a_roll_joint_at_its_limit_narrows_the_step_not_the_stride(demos, g1, monkeypatch):
-    """The DMP walk stops with an ankle roll at its limit while the step is wider than 80 % of the scaled one
-    (model): the fit narrows the step and keeps the stride; a pitch joint would shrink the stride instead."""
-    from pipeline.transfer import fit as F
-
-    assert F._lateral(g1, "left_ankle_roll_joint") and F._lateral(g1, "right_hip_roll_joint")
-    assert not F._lateral(g1, "left_knee_joint") and not F._lateral(g1, "left_ankle_pitch_joint")
-    scaled = _scaled(demos["normal"], g1)
-    monkeypatch.setattr(F, "evaluate", lambda *a, **k: F.Evaluation(True, None, None, 0.05, 0.5))
-    first = {}
-
-    def walks(robot, demo, size, **kw):
-        first.setdefault("width", size.step_width_m)
-        first.setdefault("stride", size.stride_m)
-        if size.step_width_m > 0.8 * first["width"]:
-            return F.Evaluation(False, "the nominal walk cannot be generated (right_ankle_roll_joint +0.42 rad)",
-                                "position", joints=("right_ankle_roll_joint",))
-        return F.Evaluation(True, simulation={"fell": False})
-
-    monkeypatch.setattr(F, "verify_walks", walks)
-    fit = fit_gait(g1, scaled, demos["normal"])
-    assert fit.passed and fit.size.stride_m == pytest.approx(first["stride"])
-    assert fit.size.step_width_m <= 0.8 * first["width"]
-    assert "narrowed (1 rounds)" in {a.parameter: a for a in fit.adaptations}["step width"].binding
+    ratio = (0.6 + 4.0 * fit.size.clearance_m) * fit.fractions["cadence"]
+    assert 0.97 <= ratio <= 1.0 + 1e-9
+    space, _ = _space(g1, scaled)
+    on = lambda fc: {"clearance": fc, "cadence": 1.0 / (0.6 + 4.0 * fc * full.clearance_m)}  # noqa: E731
+    lo = space.bounds["clearance"][0]
+    best = _true_optimum(space, on, np.linspace(lo, 1.0, 2001))
+    got = objective(space, {**space.start, **{k: fit.fractions[k] for k in ("stride", "clearance", "cadence")},
+                            "hip_height": fit.pelvis_offset_m})
+    assert got <= best + 0.01 * max(best, 1e-3)
+    assert best < min(objective(space, {**space.start, **on(0.1 / full.clearance_m)}),
+                      objective(space, {**space.start, **on(1.0)}))
+    assert {a.parameter: a for a in fit.adaptations}["clearance"].binding == "a joint at its velocity limit"
 
 
 def test_the_pelvis_bob_gives_way_to_the_cadence(demos, g1, monkeypatch):
-    """Model: the worst joint speed ratio is 0.5 + the bob factor at the scaled cadence (times the cadence
-    fraction); clearance does not matter. The fit keeps the full cadence with the bob halved."""
+    """Model: the worst joint speed ratio is (0.5 + the bob factor) × the cadence fraction. The pelvis'
+    oscillation weighs little in the objective: the search lowers it and keeps nearly the whole cadence, within
+    1 % of the true optimum along the constraint."""
     from pipeline.transfer import fit as F
+    from pipeline.transfer.search import objective
 
     scaled = _scaled(demos["normal"], g1)
     full = GaitSize.of(scaled)
-
-    model = _speed_model(full, lambda size: 0.5 + size.bob)
-
-    monkeypatch.setattr(F, "evaluate", model)
+    monkeypatch.setattr(F, "evaluate", _speed_model(full, lambda size: 0.5 + size.bob))
     monkeypatch.setattr(F, "verify_walks", lambda *a, **k: F.Evaluation(True))
     fit = fit_gait(g1, scaled, demos["normal"], steps=8)
-    assert fit.fractions["cadence"] == pytest.approx(1.0)
-    assert fit.fractions["hip_height_oscillation"] == pytest.approx(0.5, abs=2 ** -7)
-    assert fit.fractions["stride"] == pytest.approx(1.0)
-    assert "lowered for the cadence" in {a.parameter: a for a in fit.adaptations}["hip height oscillation"].binding
+    assert fit.fractions["stride"] == pytest.approx(1.0) and fit.fractions["cadence"] > 0.9
+    assert fit.fractions["hip_height_oscillation"] < 0.6
+    space, _ = _space(g1, scaled)
+    best = _true_optimum(space, lambda b: {"hip_height_oscillation": b, "cadence": 1.0 / (0.5 + b)},
+                         np.linspace(0.0, 1.0, 2001))
+    got = objective(space, {**space.start, "cadence": fit.fractions["cadence"], "clearance": fit.fractions["clearance"],
+                            "hip_height_oscillation": fit.fractions["hip_height_oscillation"],
+                            "hip_height": fit.pelvis_offset_m})
+    assert got <= best + 0.01 * max(best, 1e-3)
 
 
 def test_a_stride_cut_by_reach_walks_faster_to_keep_the_speed(demos, g1, monkeypatch):
-    """Step 5: where a reach limit cuts the stride at the scaled cadence, the fit raises the cadence to buy the
-    scaled speed back, as far as joint speeds allow, and falls back to the scaled cadence where the faster walk
-    falls in PyBullet. Known truth from a model of the test: the tested stride (×1.2 headroom) must stay within
-    0.6 × the scaled one (so 0.5 is kept); the worst joint speed ratio is 0.5 × the cadence fraction."""
+    """Known truth from a model of the test: the tested stride (× 1.2 headroom) must stay within 0.6 × the
+    scaled one (so 0.5 is kept); the worst joint speed ratio is 0.5 × the cadence fraction. The objective's
+    optimum along the reach limit is the cadence e^(-0.8 ln 0.5) = 0.5^-0.8 (speed weighing 4, stride and
+    cadence 1 each), within the rhythm's ceiling. A user's stride cap is a choice: no quicker rhythm for it;
+    and --keep-cadence keeps the scaled rhythm."""
     from pipeline.transfer import fit as F
 
     d = demos["robot-like"]
     scaled = _scaled(d, g1)
     full = GaitSize.of(scaled)
-    speed = _speed_model(full, lambda size: 0.5)
-
-    def model(robot, demo, size, **kw):
-        if size.stride_m * 1.2 > 0.6 * full.stride_m + 1e-12:
-            return F.Evaluation(False, "the right leg out of reach at 40 % of the cycle", "reach")
-        return speed(robot, demo, size)
-
-    monkeypatch.setattr(F, "evaluate", model)
+    monkeypatch.setattr(F, "evaluate", _speed_model(full, lambda size: 0.5, reach=0.6))
     monkeypatch.setattr(F, "verify_walks", lambda *a, **k: F.Evaluation(True))
     fit = fit_gait(g1, scaled, d, steps=8)
     ceiling = F.CADENCE_CEILING * np.sqrt(F.CADENCE_CEILING_LEG_M / g1.leg_length_m) / (120.0 / full.cycle_time_s)
-    assert fit.fractions["stride"] == pytest.approx(0.5, abs=2 ** -7)
-    top = min(1.0 / fit.fractions["stride"], ceiling)       # the scaled speed back, within the rhythm's ceiling
-    assert fit.fractions["cadence"] == pytest.approx(min(top, 2.0 / 1.03) if top > 2.0 else top, rel=1e-6)
+    assert fit.fractions["stride"] == pytest.approx(0.5, abs=0.01)
+    want = min(fit.fractions["stride"] ** -0.8, ceiling, 2.0)
+    assert fit.fractions["cadence"] == pytest.approx(want, rel=0.03)
     cadence = {a.parameter: a for a in fit.adaptations}["cadence"]
     assert cadence.fraction > 1.0 and "raised to keep the scaled speed" in cadence.binding
-    # a user's stride cap is a choice, not a limit: no faster rhythm for it
     capped = fit_gait(g1, scaled, d, steps=8, caps={"stride_m": 0.4 * full.stride_m})
-    assert capped.fractions["cadence"] == pytest.approx(1.0)
-    # the faster walk falls: back to the scaled cadence, said in the notes
-    monkeypatch.setattr(F, "verify_walks", lambda robot, sc, size, **k: F.Evaluation(True) if size.cycle_time_s >= full.cycle_time_s - 1e-9 else F.Evaluation(False, "fell in PyBullet", "dynamics"))
-    back = fit_gait(g1, scaled, d, steps=8, simulate=True)
-    assert back.passed and back.fractions["cadence"] == pytest.approx(1.0)
-    assert any("back to the scaled cadence" in n for n in back.notes)
-    # off: the thesis' scaled rhythm whatever the stride
-    assert fit_gait(g1, scaled, d, steps=8, keep_speed=False).fractions["cadence"] == pytest.approx(1.0)
+    assert capped.fractions["cadence"] == pytest.approx(1.0, abs=0.01)
+    assert "cap" in {a.parameter: a for a in capped.adaptations}["stride"].binding
+    assert fit_gait(g1, scaled, d, steps=8, keep_speed=False).fractions["cadence"] <= 1.0 + 1e-9
+    again = fit_gait(g1, scaled, d, steps=8)
+    assert again.fractions == fit.fractions and again.tests == fit.tests     # deterministic

@@ -134,7 +134,7 @@ def _check_frame(robot: Robot, prep: _Prepared, tg: IKTargets, k: int, q: np.nda
             excess = dist - prep.reach[side]
             raise UnreachableError(f"{where}: {side} foot out of reach: its ankle would be {dist:.4f} m from the "
                                    f"hip, {max(1e3 * excess, 0.01):.2f} mm beyond the leg's reach {prep.reach[side]:.4f} m",
-                                   frame=k, joints=[(f"{side} leg", dist, "reach")])
+                                   frame=k, joints=[(f"{side} leg", dist, "reach")], residual_m=excess)
     b = int(_base_limb(tg.support)[k])
     eb, es = (E[0:6], E[6:12])
     el, er = (eb, es) if b == 0 else (es, eb)
@@ -147,7 +147,8 @@ def _check_frame(robot: Robot, prep: _Prepared, tg: IKTargets, k: int, q: np.nda
     joints = [(prep.joint_names[i], float(legs[i]), "lower" if legs[i] <= prep.lo[i] + 1e-9 else "upper") for i in at]
     if at.size:
         lim = "; at their position limits: " + ", ".join(f"{n} {v:+.3f} rad ({w} limit)" for n, v, w in joints)
-    raise IKError(f"{where}: the IK does not reach the plan ({detail}){lim}", frame=k, joints=joints)
+    raise IKError(f"{where}: the IK does not reach the plan ({detail}){lim}", frame=k, joints=joints,
+                  residual_m=float(pos))
 
 
 def _finish(robot, prep, tg, method, Q, E_all, P_all, C_all, base, iters, time_scaling,

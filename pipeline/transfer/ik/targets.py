@@ -21,12 +21,16 @@ class IKError(PipelineError):
     """The IK targets are malformed, or a frame of the plan cannot be solved.
 
     ``frame`` (index) and ``joints`` (the leg joints at a position limit there: name, value [rad], "lower" or
-    "upper") say where and what bound it, for a caller that adapts the plan (:mod:`pipeline.transfer.fit`)."""
+    "upper") say where and what bound it, and ``residual_m`` how far the frame stayed from its targets [m] (the
+    largest position error, or the distance beyond the leg's reach), for a caller that adapts the plan
+    (:mod:`pipeline.transfer.fit`)."""
 
-    def __init__(self, problem: str, *, frame: int | None = None, joints: list | None = None):
+    def __init__(self, problem: str, *, frame: int | None = None, joints: list | None = None,
+                 residual_m: float = float("nan")):
         super().__init__(None, problem)
         self.frame = frame
         self.joints = list(joints or [])
+        self.residual_m = float(residual_m)
 
 
 class UnreachableError(IKError):

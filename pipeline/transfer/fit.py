@@ -68,9 +68,10 @@ LIMIT_MARGIN_RAD = 0.05  # a leg joint closer than this to a position limit bind
 MODULATION = {"step_length": 1.2, "foot_clearance": 0.8}  # the walk stage's default modulated gait (factors)
 HEIGHT_RANGE = 0.04     # the hip height searched about the user's, × the leg length [m]
 TIGHTEN_ROUNDS = 4      # searches after the first where a walk failed what the plan's test passed (each one
-                        # PyBullet walk of the stage's length at most: 10-15 s on G1 here)
-ZMP_TIGHTEN_M = 0.005   # the least ZMP margin added to the plan's test per walk that fell or left the polygon
-                        # (half the walk's own deficit where that is more) [m]
+                        # PyBullet walk of the stage's length at most: 10-15 s on a 1.3 m robot here)
+ZMP_TIGHTEN_M = 0.005   # the least ZMP margin added to the plan's test per DMP walk that left the polygon (half
+                        # the walk's own deficit where that is more, at most twice this: a one-frame spike
+                        # of 60 mm asked for a margin no gait had) [m]
 WALK_CUT = 0.9          # a failed walk rules out the gaits at least this × as demanding in every dimension below
 CUTS = {"dynamics": ("any", ("stride", "cadence", "step_width")),   # a fall: out by any one of them
         "walk": ("all", ("stride", "clearance"))}                    # a DMP walk: its swing, uniformly
@@ -373,9 +374,11 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
                      resolution=2.0 ** -steps, **({} if starts is None else WARM_START))
         n_tests += len(record.tests)
         if best is None and margins["zmp"] > zmp_margin_m:
-            margins["zmp"] = zmp_margin_m   # a margin nothing passes: the cuts alone
+            margins["zmp"] = zmp_margin_m   # a margin nothing passes: the cuts alone (a new record: the
+            record = Record()               # tests at the higher margin are not these)
             best = solve(space, plan_test, record, starts=starts, corners=conservative_corners(space),
                          resolution=2.0 ** -steps, **WARM_START)
+            n_tests += len(record.tests)
         if best is None:
             if starts is None:
                 raise FitError(None, _nothing_walks(robot, space, full, record))
@@ -452,7 +455,7 @@ def _tighten(margins: dict, check: Evaluation) -> str:
     if check.kind != "balance":
         return cut
     deficit = -check.zmp_margin_m if np.isfinite(check.zmp_margin_m) else 0.0
-    margins["zmp"] += max(ZMP_TIGHTEN_M, 0.5 * deficit)
+    margins["zmp"] += min(max(ZMP_TIGHTEN_M, 0.5 * deficit), 2 * ZMP_TIGHTEN_M)
     return f"{cut}, the plan's multibody ZMP kept {1e3 * margins['zmp']:.0f} mm inside the support polygon"
 
 

@@ -3,7 +3,8 @@ filtered, plates with CoP).
 
     python -m stages.ingest                       # every trial of raw/trials.toml
     python -m stages.ingest --trial S01_normal_01 # one trial of it (make's per-trial target)
-    python -m stages.ingest FILE.c3d -o T.npz     # one file outside the manifest
+    python -m stages.ingest FILE.c3d -o T.npz     # one file outside the manifest (.c3d, Nexus .csv, OpenSim .trc)
+    python -m stages.ingest WALK.trc --forces WALK_grf.mot --static STATIC.trc -o T.npz
 """
 from __future__ import annotations
 
@@ -55,11 +56,19 @@ def _check_hints(trial: Trial, entry: TrialEntry, path: Path) -> None:
 
 def ingest_one(path: Path, out: Path, *, subject: str, condition: str, height: float, mass: float,
                settings: PreprocessSettings, entry: TrialEntry | None = None,
-               cop_threshold_n: float = 20.0, defaults_used: bool = False) -> Trial:
-    """Read, preprocess and save one trial (atomic npz + json); returns the preprocessed trial."""
-    trial = read_trial(path, cop_threshold_n=cop_threshold_n, height_m=height)
+               cop_threshold_n: float = 20.0, defaults_used: bool = False, forces: Path | None = None,
+               static: Path | None = None) -> Trial:
+    """Read, preprocess and save one trial (atomic npz + json); returns the preprocessed trial. ``forces``: an
+    OpenSim external-loads ``.mot`` for a TRC file; ``static``: the subject's static calibration trial, whose
+    anatomical landmarks the walk lacks are carried onto it (:mod:`pipeline.gait.static_calibration`)."""
+    trial = read_trial(path, cop_threshold_n=cop_threshold_n, height_m=height, forces=forces)
     for line in trial.log:  # every reader correction on the console too, not only in the JSON log
         log.info("  %s: %s", path.name, line)
+    if static is not None:
+        from pipeline.gait.static_calibration import add_static_landmarks
+
+        standing = read_trial(static, cop_threshold_n=cop_threshold_n, height_m=height)
+        trial = add_static_landmarks(trial, standing)
     trial.subject, trial.condition = subject, condition
     trial.subject_height_m, trial.subject_mass_kg = height, mass
     if entry is None and defaults_used:
@@ -95,7 +104,9 @@ def main(args) -> int:
         ingest_one(path, out, subject=args.subject, condition=args.condition,
                    height=1.75 if args.height is None else args.height, mass=75.0 if args.mass is None else args.mass,
                    settings=settings, cop_threshold_n=args.cop_threshold,
-                   defaults_used=args.height is None or args.mass is None)
+                   defaults_used=args.height is None or args.mass is None,
+                   forces=Path(args.forces) if args.forces else None,
+                   static=Path(args.static) if args.static else None)
         return 0
     manifest = load_manifest(args.manifest)
     for p in manifest.unlisted:
@@ -112,12 +123,16 @@ def main(args) -> int:
 
 def cli(argv=None) -> int:
     p = parser("ingest", __doc__)
-    p.add_argument("file", nargs="?", help="one C3D or Nexus CSV file to ingest outside the manifest")
+    p.add_argument("file", nargs="?", help="one C3D, Nexus CSV or OpenSim TRC file to ingest outside the manifest")
+    p.add_argument("--forces", help="with a TRC FILE: its OpenSim external-loads .mot (default: the one beside it "
+                                    "whose name starts with the TRC's)")
     p.add_argument("-o", "--output", help="with FILE: the output .npz (a .json is written beside it)")
     p.add_argument("--manifest", default=str(layout.MANIFEST), help=f"trials manifest (default: {layout.MANIFEST})")
     p.add_argument("--out", default=str(layout.TRIALS), help="output folder for the manifest's trials")
     p.add_argument("--trial", action="append", default=[],
                    help="only this trial of the manifest (its id; repeatable): the Makefile's per-trial targets")
+    p.add_argument("--static", help="with FILE: the subject's static calibration trial (a standing capture with the "
+                                    "anatomical markers that the walk's clusters stand in for)")
     p.add_argument("--subject", default="", help="with FILE: subject id")
     p.add_argument("--condition", default="", help="with FILE: condition label (normal, robot-like, …)")
     p.add_argument("--height", type=float, help="with FILE: subject height [m] (default 1.75, logged as a default)")

@@ -1,6 +1,7 @@
-"""Stage `retarget`: one capture in, robot motion out — the whole chain on one C3D or Nexus CSV file.
+"""Stage `retarget`: one capture in, robot motion out — the whole chain on one C3D, Nexus CSV or OpenSim TRC file.
 
     python -m stages.retarget TRIAL.c3d --robot g1 --height 1.75 --mass 70 -o OUT/
+    python -m stages.retarget WALK.trc --static STATIC.trc [--forces WALK_grf.mot] --robot g1 -o OUT/
 
 Runs ingest → events → demo → scale (with the fit to the robot) → ik → dmp → walk → motion → replay → dynamics into
 OUT/, each as its own stage (``python -m stages.<name>``, the commands `make` runs: no second copy of the
@@ -23,7 +24,7 @@ from pipeline.validate.checks import folder_checks, walk_figures
 from stages._cli import parser, rule_option, run
 
 log = logging.getLogger("stages.retarget")
-SUFFIXES = (".c3d", ".csv")
+SUFFIXES = (".c3d", ".csv", ".trc")
 
 
 def _stage(name: str, argv: list[str], quiet: bool) -> int:
@@ -38,7 +39,8 @@ def main(args) -> int:
     if not src.exists():
         raise InputError(src, "no such file")
     if src.suffix.lower() not in SUFFIXES:
-        raise InputError(src, f"not a capture this tool reads (a .c3d or Nexus .csv file), its suffix is {src.suffix!r}")
+        raise InputError(src, f"not a capture this tool reads (a .c3d, Nexus .csv or OpenSim .trc file), its suffix "
+                              f"is {src.suffix!r}")
     out = Path(args.output)
     if out.resolve() == src.resolve() or src.resolve() in out.resolve().parents:
         raise InputError(out, f"the output folder must not be the input file {src} or lie inside it")
@@ -51,9 +53,13 @@ def main(args) -> int:
                      *(["--mass", str(args.mass)] if args.mass is not None else [])]
     robot_args = ["--robot", args.robot, "--robots", args.robots, "--out", str(robots)]
     render = ["--no-render"] if args.no_render else []
+    companions = [*(["--forces", args.forces] if args.forces else []), *(["--static", args.static] if args.static else [])]
+    for option, name in ((args.forces, "--forces"), (args.static, "--static")):
+        if option and not Path(option).is_file():
+            raise InputError(Path(option), f"no such file (given as {name})")
     steps = [
         ("ingest", [str(src), "-o", str(trial), "--condition", args.condition, "--subject", args.subject,
-                    *anthropometry]),
+                    *anthropometry, *companions]),
         ("events", [str(trial), "--method", args.method, "-o", str(events)]),
         ("demo", [str(trial), "--events-dir", str(events.parent), "-o", str(demo)]),
         # the DMPs learn from the plan's steady strides: it has make's 10 whatever the length of the walk
@@ -94,7 +100,11 @@ def main(args) -> int:
 
 def cli(argv=None) -> int:
     p = parser("retarget", __doc__)
-    p.add_argument("file", help="the capture: a C3D or Vicon Nexus CSV file")
+    p.add_argument("file", help="the capture: a C3D, Vicon Nexus CSV or OpenSim TRC file")
+    p.add_argument("--forces", help="a TRC capture's OpenSim external-loads .mot (default: the one beside it whose "
+                                    "name starts with the TRC's)")
+    p.add_argument("--static", help="the subject's static calibration trial, for a walk whose clusters stand in "
+                                    "for the anatomical knee and ankle markers")
     p.add_argument("-o", "--output", required=True, help="output folder (created)")
     p.add_argument("--robot", default="g1", help="robot configuration in --robots (default g1)")
     p.add_argument("--robots", default="robots", help="folder of robot configurations (default robots)")

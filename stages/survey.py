@@ -3,10 +3,12 @@
     python -m stages.survey ../shared/data [more files or folders] --robot g1 talos romeo icub \
         --height 1.75 --mass 70 -o processed/survey [--jobs 2]
 
-Each ``.c3d`` / Nexus ``.csv`` file found (folders are searched recursively) goes through
+Each ``.c3d`` / Nexus ``.csv`` / OpenSim ``.trc`` file found (folders are searched recursively) goes through
 ``python -m stages.retarget FILE --robot R -o OUT/R/<stem>/`` (the whole chain, each stage its own process;
 no second copy of the pipeline), ``--jobs`` at a time. ``OUT/survey.json`` (schema survey/1) and
-``OUT/survey.csv`` then hold one row per file and robot:
+``OUT/survey.csv`` then hold one row per file and robot. A capture named ``…static…`` is a static
+calibration trial, not a walk: it is given as ``--static`` to the captures of its folder and format whose
+names share the longest start with it (``subject01_static.trc`` to ``subject01_walk1.trc``).
 
 - a file that does not give a demonstration (no walk, no complete stride, markers missing) is a row with its
   one-line reason (``usable: false``), for every robot;
@@ -31,14 +33,14 @@ import sys
 from pathlib import Path
 
 from pipeline.errors import InputError
-from pipeline.io.layout import SURVEY, RunFolder, survey_files
+from pipeline.io.layout import SURVEY, RunFolder, is_static_trial, static_trial_beside, survey_files
 from pipeline.io.artifacts import read_json
 from pipeline.progress import Progress
 from stages._cli import parser, rule_option, run
 
 log = logging.getLogger("stages.survey")
 ROW_SCHEMA = RunFolder(Path()).survey_row.schema
-SUFFIXES = (".c3d", ".csv")
+SUFFIXES = (".c3d", ".csv", ".trc")
 MIN_SPEED_MPS = {"g1": 0.25, "talos": 0.25, "romeo": 0.10, "icub": 0.10}  # issue 16's figures
 SPEED_SHARE = 0.8   # of the scaled demonstration's speed, where that is below the robot's minimum
 COLUMNS = ("file", "robot", "usable", "passed", "speed_ok", "stride_fraction", "clearance_fraction",
@@ -158,6 +160,12 @@ def main(args) -> int:
     common = [*(["--height", str(args.height)] if args.height is not None else []),
               *(["--mass", str(args.mass)] if args.mass is not None else []),
               "--robots", args.robots, "--rule", args.rule, *(["--no-render"] if args.no_render else [])]
+    found = files
+    files = [f for f in found if not is_static_trial(f)]
+    statics = {f: static_trial_beside(f, found) for f in files}
+    for f in found:
+        if is_static_trial(f):
+            log.info("%s: a static calibration trial, given as --static to the captures beside it", f.name)
     jobs = [(f, r) for f in files for r in args.robot]
     names = run_names(files)
     rows: dict[tuple, dict] = {}
@@ -172,7 +180,9 @@ def main(args) -> int:
                 todo.append((f, r))
         if len(todo) < len(jobs):
             log.info("%d of %d runs reused from %s", len(jobs) - len(todo), len(jobs), out)
-        futures = {pool.submit(retarget_one, f, r, out, names[f], common): (f, r) for f, r in todo}
+        futures = {pool.submit(retarget_one, f, r, out, names[f],
+                               common + (["--static", str(statics[f])] if statics[f] else [])): (f, r)
+                   for f, r in todo}
         with Progress(len(todo), "survey", log) as progress:
             for i, fut in enumerate(concurrent.futures.as_completed(futures), 1):
                 f, r = futures[fut]

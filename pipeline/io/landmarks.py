@@ -3,7 +3,7 @@
 The pipeline asks for landmarks by a canonical name: pelvis ``LASI``, ``RASI``, ``LPSI``, ``RPSI``, ``SACR``;
 per side ``THI``, ``KNE``, ``TIB``, ``ANK``, ``HEE``, ``TOE`` prefixed ``L``/``R`` (Plug-in Gait spelling).
 :data:`ALIASES` lists, for each, the labels of the common marker sets: Plug-in Gait (``LHEE``), dotted
-IOR/Fukuchi style (``L.Heel``), Davis (``l heel``), ISB-style (``L_FCC``), cluster sets (``LCAL``, ``LMT2``)…
+IOR/Fukuchi and OpenSim style (``L.Heel``, ``R.Toe.Tip``, ``V.Sacral``), Davis (``l heel``), ISB-style (``L_FCC``), cluster sets (``LCAL``, ``LMT2``)…
 A manifest entry may override any of them per trial (``landmarks = {LHEE = "L_HEEL"}``).
 """
 from __future__ import annotations
@@ -18,22 +18,22 @@ PER_SIDE = ("THI", "KNE", "TIB", "ANK", "HEE", "TOE")
 # per-side aliases, written with "{s}" for the side letter (L/R) and "{side}" for the word (left/right)
 _SIDE_ALIASES = {
     "THI": ["{s}THI", "{s}.Thigh", "{s}_THI", "{s}TH1", "{s}.GTR", "{s}_FTC", "{side} thigh"],
-    "KNE": ["{s}KNE", "{s}.Knee", "{s}_KNE", "{s}_FLE", "{s}LFC", "{s}.Knee.Lateral", "{s}KNEE", "{side} knee",
+    "KNE": ["{s}KNE", "{s}.Knee", "{s}_KNE", "{s}_FLE", "{s}LFC", "{s}.Knee.Lateral", "{s}.Knee.Lat", "{s}KNEE", "{side} knee",
             "{s}KJC"],
     "TIB": ["{s}TIB", "{s}.Shank", "{s}_TIB", "{s}.TT", "{s}TB1", "{s}SHA", "{s}SK1", "{side} tibia",
             "{side} shank"],
-    "ANK": ["{s}ANK", "{s}.Ankle", "{s}_ANK", "{s}_FAL", "{s}LMAL", "{s}.Ankle.Lateral", "{s}ANKLE",
+    "ANK": ["{s}ANK", "{s}.Ankle", "{s}_ANK", "{s}_FAL", "{s}LMAL", "{s}.Ankle.Lateral", "{s}.Ankle.Lat", "{s}ANKLE",
             "{side} ankle", "{s}AJC"],
     "HEE": ["{s}HEE", "{s}.Heel", "{s}_HEE", "{s}_FCC", "{s}CAL", "{s}HEEL", "{s}_HEEL", "{side} heel"],
     "TOE": ["{s}TOE", "{s}.MT2", "{s}MT2", "{s}_FM2", "{s}.MT1", "{s}_FM1", "{s}MT1", "{s}.Toe", "{s}_TOE",
-            "{s}FT1", "{side} toe", "{side} metatarsal"],
+            "{s}FT1", "{s}.Toe.Tip", "{side} toe", "{side} metatarsal"],
 }
 _PELVIS_ALIASES = {
     "LASI": ["LASI", "L.ASIS", "L_ASIS", "L_IAS", "LASIS", "left asis"],
     "RASI": ["RASI", "R.ASIS", "R_ASIS", "R_IAS", "RASIS", "right asis"],
     "LPSI": ["LPSI", "L.PSIS", "L_PSIS", "L_IPS", "LPSIS", "left psis"],
     "RPSI": ["RPSI", "R.PSIS", "R_PSIS", "R_IPS", "RPSIS", "right psis"],
-    "SACR": ["SACR", "SACRUM", "VSAC", "S1", "SAC", "V_Mid_PSIS", "sacrum"],
+    "SACR": ["SACR", "SACRUM", "VSAC", "S1", "SAC", "V_Mid_PSIS", "V.Sacral", "sacrum"],
 }
 
 
@@ -96,8 +96,9 @@ def landmark(trial, name: str, overrides: dict[str, str] | None = None) -> np.nd
     if name not in idx:
         tried = ", ".join(([overrides[name]] if name in overrides else []) + ALIASES.get(name, [name]))
         raise MissingLandmarkError(trial.source or None,
-                                   f"landmark {name} not found (looked for: {tried}); name it in the manifest's "
-                                   f"landmarks table")
+                                   f"landmark {name} not found (looked for: {tried}); where the walk's clusters "
+                                   f"stand in for it, give the static trial that has it (--static FILE), else "
+                                   f"name it in the manifest's landmarks table")
     return trial.markers[:, idx[name], :]
 
 

@@ -355,3 +355,29 @@ def survey_files(out: Path) -> tuple[Artifact, Artifact]:
     """The survey's table: ``survey.json`` (survey/1) and ``survey.csv`` in ``out``."""
     out = Path(out)
     return Artifact(out / "survey.json", "survey/1", "survey"), Artifact(out / "survey.csv", None, "survey")
+
+
+def is_static_trial(path: Path) -> bool:
+    """Whether a capture is a static calibration trial by its name (``…static…``, any case: Vicon's ``Static``
+    trials, OpenSim's ``subject01_static.trc``)."""
+    return "static" in Path(path).stem.lower()
+
+
+def static_trial_beside(capture: Path, candidates: list[Path]) -> Path | None:
+    """The static calibration trial of ``capture`` among ``candidates``: one in the same folder, of the same
+    format, whose name shares the longest start with the capture's (``subject01_static`` for
+    ``subject01_walk1``); None where the folder has none."""
+    capture = Path(capture)
+    same = [c for c in candidates if is_static_trial(c) and c.parent == capture.parent
+            and c.suffix.lower() == capture.suffix.lower()]
+    if not same:
+        return None
+
+    def shared(c: Path) -> int:
+        n = 0
+        for a, b in zip(c.stem.lower(), capture.stem.lower()):
+            if a != b:
+                break
+            n += 1
+        return n
+    return max(sorted(same), key=shared)

@@ -43,6 +43,7 @@ from pipeline.errors import InputError, UnitError
 from pipeline.io.artifacts import atomic_path, sha256_file
 from pipeline.io.labels import parse_event_label, strip_prefix, unique_names
 from pipeline.io.plausibility import check_length_unit, unit_warning
+from pipeline.io.text_file import Notes, read_text
 from pipeline.trial import Event, ForcePlate, Trial
 
 logger = logging.getLogger(__name__)
@@ -68,24 +69,6 @@ _KNOWN_OTHER_UNITS = {"v", "mv", "uv", "µv", "deg", "rad", "mm/s", "m/s", "mm/s
 _PLATE_GROUP = re.compile(
     r"^(?P<name>.*?#\s*(?P<num>\d+))\s*-\s*(?P<kind>force|moment|cop|centre of pressure|center of pressure)$",
     re.IGNORECASE)
-
-
-class _Notes:
-    """Collect the trial's log lines and mirror them to :mod:`logging`."""
-
-    def __init__(self):
-        self.lines: list[str] = []
-        self._once: set = set()
-
-    def __call__(self, line: str) -> None:
-        self.lines.append(line)
-        logger.debug(line)
-
-    def once(self, key, line: str) -> None:
-        """Record ``line`` only the first time ``key`` is seen."""
-        if key not in self._once:
-            self._once.add(key)
-            self(line)
 
 
 @dataclass
@@ -158,8 +141,8 @@ def read_vicon_csv(path, *, cop_threshold_n: float = 20.0, height_m: float | Non
         :class:`InputError`) for an unknown or inappropriate unit.
     """
     path = Path(path)
-    note = _Notes()
-    text = _read_text(path)
+    note = Notes(logger)
+    text = read_text(path, "a Vicon Nexus CSV export")
     delim = _sniff_delimiter(text)
     if delim != ",":
         note(f"delimiter {delim!r}")
@@ -208,27 +191,6 @@ def read_vicon_csv(path, *, cop_threshold_n: float = 20.0, height_m: float | Non
     return Trial(markers=markers, marker_names=names, point_rate=point_rate, start_time_s=start_time_s,
                  analog_rate=analog_rate, plates=plates, events=events, source=str(path),
                  sha256=sha256_file(path), frame="lab", log=note.lines)
-
-
-def _read_text(path: Path) -> str:
-    try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise InputError(path, "file not found") from None
-    except IsADirectoryError:
-        raise InputError(path, "is a directory, not a CSV file") from None
-    except OSError as e:
-        raise InputError(path, f"cannot read the file ({e.strerror or e})") from None
-    if not data.strip():
-        raise InputError(path, "file is empty")
-    if b"\x00" in data[:65536]:
-        raise InputError(path, "binary file, not a Vicon Nexus CSV export")
-    for enc in ("utf-8-sig", "cp1252"):
-        try:
-            return data.decode(enc)
-        except UnicodeDecodeError:
-            continue
-    return data.decode("latin-1")
 
 
 def _sniff_delimiter(text: str) -> str:

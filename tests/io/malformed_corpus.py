@@ -373,6 +373,49 @@ class _Builder:
             self.add(f"rate_csv_{label}", "bad_rate", "".join(out).encode(), suffix=".csv", expect="refused",
                      refuse_at="ingest", note=f"Trajectories rate row {v!r}")
 
+    def trc_files(self):
+        """OpenSim TRC walks (with their .mot beside them) written from the base C3D, then damaged."""
+        from pipeline.io.readers import read_trial
+        from pipeline.io.trc import write_trc
+
+        trial = read_trial(BASE_C3D)
+
+        def trc(name, expect, note, damage=None, mot_damage=None, up="z", newline="\n", **kw):
+            def write(path):
+                write_trc(trial, path, up=up, newline=newline)
+                if damage is not None:
+                    path.write_text(damage(path.read_text()), newline="")
+                mot = path.with_name(f"{path.stem}_grf.mot")
+                if mot_damage is not None:
+                    mot.write_text(mot_damage(mot.read_text()))
+            self.add(name, "trc", suffix=".trc", write=write, expect=expect, note=note, **kw)
+
+        refused = dict(expect="refused", refuse_at="ingest")
+        lines = lambda text: text.split("\n")   # noqa: E731
+        trc("trc_control", "processed", "the base trial as TRC (z up) with its .mot")
+        trc("trc_y_up_crlf", "processed", "OpenSim's y-up ground, CRLF line ends", up="y", newline="\r\n")
+        trc("trc_cut_mid_row", note="the last row cut in its middle, no line end",
+            damage=lambda t: t.rstrip("\n")[:-200], words=("cut inside a row",), **refused)
+        trc("trc_cut_rows", note="the last 100 rows gone (NumFrames says more)",
+            damage=lambda t: "\n".join(lines(t)[:-101]) + "\n", words=("NumFrames", "cut"), **refused)
+        count = f"\t{len(trial.marker_names)}\tmm"
+        trc("trc_wrong_marker_count", note="NumMarkers one more than the names",
+            damage=lambda t: t.replace(count, f"\t{len(trial.marker_names) + 1}\tmm", 1), words=("NumMarkers",),
+            **refused)
+        trc("trc_lying_units", "processed", "Units says m, the data are mm (corrected against the stature)",
+            damage=lambda t: t.replace("\tmm\t", "\tm\t", 1))
+        trc("trc_not_a_number", note="a cell of the third row 'abc'",
+            damage=lambda t: "\n".join(lines(t)[:8] + [lines(t)[8].replace("\t", "\tabc", 3)] + lines(t)[9:]),
+            words=("not a number",), **refused)
+        trc("mot_cut", note="the .mot's last 500 rows gone (nRows says more)",
+            mot_damage=lambda t: "\n".join(lines(t)[:-501]) + "\n", words=("nRows", "cut"), **refused)
+        trc("mot_cut_mid_row", note="the .mot's last row cut in its middle",
+            mot_damage=lambda t: t.rstrip("\n")[:-40], words=("cut inside a row",), **refused)
+        trc("mot_no_endheader", note="the .mot's header line endheader removed",
+            mot_damage=lambda t: t.replace("endheader\n", ""), words=("endheader",), **refused)
+        trc("mot_lying_units", "processed", "the .mot's points of application in mm, not m (rescaled, printed)",
+            mot_damage=_mot_points_in_mm)
+
     def hostile_outputs(self):
         def hostile(name, stage, out, note, setup=None, filename=""):
             d = self.folder(name)
@@ -416,6 +459,21 @@ class _Builder:
         hostile("o_strides_suffix", "strides", "trial.npz", "strides -o the trial npz (wrong suffix)")
 
 
+def _mot_points_in_mm(text: str) -> str:
+    """The .mot ``text`` with every ``*force_p*`` column × 1000."""
+    head, _, body = text.partition("endheader\n")
+    rows = body.strip("\n").split("\n")
+    names = rows[0].split("\t")
+    cols = [i for i, n in enumerate(names) if "force_p" in n]
+    out = [rows[0]]
+    for row in rows[1:]:
+        v = row.split("\t")
+        for i in cols:
+            v[i] = f"{float(v[i]) * 1000:.8g}"
+        out.append("\t".join(v))
+    return head + "endheader\n" + "\n".join(out) + "\n"
+
+
 def build_corpus(dst: Path) -> list[Case]:
     """Write the malformed corpus under ``dst`` (one sub-folder per case); returns its cases."""
     b = _Builder(dst)
@@ -429,6 +487,7 @@ def build_corpus(dst: Path) -> list[Case]:
     b.not_c3d()
     b.rates()
     b.csv_rates()
+    b.trc_files()
     b.hostile_outputs()
     names = [c.name for c in b.cases]
     assert len(names) == len(set(names))

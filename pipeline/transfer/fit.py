@@ -75,6 +75,7 @@ ZMP_TIGHTEN_M = 0.005   # the least ZMP margin added to the plan's test per DMP 
 WALK_CUT = 0.9          # a failed walk rules out the gaits at least this × as demanding in every dimension below
 CUTS = {"dynamics": ("any", ("stride", "cadence", "step_width")),   # a fall: out by any one of them
         "walk": ("all", ("stride", "clearance"))}                    # a DMP walk: its swing, uniformly
+BOUNDED = ("stride", "clearance", "cadence", "step_width")  # no more of these than a gait whose walk failed
 CUT_WORDS = {"stride": "long", "clearance": "high", "cadence": "quick", "step_width": "wide"}
 WARM_START = {"radius": 1.0 / 16, "max_tests": 40}  # the search again from the ways out of a walk's cut
 FILTER_PASSES = 3       # dynamics-filter passes of the test (the walk stage runs 3)
@@ -411,17 +412,18 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
 
 
 def walk_cut(failed: list, values: dict) -> Evaluation | None:
-    """The search's cuts by the walks that failed (``failed``: their points and failures), :data:`CUTS` by the
-    failure's kind: a fall rules out every gait at least :data:`WALK_CUT` × as long, as quick and as wide
-    (the search must shorten, slow or narrow it by that much in one of the three at least: a fall is the
-    lateral balance's, and the objective chooses which); a DMP walk that a limit stopped rules out every gait
-    not at most :data:`WALK_CUT` × its stride and clearance both (its swing, shrunk uniformly as ch. 6.1.1
-    scales). None where ``values`` is clear of every cut; the score is the graded slack of the nearest way out
-    (in log units of 0.1)."""
+    """The search's cuts by the walks that failed (``failed``: their points and failures). A walk's demand
+    grows with each of stride, clearance, cadence and step width, so after a failure the search asks no more
+    of any of them than the failed gait did, and less by :data:`WALK_CUT` of :data:`CUTS`'s dimensions for
+    that failure's kind: a fall, of one at least of stride, cadence and step width (a fall is the lateral
+    balance's, and the objective chooses which); a DMP walk that a limit stopped, of its swing (stride and
+    clearance both, shrunk uniformly as ch. 6.1.1 scales). None where ``values`` is clear of every cut; the
+    score is the graded slack of the nearest way out (in log units of 0.1)."""
     for point, check in failed:
         mode, dims = CUTS[_cut_kind(check)]
         gaps = [math.log(WALK_CUT * point[n]) - math.log(values[n]) for n in dims]
-        slack = (max(gaps) if mode == "any" else min(gaps)) / 0.1
+        below = min(math.log(point[n]) - math.log(values[n]) for n in BOUNDED) + 1e-9
+        slack = min(max(gaps) if mode == "any" else min(gaps), below) / 0.1
         if slack < 0:
             words = [CUT_WORDS[n] for n in dims]
             what = " and ".join((", ".join(words[:-1]), words[-1]))

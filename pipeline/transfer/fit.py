@@ -29,10 +29,10 @@ search (:mod:`pipeline.transfer.search`: the variables, the objective and the so
    edge (measured: docs/decisions.md).
 
 The search runs on the first; the answer then goes through the second and third. Where a walk fails, that
-failure becomes a constraint of the next search (:func:`walk_cut`): a fall rules out every gait as long, as
-quick and as wide (within :data:`WALK_CUT`), and the objective chooses the cheapest way out; a DMP walk stopped
-by a limit rules out every gait whose swing (stride and clearance) is not uniformly smaller; a DMP walk that
-left the support polygon also raises the plan test's ZMP margin (:data:`ZMP_TIGHTEN_M`). At most
+failure becomes a constraint of the next search (:func:`walk_cut`): nothing may ask more of the robot than the
+failed gait did, and less as :data:`CUTS` says: after a fall, a narrower step times a slower rhythm by 0.72
+(the objective chooses the split), after a DMP walk stopped by a limit a smaller swing (stride and clearance). A DMP walk
+that left the support polygon also raises the plan test's ZMP margin (:data:`ZMP_TIGHTEN_M`). At most
 :data:`TIGHTEN_ROUNDS` such rounds. So the simulation is spent on the search's answers only, a handful per fit.
 
 Every parameter's adaptation is recorded with its size and the constraint that binds it (:func:`_binding`:
@@ -67,14 +67,13 @@ LIMIT_MARGIN_RAD = 0.05  # a leg joint closer than this to a position limit bind
                           # plan (and its modulated gait) moves the joints by a few hundredths of a radian
 MODULATION = {"step_length": 1.2, "foot_clearance": 0.8}  # the walk stage's default modulated gait (factors)
 HEIGHT_RANGE = 0.04     # the hip height searched about the user's, × the leg length [m]
-TIGHTEN_ROUNDS = 4      # searches after the first where a walk failed what the plan's test passed (each one
+TIGHTEN_ROUNDS = 6      # searches after the first where a walk failed what the plan's test passed (each one
                         # PyBullet walk of the stage's length at most: 10-15 s on a 1.3 m robot here)
 ZMP_TIGHTEN_M = 0.005   # the least ZMP margin added to the plan's test per DMP walk that left the polygon (half
                         # the walk's own deficit where that is more, at most twice this: a one-frame spike
                         # of 60 mm asked for a margin no gait had) [m]
-WALK_CUT = 0.9          # a failed walk rules out the gaits at least this × as demanding in every dimension below
-CUTS = {"dynamics": ("any", ("stride", "cadence", "step_width")),   # a fall: out by any one of them
-        "walk": ("all", ("stride", "clearance"))}                    # a DMP walk: its swing, uniformly
+CUTS = {"dynamics": ("product", ("step_width", "cadence"), 0.72),   # a fall: narrower × slower by 0.72
+        "walk": ("uniform", ("stride", "clearance"), 0.9)}           # a DMP walk stopped: a smaller swing
 BOUNDED = ("stride", "clearance", "cadence", "step_width")  # no more of these than a gait whose walk failed
 CUT_WORDS = {"stride": "long", "clearance": "high", "cadence": "quick", "step_width": "wide"}
 WARM_START = {"radius": 1.0 / 16, "max_tests": 40}  # the search again from the ways out of a walk's cut
@@ -358,7 +357,7 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
     notes, n_tests, starts, failed = [], 0, None, []
 
     def plan_test(values):
-        cut = walk_cut(failed, values)
+        cut = walk_cut(failed, values, space)
         if cut is not None:
             return cut
         return evaluate(robot, scaled, size_at(full, width, values), strides=strides, dt=dt,
@@ -371,13 +370,14 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
 
     for round_ in range(TIGHTEN_ROUNDS + 1):
         record = Record()
-        best = solve(space, plan_test, record, starts=starts, corners=conservative_corners(space),
+        corners = [[within_cuts(space, c, failed) for c in g] for g in conservative_corners(space)]
+        best = solve(space, plan_test, record, starts=starts, corners=corners,
                      resolution=2.0 ** -steps, **({} if starts is None else WARM_START))
         n_tests += len(record.tests)
         if best is None and margins["zmp"] > zmp_margin_m:
             margins["zmp"] = zmp_margin_m   # a margin nothing passes: the cuts alone (a new record: the
             record = Record()               # tests at the higher margin are not these)
-            best = solve(space, plan_test, record, starts=starts, corners=conservative_corners(space),
+            best = solve(space, plan_test, record, starts=starts, corners=corners,
                          resolution=2.0 ** -steps, **WARM_START)
             n_tests += len(record.tests)
         if best is None:
@@ -411,25 +411,45 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
                    pelvis_offset_m=values["hip_height"])
 
 
-def walk_cut(failed: list, values: dict) -> Evaluation | None:
+def walk_cut(failed: list, values: dict, space: FitSpace) -> Evaluation | None:
     """The search's cuts by the walks that failed (``failed``: their points and failures). A walk's demand
     grows with each of stride, clearance, cadence and step width, so after a failure the search asks no more
-    of any of them than the failed gait did, and less by :data:`WALK_CUT` of :data:`CUTS`'s dimensions for
-    that failure's kind: a fall, of one at least of stride, cadence and step width (a fall is the lateral
-    balance's, and the objective chooses which); a DMP walk that a limit stopped, of its swing (stride and
-    clearance both, shrunk uniformly as ch. 6.1.1 scales). None where ``values`` is clear of every cut; the
-    score is the graded slack of the nearest way out (in log units of 0.1)."""
+    of any of them than the failed gait did (:data:`BOUNDED`), and less as :data:`CUTS` says for that
+    failure's kind (each dimension down to its search bound at most): after a fall, the product of the step
+    width's and the cadence's ratios to the fallen gait's at most 0.72 (a fall is the lateral balance's; a
+    narrower step alone, or a slower rhythm alone, did not make a falling walk walk: docs/decisions.md; the
+    objective chooses the split); after a DMP walk stopped by a limit, a smaller swing (stride and clearance
+    each × 0.9, as ch. 6.1.1 scales uniformly). None where ``values`` is clear of every cut; the score is the
+    graded slack of the nearest way out (log units of 0.1)."""
     for point, check in failed:
-        mode, dims = CUTS[_cut_kind(check)]
-        gaps = [math.log(WALK_CUT * point[n]) - math.log(values[n]) for n in dims]
-        below = min(math.log(point[n]) - math.log(values[n]) for n in BOUNDED) + 1e-9
-        slack = min(max(gaps) if mode == "any" else min(gaps), below) / 0.1
+        mode, dims, factor = CUTS[_cut_kind(check)]
+        ratios = [math.log(values[n]) - math.log(point[n]) for n in dims]
+        room = [math.log(space.bounds[n][0]) - math.log(point[n]) for n in dims]   # the most each can give
+        need = max(math.log(factor), sum(room)) if mode == "product" else None
+        if mode == "product":
+            gap = need - sum(ratios)
+        else:
+            gap = min(max(math.log(factor), r0) - r for r, r0 in zip(ratios, room))
+        below = min(math.log(point[n]) - math.log(values[n]) for n in BOUNDED)
+        slack = (min(gap, below) + 1e-9) / 0.1
         if slack < 0:
-            words = [CUT_WORDS[n] for n in dims]
-            what = " and ".join((", ".join(words[:-1]), words[-1]))
+            what = " and ".join(CUT_WORDS[n] for n in dims)
             return Evaluation(False, f"as {what} as a gait whose walk failed ({check.binding})", check.kind,
                               score=slack)
     return None
+
+
+def within_cuts(space: FitSpace, point: dict, failed: list) -> dict:
+    """``point`` moved inside every cut of ``failed`` (:func:`walk_cut`): no more of the bounded dimensions than
+    a failed gait, and each cut's step down (a product's split evenly), within the space's bounds."""
+    out = dict(point)
+    for values, check in failed:
+        mode, dims, factor = CUTS[_cut_kind(check)]
+        each = math.exp(math.log(factor) / len(dims)) if mode == "product" else factor
+        for n in BOUNDED:
+            top = values[n] * (each if n in dims else 1.0) * (1 - 1e-6)
+            out[n] = round(max(space.bounds[n][0], min(out[n], top)), 9)
+    return out
 
 
 def _cut_kind(check: Evaluation) -> str:
@@ -437,23 +457,34 @@ def _cut_kind(check: Evaluation) -> str:
 
 
 def ways_out(space: FitSpace, values: dict, check: Evaluation) -> list:
-    """Where the search starts again after the walk of ``values`` failed (``check``): the nearest points out of
-    that failure's cut (:func:`walk_cut`), just past :data:`WALK_CUT` × the point along each of its
-    dimensions (a fall's), or along all of them at once (a DMP walk's), within the space's bounds."""
-    mode, dims = CUTS[_cut_kind(check)]
-    shrink = lambda p, n: {**p, n: round(max(space.bounds[n][0], WALK_CUT * values[n] * (1.0 - 1e-3)), 9)}  # noqa: E731
-    if mode == "all":
-        out = dict(values)
-        for n in dims:
-            out = shrink(out, n)
-        return [out]
-    return [shrink(values, n) for n in dims if n in space.free] or [values]
+    """Where the search starts again after the walk of ``values`` failed (``check``): points just out of that
+    failure's cut (:func:`walk_cut`): for a product cut, the whole step down taken by each dimension in turn
+    (as far as its bound allows, the rest by the others) and split evenly; for a uniform one, every dimension
+    × its factor. Within the space's bounds."""
+    mode, dims, factor = CUTS[_cut_kind(check)]
+    lo = {n: space.bounds[n][0] for n in dims}
+    if mode != "product":
+        return [{**values, **{n: round(max(lo[n], factor * values[n]), 9) for n in dims}}]
+    out = []
+    orders = [list(dims[i:]) + list(dims[:i]) for i in range(len(dims))]
+    for order in orders:
+        point, left = dict(values), math.log(factor)
+        for n in order:
+            step = max(left, math.log(lo[n]) - math.log(values[n]))
+            point[n] = round(values[n] * math.exp(step - 1e-6), 9)
+            left -= step
+        out.append(point)
+    even = math.exp(math.log(factor) / len(dims))
+    out.append({**values, **{n: round(max(lo[n], even * values[n] * (1 - 1e-6)), 9) for n in dims}})
+    return out
 
 
 def _tighten(margins: dict, check: Evaluation) -> str:
     """Raise the plan test's ZMP margin where ``check`` (a failed walk) left the support polygon; every failure
     also cuts the search (:func:`walk_cut`). Returns what was done."""
-    cut = f"gaits at least {WALK_CUT:g} × as demanding ruled out"
+    mode, dims, factor = CUTS[_cut_kind(check)]
+    cut = (f"gaits as demanding ruled out ({' × '.join(CUT_WORDS[n] for n in dims)} "
+           f"{'together' if mode == 'product' else 'each'} × {factor:g} at most)")
     if check.kind != "balance":
         return cut
     deficit = -check.zmp_margin_m if np.isfinite(check.zmp_margin_m) else 0.0

@@ -246,10 +246,11 @@ def test_hip_height_search_lowers_the_pelvis_where_that_keeps_more(demos, g1, mo
 
 def test_a_fall_in_pybullet_cuts_the_search_to_a_narrower_gait(demos, g1, monkeypatch):
     """Where the nominal walk falls in PyBullet (here, by construction, while the step is wider than 0.15 m),
-    the fall rules out every gait as long, quick and wide (within WALK_CUT), and the search walks again: the
-    cheapest way out in its objective is a narrower step, so the stride and the cadence stay. A walk that
-    always falls stops after TIGHTEN_ROUNDS rounds and is not marked verified."""
-    from pipeline.transfer.fit import TIGHTEN_ROUNDS, Evaluation
+    the fall bounds the search by the failed gait and asks a narrower step times a slower rhythm by CUTS'
+    factor, and the search walks again: the stride stays (the cut asks nothing of it); the objective takes
+    the step down from the width (it weighs less than the cadence), so the cadence stays too. A walk that
+    always falls stops after TIGHTEN_ROUNDS rounds, not verified."""
+    from pipeline.transfer.fit import CUTS, TIGHTEN_ROUNDS, Evaluation
 
     d = demos["robot-like"]
     wide = replace_width(_scaled(d, g1), 0.2)
@@ -268,7 +269,10 @@ def test_a_fall_in_pybullet_cuts_the_search_to_a_narrower_gait(demos, g1, monkey
     assert fit.passed and fit.simulation["fell"] is False
     a = {x.parameter: x for x in fit.adaptations}
     assert a["step width"].kept <= 0.15 < a["step width"].scaled and "PyBullet" in a["step width"].binding
-    assert a["stride"].fraction == pytest.approx(1.0) and a["cadence"].fraction == pytest.approx(1.0)
+    falls = len(calls) - 1
+    assert a["stride"].fraction == pytest.approx(1.0)
+    assert a["cadence"].fraction == pytest.approx(1.0, abs=0.02)
+    assert a["step width"].kept == pytest.approx(0.2 * CUTS["dynamics"][2] ** falls, rel=0.02)
     assert any("fell in PyBullet" in n for n in fit.notes)
     calls.clear()
     _fake_fit_tests(monkeypatch, lambda size, off: 1.0,

@@ -74,7 +74,8 @@ ZMP_TIGHTEN_M = 0.005   # the least ZMP margin added to the plan's test per DMP 
                         # of 60 mm asked for a margin no gait had) [m]
 CUTS = {"dynamics": ("product", ("step_width", "cadence"), 0.72),   # a fall: narrower × slower by 0.72
         "walk": ("uniform", ("stride", "clearance"), 0.9)}           # a DMP walk stopped: a smaller swing
-BOUNDED = ("stride", "clearance", "cadence", "step_width")  # no more of these than a gait whose walk failed
+BOUNDED = {"dynamics": ("stride", "clearance", "cadence", "step_width"),  # no more of these than the failed
+           "walk": ("stride", "clearance", "step_width")}                 # gait (a limit's walk may quicken)
 CUT_WORDS = {"stride": "long", "clearance": "high", "cadence": "quick", "step_width": "wide"}
 WARM_START = {"radius": 1.0 / 16, "max_tests": 40}  # the search again from the ways out of a walk's cut
 FILTER_PASSES = 3       # dynamics-filter passes of the test (the walk stage runs 3)
@@ -414,7 +415,8 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
 def walk_cut(failed: list, values: dict, space: FitSpace) -> Evaluation | None:
     """The search's cuts by the walks that failed (``failed``: their points and failures). A walk's demand
     grows with each of stride, clearance, cadence and step width, so after a failure the search asks no more
-    of any of them than the failed gait did (:data:`BOUNDED`), and less as :data:`CUTS` says for that
+    of them than the failed gait did (:data:`BOUNDED`: after a DMP walk stopped by a joint or reach limit the
+    cadence may still rise, to buy back the speed a smaller swing costs), and less as :data:`CUTS` says for that
     failure's kind (each dimension down to its search bound at most): after a fall, the product of the step
     width's and the cadence's ratios to the fallen gait's at most 0.72 (a fall is the lateral balance's; a
     narrower step alone, or a slower rhythm alone, did not make a falling walk walk: docs/decisions.md; the
@@ -430,7 +432,7 @@ def walk_cut(failed: list, values: dict, space: FitSpace) -> Evaluation | None:
             gap = need - sum(ratios)
         else:
             gap = min(max(math.log(factor), r0) - r for r, r0 in zip(ratios, room))
-        below = min(math.log(point[n]) - math.log(values[n]) for n in BOUNDED)
+        below = min(math.log(point[n]) - math.log(values[n]) for n in BOUNDED[_cut_kind(check)])
         slack = (min(gap, below) + 1e-9) / 0.1
         if slack < 0:
             what = " and ".join(CUT_WORDS[n] for n in dims)
@@ -446,7 +448,7 @@ def within_cuts(space: FitSpace, point: dict, failed: list) -> dict:
     for values, check in failed:
         mode, dims, factor = CUTS[_cut_kind(check)]
         each = math.exp(math.log(factor) / len(dims)) if mode == "product" else factor
-        for n in BOUNDED:
+        for n in BOUNDED[_cut_kind(check)]:
             top = values[n] * (each if n in dims else 1.0) * (1 - 1e-6)
             out[n] = round(max(space.bounds[n][0], min(out[n], top)), 9)
     return out

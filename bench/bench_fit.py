@@ -30,10 +30,26 @@ def _normal_demo(folder: Path) -> Path:
     return folder / layout.DEMO.name
 
 
-def bench_fit(rows: list) -> None:
+def timed_fit(robot, scaled, demo, what: str, **kw):
+    """One :func:`fit_gait` of ``scaled`` on ``robot`` (``kw`` its options) and one :func:`evaluate` of the gait
+    it kept: ``(fit, fit seconds, evaluate seconds)``, or None (printed, naming ``what``) where the fit refuses."""
     from pipeline.errors import PipelineError
-    from pipeline.io.demo_file import load_demo
     from pipeline.transfer.fit import evaluate, fit_gait
+
+    t0 = time.perf_counter()
+    try:
+        fit = fit_gait(robot, scaled, demo, **kw)
+    except PipelineError as e:
+        print(f"bench: {what}: {e.problem}", file=sys.stderr)
+        return None
+    t_fit = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    evaluate(robot, scaled, fit.size, pelvis_offset_m=fit.pelvis_offset_m)
+    return fit, t_fit, time.perf_counter() - t0
+
+
+def bench_fit(rows: list) -> None:
+    from pipeline.io.demo_file import load_demo
     from pipeline.transfer.robot import load_robot
     from pipeline.transfer.scaling import scale_demonstration, scale_factors
 
@@ -46,17 +62,11 @@ def bench_fit(rows: list) -> None:
         scaled = scale_demonstration(demo, s)
         walking = robot.config.get("walking", {}) if isinstance(robot.config, dict) else {}
         caps = {"stride_m": walking.get("stride_max_m"), "clearance_m": walking.get("foot_clearance_max_m")}
-        t0 = time.perf_counter()
-        try:
-            fit = fit_gait(robot, scaled, demo, caps=caps, walk_strides=10, simulate=True,
-                           pelvis_offset_m=float(walking.get("pelvis_offset_m", 0.0)))
-        except PipelineError as e:
-            print(f"bench_fit: {name}: {e.problem}", file=sys.stderr)
+        done = timed_fit(robot, scaled, demo, name, caps=caps, walk_strides=10, simulate=True,
+                         pelvis_offset_m=float(walking.get("pelvis_offset_m", 0.0)))
+        if done is None:
             continue
-        t_fit = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        evaluate(robot, scaled, fit.size, pelvis_offset_m=fit.pelvis_offset_m)
-        t_one = time.perf_counter() - t0
+        fit, t_fit, t_one = done
         label = f"{name}: synthetic normal walk"
         rows.append(("fit", "evaluate: one passing test of the fitted gait (baseline)", label, t_one, "s", 1.0))
         sim = "walks" if fit.passed else "fails"

@@ -10,7 +10,6 @@ from __future__ import annotations
 import statistics
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -37,10 +36,9 @@ def _demo(capture: Path, static: Path | None, folder: Path) -> Path | None:
 
 
 def bench_fit_real(rows: list) -> None:
-    from pipeline.errors import PipelineError
+    from bench.bench_fit import timed_fit
     from pipeline.io.demo_file import load_demo
     from pipeline.io.layout import is_static_trial, static_trial_beside
-    from pipeline.transfer.fit import evaluate, fit_gait
     from pipeline.transfer.robot import load_robot
     from pipeline.transfer.scaling import scale_demonstration, scale_factors
     from stages.survey import captures
@@ -60,16 +58,10 @@ def bench_fit_real(rows: list) -> None:
         s = scale_factors(demo.subject_height_m, demo.subject_leg_m, demo.hip_width_m, robot.height_m,
                           robot.leg_length_m, robot.hip_width_m, "height")
         scaled = scale_demonstration(demo, s)
-        t0 = time.perf_counter()
-        try:
-            fit = fit_gait(robot, scaled, demo, walk_strides=10, simulate=True, sim_strides=10)
-        except PipelineError as e:
-            print(f"bench_fit_real: {capture.name}: {e.problem}", file=sys.stderr)
+        done = timed_fit(robot, scaled, demo, capture.name, walk_strides=10, simulate=True, sim_strides=10)
+        if done is None:
             continue
-        t_fit = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        evaluate(robot, scaled, fit.size, pelvis_offset_m=fit.pelvis_offset_m)
-        t_one = time.perf_counter() - t0
+        fit, t_fit, t_one = done
         times.append(t_fit)
         speed = fit.fractions["stride"] * fit.fractions["cadence"]
         rows.append(("fit_real", f"fit_gait ({fit.tests} tests, speed × {speed:.2f} of the scaled, PyBullet "

@@ -8,7 +8,8 @@ offline (pipeline/validate/viewer.py).
 
 Reads walk_<gait>.npz (stage walk) for each gait: foot position error against the targets, stance-foot slip,
 ground penetration of the sole corners, joint position and velocity limit violations, the ZMP of the full
-multibody model and its margin to the support polygon, swing-foot clearance; snapshots like the thesis'
+multibody model and its margin to the support polygon, swing-foot clearance, the soles' speed where they touch
+the floor, and the joint torques by inverse dynamics (pipeline/transfer/torque.py); snapshots like the thesis'
 Figs. 6.7/6.9 (PNG) and an animation (GIF). A walk whose multibody ZMP leaves the support polygon fails its
 check: the stage says so and exits 1 after writing replay.json (pipeline/validate/checks.py).
 """
@@ -22,6 +23,7 @@ import numpy as np
 from pipeline.errors import InputError
 from pipeline.io.layout import RobotFolder
 from pipeline.transfer.robot import load_robot
+from pipeline.transfer.torque import walk_torques
 from pipeline.validate.animation import draw_animation
 from pipeline.validate.checks import replay_checks
 from pipeline.validate.render import write_walk_renders
@@ -61,10 +63,13 @@ def main(args) -> int:
                                support=m["support"], zmp=m["zmp"])
             write_viewer(robot, t, q, rf.replay_viewer(g).path, zmp=m["zmp"],
                          title=f"{robot.display_name}: kinematic replay, {g} gait")
-        rf.replay_series(g).write_npz({"t": t, "zmp": m["zmp"], "cop": w["cop"], "zmp_margin": m["zmp_margin"],
-                   "support": np.asarray(m["support"]).astype(str), "com": m["com"]})
         task = rf.walk_meta(g).read_json().get("task", {}) if rf.walk_meta(g).exists() else {}
-        doc["gaits"][g] = {**summary(m), "task": task, "contacts": m.get("contacts", []),
+        torques = walk_torques(robot, t, q, m["support"])
+        rf.replay_series(g).write_npz({"t": t, "zmp": m["zmp"], "cop": w["cop"], "zmp_margin": m["zmp_margin"],
+                   "support": np.asarray(m["support"]).astype(str), "com": m["com"], "tau": torques.tau,
+                   "tau_joints": np.array(torques.joints), "effort": torques.effort,
+                   "sole_z": m["sole_pos"][:, :, 2], "sole_floor_speed": m["sole_floor_speed"]})
+        doc["gaits"][g] = {**summary(m), "task": task, "torque": torques.summary(), "contacts": m.get("contacts", []),
                            "swing_clearance": m.get("swing_clearance", []), "png": png.name,
                            "gif": gif.name, "inputs": {"walk": str(rf.walk(g).path)}}
         if not args.no_render:
@@ -76,6 +81,8 @@ def main(args) -> int:
                  "outside), %d position / %d velocity limit violations", robot.name, g, 1e3 * d["foot_pos_err_m"],
                  1e3 * d["slip_m"], 1e3 * d["penetration_m"], 1e3 * d["zmp_margin_min_m"], d["zmp_outside_frames"],
                  d["position_limit_violations"], d["velocity_limit_violations"])
+        log.info("%s %s: soles at the floor at %.3f m/s at most; inverse dynamics' peak %.2f × the effort of %s",
+                 robot.name, g, d["sole_floor_speed_max_mps"], d["torque"]["peak_share"], d["torque"]["peak_joint"])
     rf.replay.write_json(doc)
     failed = [c for c in replay_checks(doc) if not c.ok]
     for c in failed:

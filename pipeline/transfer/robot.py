@@ -567,6 +567,8 @@ def _build(cfg_path: Path, cfg: dict) -> Robot:
             _check_limits(c, model, j, val, "[locked]" if listed else "[locked] (omitted, so held at 0)")
         locked[n] = val
 
+    _effort_overrides(c, model, legs, roles, where)
+
     # --- posture
     ptable = c.get("posture", dict)
     posture: dict[str, float] = {}
@@ -590,6 +592,22 @@ def _build(cfg_path: Path, cfg: dict) -> Robot:
         leg_roles=tuple(roles), locked=locked, posture=posture, foot_length_m=foot_len, foot_width_m=foot_wid,
         contact_size_m=(float(contact[0]), float(contact[1])), height_m=c.number("robot.height_m", positive=True), leg_length_m=c.number("robot.leg_length_m", positive=True),
         hip_width_m=c.number("robot.hip_width_m", positive=True))
+
+
+def _effort_overrides(c: _Cfg, model: pin.Model, legs: dict, roles: list, where: str) -> None:
+    """Apply the optional ``[effort]`` table to ``model.effortLimit``: a role's (both legs) or a joint's motor
+    torque [N m], replacing the URDF's (the inverse dynamics' shares and the PyBullet servos use it)."""
+    for key, raw in c.get("effort", dict, default={}).items():
+        if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not math.isfinite(raw) or raw <= 0:
+            raise c.err(f"[effort] {key!r} must be a positive torque [N m], not {raw!r}")
+        if key in LEG_ROLES:
+            names = [legs[s][roles.index(key)] for s in SIDES]
+        elif model.existJointName(key) and model.getJointId(key) > 1:
+            names = [key]
+        else:
+            raise c.err(f"[effort] key {key!r} is neither a leg role ({', '.join(LEG_ROLES)}) nor a joint of {where}")
+        for n in names:
+            model.effortLimit[model.joints[model.getJointId(n)].idx_v] = float(raw)
 
 
 def _number(c: _Cfg, raw: Any, what: str) -> float:

@@ -66,6 +66,7 @@ from pipeline.transfer.robot import SIDES, Robot
 __all__ = ["ReplayError", "replay_metrics", "read_joints_csv", "support_margin", "support_margins", "joint_velocities",
            "draw_snapshots", "summary", "CONTACT_TOL_M"]
 
+FLOOR_BAND_M = 5e-5   # a sole this close to the floor (its lowest corner) must be at rest: it touches it
 CONTACT_TOL_M = 1e-3  # a foot counts as on the floor (when no support is given) if all its corners are below this
 _LIMIT_TOL = 1e-9     # [rad] slack on position limits (a value written exactly at a limit is no violation)
 
@@ -193,6 +194,9 @@ def replay_metrics(robot: Robot, t: np.ndarray, q: np.ndarray, targets=None, sup
           ``model.velocityLimit``).
         - ``zmp`` ``[N, 2]``, ``com`` ``[N, 3]``, ``zmp_margin`` ``[N]`` (signed distance to the support polygon,
           positive inside), ``zmp_margin_min_m`` and ``zmp_outside_frames``.
+        - ``sole_floor_speed`` ``[N, 2]``: each sole's speed where its lowest corner is within
+          :data:`FLOOR_BAND_M` of the floor (0 elsewhere), the larger of the two one-sided differences;
+          ``sole_floor_speed_max_mps`` its largest, with ``sole_floor_speed_side`` and ``_t_s``.
         - ``swing_clearance``: one dict per swing (``side``, ``start``, ``stop``, ``max_sole_z_m``);
           ``swing_clearance_min_m``: the lowest of those maxima (NaN without swings).
         - ``on_floor`` ``[N, 2]`` bool, ``t``, ``n_frames``.
@@ -267,6 +271,16 @@ def replay_metrics(robot: Robot, t: np.ndarray, q: np.ndarray, targets=None, sup
     out.update(contacts=contacts, slip_m=max((c["slip_m"] for c in contacts), default=0.0),
                swing_clearance=swings,
                swing_clearance_min_m=min((s["max_sole_z_m"] for s in swings), default=float("nan")))
+
+    # --- the soles at the floor: at rest wherever they are within FLOOR_BAND_M of it (a swing leaves and
+    # reaches the floor at rest); the speed of a frame is the larger of its two one-sided differences
+    step = np.linalg.norm(np.diff(sole_p, axis=0), axis=2) / dt          # [N-1, 2]
+    speed = np.maximum(np.vstack([step[:1], step]), np.vstack([step, step[-1:]]))
+    near = corners[..., 2].min(axis=2) <= FLOOR_BAND_M
+    at_floor = np.where(near, speed, 0.0)
+    kf, sf = np.unravel_index(int(np.argmax(at_floor)), at_floor.shape)
+    out.update(sole_floor_speed=at_floor, sole_floor_speed_max_mps=float(at_floor[kf, sf]),
+               sole_floor_speed_side=SIDES[sf], sole_floor_speed_t_s=float(t[kf]))
 
     # --- ground penetration
     zmin = float(corners[..., 2].min())

@@ -88,7 +88,11 @@ def sim_world(robot, q0, *, dt: float = 1e-3, substeps: int = 1, solver_iteratio
             links[info[12].decode()] = j
             if info[2] in (p.JOINT_REVOLUTE, p.JOINT_PRISMATIC):
                 joints[info[1].decode()] = j
-                effort[info[1].decode()] = float(info[10])
+                name = info[1].decode()
+                # the robot's effort (its config's [effort] table may replace the URDF's)
+                m = robot.model
+                effort[name] = (float(m.effortLimit[m.joints[m.getJointId(name)].idx_v]) if m.existJointName(name)
+                                else float(info[10]))
         foot_side = {links[n]: i for i, s in enumerate(SIDES) for n in sorted(feet[s]) if n in links}
         dyn = p.getDynamicsInfo(body, -1, physicsClientId=cid)
         mass = sum(p.getDynamicsInfo(body, j, physicsClientId=cid)[0] for j in range(-1, p.getNumJoints(body, physicsClientId=cid)))

@@ -35,6 +35,7 @@ from pipeline.errors import PipelineError
 from pipeline.gait.parameters import standing_hip_height
 from pipeline.gait.cop import contacts as plate_contacts
 from pipeline.gait.cop import cop_in_foot_frame, grf_curves
+from pipeline.gait.feet import foot_landmark
 from pipeline.gait.strides import Stride, normalise
 from pipeline.io.landmarks import landmark
 from pipeline.kinematics.joint_centres import hip_joint_centres, leg_joint_centres
@@ -111,8 +112,7 @@ def make_periodic(x: np.ndarray, sigma: float = 1.0) -> np.ndarray:
 
 def _sole(trial, side: str) -> np.ndarray:
     s = "L" if side == "left" else "R"
-    mid = 0.5 * (landmark(trial, s + "HEE") + landmark(trial, s + "TOE"))
-    return mid
+    return 0.5 * (foot_landmark(trial, side, "HEE") + foot_landmark(trial, side, "TOE"))
 
 
 def _left_foot_clearance(heel: np.ndarray, toe: np.ndarray, stance: np.ndarray,
@@ -258,7 +258,7 @@ def extract_demonstration(items: Iterable[tuple[object, list[Stride]]], conditio
         mid = 0.5 * (hjc["left"] + hjc["right"])
         widths.append(float(np.nanmedian(np.linalg.norm(hjc["left"] - hjc["right"], axis=1))))
         sole_l_abs, sole_r_abs = _sole(trial, "left"), _sole(trial, "right")
-        heel_z, toe_z = landmark(trial, "LHEE")[:, 2], landmark(trial, "LTOE")[:, 2]
+        heel_z, toe_z = foot_landmark(trial, "left", "HEE")[:, 2], foot_landmark(trial, "left", "TOE")[:, 2]
         t = trial.times
         for s in left:
             stance = (t >= s.start_s) & (t <= s.off_s)

@@ -18,6 +18,8 @@ from pipeline.gait.preprocess import PreprocessSettings, preprocess
 from pipeline.io import layout
 from pipeline.io.artifacts import save_trial
 from pipeline.io.manifest import TrialEntry, load_manifest
+from pipeline.io.anthropometry import DEFAULT_HEIGHT_M, subject_figures
+from pipeline.io.landmarks import parse_landmark_options
 from pipeline.io.readers import read_trial
 from pipeline.trial import Trial
 from stages._cli import about, output_file, parser, run
@@ -42,38 +44,66 @@ def _keep_frames(trial: Trial, frames: tuple[int, int], path: Path) -> Trial:
     return out
 
 
+def _check_labels(trial: Trial, landmarks: dict, path: Path, where: str) -> None:
+    """Warn about landmark names that are not a marker of this file (a typo is likelier than intent)."""
+    names = {n.lower() for n in trial.marker_names}
+    for canon, label in landmarks.items():
+        if label.lower() not in names and label.split(":")[-1].lower() not in names:
+            log.warning("warning: %s: %s %s = %r is not a marker of this file; the built-in names are used",
+                        path, where, canon, label)
+
+
 def _check_hints(trial: Trial, entry: TrialEntry, path: Path) -> None:
     """Warn about manifest hints that this file cannot honour (a typo is likelier than intent)."""
-    names = {n.lower() for n in trial.marker_names}
-    for canon, label in entry.landmarks.items():
-        if label.lower() not in names and label.split(":")[-1].lower() not in names:
-            log.warning("warning: %s: landmarks.%s = %r is not a marker of this file; the built-in names are used",
-                        path, canon, label)
+    _check_labels(trial, entry.landmarks, path, "landmarks table:")
     for plate in entry.plates:
         if not plate.isdigit() or not 1 <= int(plate) <= len(trial.plates):
             log.warning("warning: %s: plate hint %r but the file has %d plates", path, plate, len(trial.plates))
 
 
-def ingest_one(path: Path, out: Path, *, subject: str, condition: str, height: float, mass: float,
+def _subject(trial: Trial, path: Path, height: float | None, mass: float | None,
+             standing: Trial | None = None) -> tuple[float, float]:
+    """The subject's stature and mass for a file ingested alone, with their sources (the user's, the file's,
+    an estimate from the markers, or the defaults: :func:`pipeline.io.anthropometry.subject_figures`), printed,
+    and recorded in the trial's JSON (``anthropometry``)."""
+    fig = subject_figures(trial, path, height, mass, standing)
+    h, m = fig["height_m"], fig["mass_kg"]
+    log.info("  %s: subject height %.3f m (%s), mass %.1f kg (%s)", path.name, h.value, h.source, m.value, m.source)
+    trial.meta["anthropometry"] = {k: {"value": f.value, "source": f.source} for k, f in fig.items()}
+    defaults = [k for k, f in fig.items() if f.source.startswith("default")]
+    if defaults:
+        trial.note(f"subject anthropometry not given: {', '.join(defaults)} by default ({h.value:g} m, {m.value:g} kg)")
+        trial.meta["anthropometry_defaults"] = True
+    if h.source.startswith("estimated"):
+        trial.note(f"subject height {h.value:.3f} m {h.source} (--height sets it)")
+    return h.value, m.value
+
+
+def ingest_one(path: Path, out: Path, *, subject: str, condition: str, height: float | None, mass: float | None,
                settings: PreprocessSettings, entry: TrialEntry | None = None,
-               cop_threshold_n: float = 20.0, defaults_used: bool = False, forces: Path | None = None,
-               static: Path | None = None) -> Trial:
+               cop_threshold_n: float = 20.0, forces: Path | None = None,
+               static: Path | None = None, landmarks: dict[str, str] | None = None) -> Trial:
     """Read, preprocess and save one trial (atomic npz + json); returns the preprocessed trial. ``forces``: an
     OpenSim external-loads ``.mot`` for a TRC file; ``static``: the subject's static calibration trial, whose
     anatomical landmarks the walk lacks are carried onto it (:mod:`pipeline.gait.static_calibration`)."""
-    trial = read_trial(path, cop_threshold_n=cop_threshold_n, height_m=height, forces=forces)
+    trial = read_trial(path, cop_threshold_n=cop_threshold_n, height_m=DEFAULT_HEIGHT_M if height is None else height,
+                       forces=forces, stature_from_file=height is None)
     for line in trial.log:  # every reader correction on the console too, not only in the JSON log
         log.info("  %s: %s", path.name, line)
+    standing = None
     if static is not None:
         from pipeline.gait.static_calibration import add_static_landmarks
 
-        standing = read_trial(static, cop_threshold_n=cop_threshold_n, height_m=height)
+        standing = read_trial(static, cop_threshold_n=cop_threshold_n, height_m=DEFAULT_HEIGHT_M if height is None
+                              else height, stature_from_file=height is None)
         trial = add_static_landmarks(trial, standing)
+    if landmarks:
+        _check_labels(trial, landmarks, path, "--landmarks")
+        trial.meta["landmarks"] = dict(landmarks)
     trial.subject, trial.condition = subject, condition
+    if entry is None:
+        height, mass = _subject(trial, path, height, mass, standing)
     trial.subject_height_m, trial.subject_mass_kg = height, mass
-    if entry is None and defaults_used:
-        trial.note(f"subject anthropometry not given: default height {height} m, mass {mass} kg")
-        trial.meta["anthropometry_defaults"] = True
     if entry is not None:
         _check_hints(trial, entry, path)
         trial.meta.update({"trial_id": entry.id, "landmarks": entry.landmarks, "plate_hints": entry.plates,
@@ -101,12 +131,11 @@ def main(args) -> int:
         path = Path(args.file)
         out = output_file(args.output, ".npz", [path]) if args.output else \
             layout.trial_npz(layout.TRIALS, path.stem)
-        ingest_one(path, out, subject=args.subject, condition=args.condition,
-                   height=1.75 if args.height is None else args.height, mass=75.0 if args.mass is None else args.mass,
+        ingest_one(path, out, subject=args.subject, condition=args.condition, height=args.height, mass=args.mass,
                    settings=settings, cop_threshold_n=args.cop_threshold,
-                   defaults_used=args.height is None or args.mass is None,
                    forces=Path(args.forces) if args.forces else None,
-                   static=Path(args.static) if args.static else None)
+                   static=Path(args.static) if args.static else None,
+                   landmarks=parse_landmark_options(args.landmarks, args.landmarks_file))
         return 0
     manifest = load_manifest(args.manifest)
     for p in manifest.unlisted:
@@ -133,10 +162,16 @@ def cli(argv=None) -> int:
                    help="only this trial of the manifest (its id; repeatable): the Makefile's per-trial targets")
     p.add_argument("--static", help="with FILE: the subject's static calibration trial (a standing capture with the "
                                     "anatomical markers that the walk's clusters stand in for)")
+    p.add_argument("--landmarks", nargs="+", action="extend", metavar="NAME=LABEL",
+                   help="with FILE: the file's label for a landmark the built-in names miss, e.g. LKNE=\"r knee 1\" "
+                        "(names: LASI RASI LPSI RPSI SACR, and per side L/R + THI KNE TIB ANK HEE TOE)")
+    p.add_argument("--landmarks-file", help="with FILE: a TOML file of such names (LKNE = \"r knee 1\" lines)")
     p.add_argument("--subject", default="", help="with FILE: subject id")
     p.add_argument("--condition", default="", help="with FILE: condition label (normal, robot-like, …)")
-    p.add_argument("--height", type=float, help="with FILE: subject height [m] (default 1.75, logged as a default)")
-    p.add_argument("--mass", type=float, help="with FILE: subject mass [kg] (default 75, logged as a default)")
+    p.add_argument("--height", type=float, help="with FILE: subject height [m] (default: the file's, C3D PROCESSING:"
+                                                "Height or SUBJECT:HEIGHT or a Vicon .mp beside it, else estimated "
+                                                "from the legs' markers)")
+    p.add_argument("--mass", type=float, help="with FILE: subject mass [kg] (default: the file's, else 75, noted)")
     p.add_argument("--cop-threshold", type=float, default=20.0,
                    help="force along the plate normal [N] below which the CoP is masked (default 20)")
     p.add_argument("--min-speed", type=float, default=0.15,

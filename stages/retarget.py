@@ -19,6 +19,8 @@ import sys
 from pathlib import Path
 
 from pipeline.errors import InputError
+from pipeline.io.artifacts import read_json
+from pipeline.io.landmarks import parse_landmark_options
 from pipeline.io.layout import RobotFolder, RunFolder, events_json, trial_npz
 from pipeline.validate.checks import folder_checks, walk_figures
 from stages._cli import parser, rule_option, run
@@ -53,7 +55,10 @@ def main(args) -> int:
                      *(["--mass", str(args.mass)] if args.mass is not None else [])]
     robot_args = ["--robot", args.robot, "--robots", args.robots, "--out", str(robots)]
     render = ["--no-render"] if args.no_render else []
-    companions = [*(["--forces", args.forces] if args.forces else []), *(["--static", args.static] if args.static else [])]
+    companions = [*(["--forces", args.forces] if args.forces else []), *(["--static", args.static] if args.static else []),
+                  *(["--landmarks", *args.landmarks] if args.landmarks else []),
+                  *(["--landmarks-file", args.landmarks_file] if args.landmarks_file else [])]
+    parse_landmark_options(args.landmarks, args.landmarks_file)     # a bad name stops here, before any stage
     for option, name in ((args.forces, "--forces"), (args.static, "--static")):
         if option and not Path(option).is_file():
             raise InputError(Path(option), f"no such file (given as {name})")
@@ -86,7 +91,9 @@ def main(args) -> int:
     checks = folder_checks(folder)
     fit = plan.get("fit") or {}
     figures = walk_figures(plan, rf.replay.read_optional(), rf.dynamics.read_optional())
+    meta = (read_json(trial.with_suffix(".json")).get("meta") or {}) if trial.with_suffix(".json").exists() else {}
     summary = {"schema": run_folder.summary.schema, "input": str(src), "robot": args.robot, "rule": args.rule,
+               "subject": meta.get("anthropometry"),
                "adaptations": fit.get("adaptations", []), "fit_lines": fit.get("lines", []),
                "checks": [{"name": c.name, "ok": c.ok, "figure": c.figure} for c in checks],
                "passed": all(c.ok for c in checks), "figures": figures, "artifacts": str(folder)}
@@ -105,11 +112,16 @@ def cli(argv=None) -> int:
                                     "name starts with the TRC's)")
     p.add_argument("--static", help="the subject's static calibration trial, for a walk whose clusters stand in "
                                     "for the anatomical knee and ankle markers")
+    p.add_argument("--landmarks", nargs="+", action="extend", metavar="NAME=LABEL",
+                   help="the file's label for a landmark the built-in names miss, e.g. LKNE=\"r knee 1\"")
+    p.add_argument("--landmarks-file", help="a TOML file of such names (LKNE = \"r knee 1\" lines)")
     p.add_argument("-o", "--output", required=True, help="output folder (created)")
     p.add_argument("--robot", default="g1", help="robot configuration in --robots (default g1)")
     p.add_argument("--robots", default="robots", help="folder of robot configurations (default robots)")
-    p.add_argument("--height", type=float, help="subject height [m] (default 1.75, noted as a default)")
-    p.add_argument("--mass", type=float, help="subject mass [kg] (default 75, noted as a default)")
+    p.add_argument("--height", type=float, help="subject height [m] (default: the file's, C3D PROCESSING:Height or "
+                                                "SUBJECT:HEIGHT or a Vicon .mp beside it, else estimated from the "
+                                                "legs' markers; summary.json says which)")
+    p.add_argument("--mass", type=float, help="subject mass [kg] (default: the file's, else 75, noted)")
     p.add_argument("--subject", default="", help="subject id")
     p.add_argument("--condition", default="normal", help="condition label of the capture (default normal)")
     p.add_argument("--method", default="auto", help="event detection method (default auto)")

@@ -33,6 +33,7 @@ import sys
 from pathlib import Path
 
 from pipeline.errors import InputError
+from pipeline.io.landmarks import parse_landmark_options
 from pipeline.io.layout import SURVEY, RunFolder, is_static_trial, static_trial_beside, survey_files
 from pipeline.io.artifacts import read_json
 from pipeline.progress import Progress
@@ -159,7 +160,10 @@ def main(args) -> int:
             raise InputError(Path(item), "--min-speed takes ROBOT=SPEED (m/s), e.g. g1=0.25") from None
     common = [*(["--height", str(args.height)] if args.height is not None else []),
               *(["--mass", str(args.mass)] if args.mass is not None else []),
-              "--robots", args.robots, "--rule", args.rule, *(["--no-render"] if args.no_render else [])]
+              "--robots", args.robots, "--rule", args.rule, *(["--no-render"] if args.no_render else []),
+              *(["--landmarks", *args.landmarks] if args.landmarks else []),
+              *(["--landmarks-file", args.landmarks_file] if args.landmarks_file else [])]
+    parse_landmark_options(args.landmarks, args.landmarks_file)
     found = files
     files = [f for f in found if not is_static_trial(f)]
     statics = {f: static_trial_beside(f, found) for f in files}
@@ -214,9 +218,14 @@ def cli(argv=None) -> int:
     p.add_argument("-o", "--output", default=str(SURVEY), help=f"output folder (default {SURVEY})")
     p.add_argument("--robot", nargs="+", default=["g1"], help="robot configurations (default g1)")
     p.add_argument("--robots", default="robots", help="folder of robot configurations (default robots)")
-    p.add_argument("--height", type=float, help="subject height [m] for every file (default: retarget's)")
-    p.add_argument("--mass", type=float, help="subject mass [kg] for every file (default: retarget's)")
+    p.add_argument("--height", type=float, help="subject height [m] for every file (default: each file's own, as "
+                                                "retarget finds it)")
+    p.add_argument("--mass", type=float, help="subject mass [kg] for every file (default: each file's own, as "
+                                              "retarget finds it)")
     rule_option(p)
+    p.add_argument("--landmarks", nargs="+", action="extend", metavar="NAME=LABEL",
+                   help="labels for landmarks the built-in names miss, for every file (retarget --landmarks)")
+    p.add_argument("--landmarks-file", help="a TOML file of such names, for every file")
     p.add_argument("--jobs", type=int, default=1, help="retargets at a time (default 1)")
     p.add_argument("--reuse", action="store_true",
                    help="keep the runs already in the output folder that are newer than their capture (their "

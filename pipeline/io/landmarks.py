@@ -3,8 +3,11 @@
 The pipeline asks for landmarks by a canonical name: pelvis ``LASI``, ``RASI``, ``LPSI``, ``RPSI``, ``SACR``;
 per side ``THI``, ``KNE``, ``TIB``, ``ANK``, ``HEE``, ``TOE`` prefixed ``L``/``R`` (Plug-in Gait spelling).
 :data:`ALIASES` lists, for each, the labels of the common marker sets: Plug-in Gait (``LHEE``), dotted
-IOR/Fukuchi and OpenSim style (``L.Heel``, ``R.Toe.Tip``, ``V.Sacral``), Davis (``l heel``), ISB-style (``L_FCC``), cluster sets (``LCAL``, ``LMT2``)…
-A manifest entry may override any of them per trial (``landmarks = {LHEE = "L_HEEL"}``).
+IOR/Fukuchi and OpenSim style (``L.Heel``, ``R.Toe.Tip``, ``V.Sacral``), Davis and BTS (``l heel``, ``r knee 1``,
+``r mall``), ISB-style (``L_FCC``), OpenCap's ``_study`` markers (``r_knee_study``, ``L.ASIS_study``), cluster
+sets (``LCAL``, ``LMT2``)…
+A manifest entry may override any of them per trial (``landmarks = {LHEE = "L_HEEL"}``), and so may the
+commands' ``--landmarks LHEE=L_HEEL`` and ``--landmarks-file`` (:func:`parse_landmark_options`).
 """
 from __future__ import annotations
 
@@ -38,7 +41,13 @@ _PELVIS_ALIASES = {
 
 
 # Davis-style lower-case words; its toe marker sits on the metatarsal heads ("l met")
-_DAVIS = {"THI": ["thigh"], "KNE": ["knee"], "TIB": ["tibia"], "ANK": ["ankle"], "HEE": ["heel"], "TOE": ["toe", "met"]}
+# (BTS' Davis protocol: "r knee 1" the lateral epicondyle, "r bar 1" / "r bar 2" the thigh and shank wands,
+# "r mall" the lateral malleolus)
+_DAVIS = {"THI": ["thigh", "bar 1"], "KNE": ["knee", "knee 1"], "TIB": ["tibia", "bar 2"], "ANK": ["ankle", "mall"],
+          "HEE": ["heel"], "TOE": ["toe", "met"]}
+# OpenCap's (and Pose2Sim's) "_study" markers: lower-case side letter and underscore on the legs, a dot on the pelvis
+_OPENCAP = {"THI": [], "KNE": ["{s}_knee_study"], "TIB": [], "ANK": ["{s}_ankle_study"], "HEE": ["{s}_calc_study"],
+            "TOE": ["{s}_toe_study"]}
 
 
 def _build_aliases() -> dict[str, list[str]]:
@@ -46,9 +55,10 @@ def _build_aliases() -> dict[str, list[str]]:
     for s, side in (("L", "left"), ("R", "right")):
         for part, names in _SIDE_ALIASES.items():
             # Davis-style "l heel" / "r knee" after the lab's own spellings
-            out[s + part] = [n.format(s=s, side=side) for n in names] + [f"{s.lower()} {w}" for w in _DAVIS[part]]
+            out[s + part] = ([n.format(s=s, side=side) for n in names] + [f"{s.lower()} {w}" for w in _DAVIS[part]]
+                             + [n.format(s=s) for n in _OPENCAP[part]])
         for p in ("ASI", "PSI"):
-            out[s + p].append(f"{s.lower()} {'asis' if p == 'ASI' else 'psis'}")
+            out[s + p] += [f"{s.lower()} {'asis' if p == 'ASI' else 'psis'}", f"{s}.{p}S_study"]
     return out
 
 
@@ -95,11 +105,65 @@ def landmark(trial, name: str, overrides: dict[str, str] | None = None) -> np.nd
     idx = resolve(trial.marker_names, overrides, _seen(trial))
     if name not in idx:
         tried = ", ".join(([overrides[name]] if name in overrides else []) + ALIASES.get(name, [name]))
-        raise MissingLandmarkError(trial.source or None,
-                                   f"landmark {name} not found (looked for: {tried}); where the walk's clusters "
-                                   f"stand in for it, give the static trial that has it (--static FILE), else "
-                                   f"name it in the manifest's landmarks table")
+        raise MissingLandmarkError(trial.source or None, f"landmark {name} not found (looked for: {tried}); "
+                                                         + missing_hint(trial.marker_names, name))
     return trial.markers[:, idx[name], :]
+
+
+def closest_labels(marker_names: list[str], name: str, n: int = 3) -> list[str]:
+    """The file's labels nearest to canonical landmark ``name`` and its aliases (difflib's ratio), best first."""
+    import difflib
+
+    labels = {_norm(m): m for m in marker_names}
+    score = {}
+    for alias in ALIASES.get(name, [name]):
+        for hit in difflib.get_close_matches(_norm(alias), list(labels), n=n, cutoff=0.5):
+            r = difflib.SequenceMatcher(None, _norm(alias), hit).ratio()
+            score[hit] = max(score.get(hit, 0.0), r)
+    return [labels[k] for k in sorted(score, key=lambda k: -score[k])[:n]]
+
+
+def missing_hint(marker_names: list[str], name: str) -> str:
+    """What to do about a missing landmark: the file's closest labels, the options that name it, the static
+    trial."""
+    near = closest_labels(marker_names, name)
+    where = f"the file's closest labels: {', '.join(repr(x) for x in near)}; " if near else ""
+    return (f"{where}name the file's label with --landmarks {name}=LABEL (or --landmarks-file, or the manifest's "
+            f"landmarks table); where the walk's clusters stand in for it, give the static trial that has it "
+            f"(--static FILE)")
+
+
+def parse_landmark_options(pairs: list[str] | None, file: str | None = None) -> dict[str, str]:
+    """The user's landmark names: ``NAME=LABEL`` pairs (``--landmarks``) over a TOML file of them
+    (``--landmarks-file``: ``LKNE = "r knee 1"`` lines, at the top or in a ``[landmarks]`` table). Each NAME
+    must be a canonical landmark (:data:`CANONICAL`). Raises InputError naming the option."""
+    import tomllib
+    from pathlib import Path
+
+    from pipeline.errors import InputError
+
+    out: dict[str, str] = {}
+    if file:
+        try:
+            doc = tomllib.loads(Path(file).read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
+            raise InputError(Path(file), f"not a landmarks TOML file ({e}); give --landmarks-file lines such as "
+                                         f"LKNE = \"r knee 1\"") from None
+        table = doc.get("landmarks", doc)
+        for k, v in table.items():
+            if not isinstance(v, str):
+                raise InputError(Path(file), f"landmark {k} must name a label (a string), not {v!r}")
+            out[k] = v
+    for pair in pairs or []:
+        name, eq, label = pair.partition("=")
+        if not eq or not name.strip() or not label.strip():
+            raise InputError("--landmarks", f"{pair!r} is not NAME=LABEL (e.g. LKNE=\"r knee 1\")")
+        out[name.strip()] = label.strip()
+    bad = sorted(k for k in out if k not in CANONICAL)
+    if bad:
+        raise InputError(Path(file) if file and not pairs else "--landmarks",
+                         f"{', '.join(bad)}: not a landmark the pipeline uses (one of {', '.join(CANONICAL)})")
+    return out
 
 
 def pelvis_centre(trial) -> np.ndarray:

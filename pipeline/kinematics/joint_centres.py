@@ -14,7 +14,7 @@ import warnings
 import numpy as np
 
 from pipeline.errors import MissingLandmarkError
-from pipeline.io.landmarks import resolve
+from pipeline.io.landmarks import missing_hint, resolve
 
 
 def _seen(trial) -> np.ndarray:
@@ -31,7 +31,8 @@ def pelvis_frame(trial) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
     src = trial.source or None
     for need in ("LASI", "RASI"):
         if need not in idx:
-            raise MissingLandmarkError(src, f"landmark {need} not found: the hip joint centre needs both ASIS markers")
+            raise MissingLandmarkError(src, f"landmark {need} not found: the hip joint centre needs both ASIS "
+                                            f"markers; {missing_hint(trial.marker_names, need)}")
     m = trial.markers
     lasi, rasi = m[:, idx["LASI"]], m[:, idx["RASI"]]
     nan = np.full((len(m), 3), np.nan)
@@ -40,7 +41,7 @@ def pelvis_frame(trial) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
     back = np.where(np.isfinite(psis).all(axis=1)[:, None], psis, sacr)
     if "SACR" not in idx and not ("LPSI" in idx and "RPSI" in idx):
         raise MissingLandmarkError(src, "landmark LPSI/RPSI (or SACR) not found: the hip joint centre needs a "
-                                        "posterior pelvis marker")
+                                        f"posterior pelvis marker; {missing_hint(trial.marker_names, 'SACR')}")
     origin = 0.5 * (lasi + rasi)
     y = lasi - rasi
     pw = np.linalg.norm(y, axis=1)
@@ -82,12 +83,14 @@ def leg_joint_centres(trial, *, knee_width_m: float | None = None, ankle_width_m
     radius, along the normal of the leg plane (hip, knee, ankle centres), found by a few fixed-point passes
     starting from the plane through the markers. Widths come from the arguments, else the manifest
     (``knee_width_m``, ``ankle_width_m``), else anthropometry (0.056 and 0.040 × stature).
-    Heel and toe points are the HEE and TOE markers.
+    Heel and toe points are the HEE and TOE markers (a heel the file lacks placed on the ankle and toe markers:
+    :func:`pipeline.gait.feet.foot_landmark`).
     """
     extra = trial.meta.get("subject_extra", {}) or {}
     h = float(trial.subject_height_m) if np.isfinite(trial.subject_height_m) else 1.75
     kw = knee_width_m or extra.get("knee_width_m") or 0.056 * h
     aw = ankle_width_m or extra.get("ankle_width_m") or 0.040 * h
+    from pipeline.gait.feet import foot_landmark
     from pipeline.io.landmarks import landmark
 
     hjc = hip_joint_centres(trial)
@@ -105,5 +108,5 @@ def leg_joint_centres(trial, *, knee_width_m: float | None = None, ankle_width_m
             kjc = kne - (kw / 2 + marker_radius_m) * n
             ajc = ank - (aw / 2 + marker_radius_m) * n
         out[s + "HJC"], out[s + "KJC"], out[s + "AJC"] = hip, kjc, ajc
-        out[s + "HEE"], out[s + "TOE"] = landmark(trial, s + "HEE"), landmark(trial, s + "TOE")
+        out[s + "HEE"], out[s + "TOE"] = foot_landmark(trial, side, "HEE"), foot_landmark(trial, side, "TOE")
     return out

@@ -47,3 +47,84 @@ def test_missing_landmark_names_file_and_landmark():
 def test_real_marker_sets_resolve(rel, expected):
     t = read_c3d(shared_file(rel))
     assert expected <= set(resolve(t.marker_names))
+
+
+def _sides(left: dict) -> dict:
+    """A left-side table and its right side: ``l `` → ``r ``, ``L`` → ``R`` / ``r`` as the protocol writes it."""
+    out = dict(left)
+    for canon, label in left.items():
+        if canon[0] != "L":
+            continue
+        if label.startswith("l "):
+            out["R" + canon[1:]] = "r " + label[2:]
+        elif label.endswith("_study") and "." not in label:
+            out["R" + canon[1:]] = "r" + label[1:]              # OpenCap: L_knee_study, r_knee_study
+        else:
+            out["R" + canon[1:]] = "R" + label[1:]
+    return out
+
+
+PROTOCOLS = {   # canonical → the protocol's own label
+    "BTS / Davis": _sides({"LASI": "l asis", "LPSI": "l psis", "LTHI": "l bar 1", "LKNE": "l knee 1",
+                           "LTIB": "l bar 2", "LANK": "l mall", "LHEE": "l heel", "LTOE": "l met"}),
+    "OpenCap": _sides({"LASI": "L.ASIS_study", "LPSI": "L.PSIS_study", "LKNE": "L_knee_study",
+                       "LANK": "L_ankle_study", "LHEE": "L_calc_study", "LTOE": "L_toe_study"}),
+    "OpenSim": _sides({"LASI": "L.ASIS", "LPSI": "L.PSIS", "LKNE": "L.Knee.Lat", "LANK": "L.Ankle.Lat",
+                       "LHEE": "L.Heel", "LTOE": "L.Toe.Tip"}),
+}
+
+
+@pytest.mark.parametrize("protocol", sorted(PROTOCOLS))
+def test_a_protocol_s_names_on_a_renamed_copy_of_the_default_data(protocol):
+    """The default data's walk with its markers renamed to a protocol's labels: every landmark the pipeline
+    needs resolves to the same marker, and the legs' joint centres are the same to the bit."""
+    from pipeline.kinematics.joint_centres import leg_joint_centres
+    from tests.conftest import ROOT
+
+    t = read_c3d(ROOT / "raw" / "S01_normal_01.c3d")
+    t.subject_height_m = 1.85
+    before = resolve(t.marker_names)
+    centres = leg_joint_centres(t)
+    table = PROTOCOLS[protocol]
+    assert set(table) <= set(before)
+    label_of = {before[c]: lab for c, lab in table.items()}
+    t.marker_names = [label_of.get(i, n) for i, n in enumerate(t.marker_names)]
+    after = resolve(t.marker_names)
+    assert {c: after.get(c) for c in table} == {c: before[c] for c in table}
+    again = leg_joint_centres(t)
+    assert all(np.array_equal(again[k], centres[k], equal_nan=True) for k in centres)
+    assert resolve(["sacrum", "V.Sacral"])["SACR"] == 0
+
+
+def test_a_label_the_names_miss_is_named_by_an_option(tmp_path, capsys):
+    """The default walk with its knee markers under a lab's own labels: ingest → demo stops on the knee with one
+    line naming --landmarks and the file's closest labels; with ``--landmarks`` (or ``--landmarks-file``) it
+    gives a demonstration; a name the pipeline does not use is one error naming the option."""
+    from pipeline.io.trc import write_trc
+    from stages import demo as demo_stage
+    from stages import events as events_stage
+    from stages import ingest as ingest_stage
+    from tests.conftest import ROOT
+
+    t = read_c3d(ROOT / "raw" / "S01_normal_01.c3d")
+    t.marker_names = [{"LKNE": "KneeLatL", "RKNE": "KneeLatR"}.get(n, n) for n in t.marker_names]
+    trc = tmp_path / "walk.trc"
+    write_trc(t, trc)
+
+    def chain(*extra):
+        out = tmp_path / f"run{len(extra)}"
+        code = ingest_stage.cli(["-q", str(trc), "-o", str(out / "T.npz"), "--height", "1.85", *extra])
+        if code == 0:
+            code = events_stage.cli(["-q", str(out / "T.npz"), "--method", "auto", "-o", str(out / "e" / "T.json")])
+        if code == 0:
+            code = demo_stage.cli(["-q", str(out / "T.npz"), "--events-dir", str(out / "e"), "-o", str(out / "d.npz")])
+        return code, capsys.readouterr().err.strip().splitlines()
+
+    code, err = chain()
+    assert code == 2 and len(err) == 1 and ("LKNE" in err[0] or "RKNE" in err[0])
+    assert "--landmarks" in err[0] and "'KneeLat" in err[0]
+    assert chain("--landmarks", "LKNE=KneeLatL", "RKNE=KneeLatR")[0] == 0
+    (tmp_path / "names.toml").write_text('[landmarks]\nLKNE = "KneeLatL"\nRKNE = "KneeLatR"\n')
+    assert chain("--landmarks-file", str(tmp_path / "names.toml"))[0] == 0
+    code, err = chain("--landmarks", "KNEE=KneeLatL")
+    assert code == 2 and len(err) == 1 and err[0].startswith("error: --landmarks:") and "KNEE" in err[0]

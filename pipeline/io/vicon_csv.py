@@ -9,7 +9,9 @@ row:
     devices (EMG…) are ignored, with a log line. One row per analog sample, numbered ``Frame`` (camera frame)
     and ``Sub Frame`` (0…n-1 within the frame).
 ``Trajectories``
-    markers at the camera rate, one ``Subject:LABEL`` group of ``X, Y, Z`` columns per marker [mm].
+    markers at the camera rate, one ``Subject:LABEL`` group of ``X, Y, Z`` columns per marker [mm]; groups of
+    fewer than three columns not labelled X, Y, Z (Nexus' derived ``Magnitude( X )`` columns, model outputs
+    mixed into the section) are ignored, with one log line.
 ``Events``
     ``Subject, Context, Name, Time (s), Description`` rows (``Left``/``Right``, ``Foot Strike``/``Foot Off``).
 ``Model Outputs``, ``Joints``, ``Segments``
@@ -343,6 +345,21 @@ def _pick_xyz(path, sec: _DataSection, g: _Group, letters: tuple[str, str, str],
     return [0, 1, 2]
 
 
+def _positions(sec: _DataSection, note) -> list[_Group]:
+    """The Trajectories groups that are marker positions: a group of fewer than three columns and not
+    labelled X, Y, Z is one of Nexus' derived outputs (a ``Magnitude( X )`` column, a model output mixed into
+    the section), ignored with one note."""
+    keep, derived = [], []
+    for g in sec.groups:
+        low = {lab.lower() for lab in g.labels}
+        (derived if len(g.cols) < 3 and not {"x", "y", "z"} <= low else keep).append(g)
+    if derived:
+        names = [f"{g.name!r} ({', '.join(g.labels)})" for g in derived[:4]]
+        note(f"Trajectories: ignored {len(derived)} derived column group(s) of fewer than 3 components, not marker "
+             f"positions: {', '.join(names)}{' …' if len(derived) > 4 else ''}")
+    return keep
+
+
 def _unit_factor(path, sec: _DataSection, g: _Group, i: int, kind: str, note) -> tuple[float, str]:
     raw = g.units[i]
     col = g.cols[i]
@@ -417,14 +434,15 @@ def _frames(path, sec: _DataSection, decimal_comma: bool, *, with_sub: bool
 
 
 def _read_trajectories(path, sec: _DataSection, note, decimal_comma):
-    if not sec.groups:
+    groups = _positions(sec, note)
+    if not groups:
         raise InputError(path, f"line {sec.header_line - 1}: the Trajectories section names no markers")
     frames, _ = _frames(path, sec, decimal_comma, with_sub=False)
     first, last = int(frames.min()), int(frames.max())
     n_frames = last - first + 1
     cols, labels, scales, raw_names = [], [], [], []
     converted: dict[str, float] = {}
-    for g in sec.groups:
+    for g in groups:
         picked = _pick_xyz(path, sec, g, ("x", "y", "z"), note)
         raw_names.append(g.name)
         for i in picked:

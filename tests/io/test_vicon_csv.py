@@ -347,3 +347,33 @@ def test_a_full_nexus_export_is_read(tmp_path):
     assert any("'Trajectory Count' is not a marker" in line for line in full.log)
     for title in ("Joints", "Model Outputs", "Segments"):
         assert any(f"skipped the '{title}' section" in line for line in full.log)
+
+
+def test_derived_single_component_columns_are_ignored_with_a_note(tmp_path, caplog):
+    """A full Nexus export whose Trajectories also hold derived outputs (a one-column ``Magnitude( X )``
+    group per marker after the XYZ ones): the markers are read as without them, with one note."""
+    import logging
+
+    from pipeline.io.c3d import read_c3d
+    from pipeline.io.vicon_csv import read_vicon_csv, write_vicon_csv
+    from tests.conftest import ROOT
+
+    t = read_c3d(ROOT / "raw" / "S01_normal_01.c3d")
+    plain, mixed = tmp_path / "plain.csv", tmp_path / "mixed.csv"
+    write_vicon_csv(t, plain)
+    lines = plain.read_text().splitlines()
+    start = next(i for i, ln in enumerate(lines) if ln.startswith("Trajectories"))
+    end = next((i for i in range(start + 1, len(lines)) if not lines[i].strip(", ")), len(lines))
+    extra = {start + 2: ",Subject:LASI,Subject:RASI", start + 3: ",Magnitude( X ),Magnitude( X )",
+             start + 4: ",mm,mm"}
+    out = [ln + extra.get(i, ",," if start < i < end and i > start + 4 else ",,") if start <= i < end else ln
+           for i, ln in enumerate(lines)]
+    for i in range(start + 5, end):
+        out[i] = lines[i] + ",1.5,2.5"
+    mixed.write_text("\n".join(out) + "\n")
+    a = read_vicon_csv(plain)
+    with caplog.at_level(logging.INFO):
+        b = read_vicon_csv(mixed)
+    assert b.marker_names == a.marker_names
+    assert np.array_equal(a.markers, b.markers, equal_nan=True)
+    assert any("derived column group" in ln and "Magnitude" in ln for ln in b.log)

@@ -28,6 +28,7 @@ import numpy as np
 from pipeline.errors import InputError
 from pipeline.io.artifacts import atomic_path, sha256_file
 from pipeline.io.labels import parse_event_label, strip_prefix, unique_names
+from pipeline.io.anthropometry import from_c3d_parameters
 from pipeline.io.plausibility import check_length_unit, unit_warning
 from pipeline.io.units import FORCE, LENGTH, factor
 from pipeline.trial import Event, ForcePlate, Trial
@@ -412,7 +413,8 @@ def _cop_on_surface(force: np.ndarray, moment: np.ndarray, centre: np.ndarray, n
         return centre + np.cross(n, moment) / (force @ n)[:, None]
 
 
-def read_c3d(path: str | Path, *, cop_threshold_n: float = 20.0, height_m: float | None = None) -> Trial:
+def read_c3d(path: str | Path, *, cop_threshold_n: float = 20.0, height_m: float | None = None,
+             stature_from_file: bool = False) -> Trial:
     """Read a C3D file into a :class:`Trial` in the file's lab frame, SI units.
 
     Parameters
@@ -443,6 +445,9 @@ def read_c3d(path: str | Path, *, cop_threshold_n: float = 20.0, height_m: float
     labels_raw = (labels_raw + [f"UNLABELLED{i}" for i in range(len(labels_raw), n_points)])[:n_points]
     residuals = np.asarray(c["data"]["meta_points"]["residuals"], float).reshape(-1, n_points, pts.shape[2])[0] \
         if n_points else np.zeros((0, pts.shape[2]))
+    own = from_c3d_parameters(params)       # the subject's stature and mass, where the file carries them
+    if stature_from_file and "height_m" in own:
+        height_m = own["height_m"].value
     skip = _non_marker_labels(params)
     keep = [i for i, lab in enumerate(labels_raw) if lab.strip() not in skip]
     if len(keep) < n_points:
@@ -473,6 +478,7 @@ def read_c3d(path: str | Path, *, cop_threshold_n: float = 20.0, height_m: float
     trial = Trial(markers=xyz, marker_names=names, point_rate=rate, start_time_s=start_time,
                   analog_rate=analog_rate, plates=plates, events=events, source=str(path),
                   sha256=sha256_file(path), frame="lab", log=notes)
+    trial.meta["anthropometry_file"] = {k: [f.value, f.source] for k, f in own.items()}
     trial.meta["first_frame"] = first + 1
     trial.meta["n_points_in_file"] = n_points
     trial.meta["n_event_labels"] = len(_param(params, "EVENT", "LABELS", []) or [])

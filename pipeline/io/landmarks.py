@@ -4,7 +4,7 @@ The pipeline asks for landmarks by a canonical name: pelvis ``LASI``, ``RASI``, 
 per side ``THI``, ``KNE``, ``TIB``, ``ANK``, ``HEE``, ``TOE`` prefixed ``L``/``R`` (Plug-in Gait spelling).
 :data:`ALIASES` lists, for each, the labels of the common marker sets: Plug-in Gait (``LHEE``), dotted
 IOR/Fukuchi and OpenSim style (``L.Heel``, ``R.Toe.Tip``, ``V.Sacral``), Davis and BTS (``l heel``, ``r knee 1``,
-``r mall``), ISB-style (``L_FCC``), OpenCap's ``_study`` markers (``r_knee_study``, ``L.ASIS_study``), cluster
+``r mall``), ISB-style (``L_FCC``), IOR (``RLE``, ``RLM``, ``RCA``, ``RSMH``), OpenCap's ``_study`` markers (``r_knee_study``, ``L.ASIS_study``), cluster
 sets (``LCAL``, ``LMT2``)…
 A manifest entry may override any of them per trial (``landmarks = {LHEE = "L_HEEL"}``), and so may the
 commands' ``--landmarks LHEE=L_HEEL`` and ``--landmarks-file`` (:func:`parse_landmark_options`).
@@ -46,6 +46,9 @@ _PELVIS_ALIASES = {
 _DAVIS = {"THI": ["thigh", "bar 1"], "KNE": ["knee", "knee 1"], "TIB": ["tibia", "bar 2"], "ANK": ["ankle", "mall"],
           "HEE": ["heel"], "TOE": ["toe", "met"]}
 # OpenCap's (and Pose2Sim's) "_study" markers: lower-case side letter and underscore on the legs, a dot on the pelvis
+# IOR (Leardini et al.'s foot and leg protocol): lateral epicondyle, lateral malleolus, calcaneus, second
+# metatarsal head
+_IOR = {"THI": [], "KNE": ["{s}LE"], "TIB": [], "ANK": ["{s}LM"], "HEE": ["{s}CA"], "TOE": ["{s}SMH", "{s}SM"]}
 _OPENCAP = {"THI": [], "KNE": ["{s}_knee_study"], "TIB": [], "ANK": ["{s}_ankle_study"], "HEE": ["{s}_calc_study"],
             "TOE": ["{s}_toe_study"]}
 
@@ -56,7 +59,7 @@ def _build_aliases() -> dict[str, list[str]]:
         for part, names in _SIDE_ALIASES.items():
             # Davis-style "l heel" / "r knee" after the lab's own spellings
             out[s + part] = ([n.format(s=s, side=side) for n in names] + [f"{s.lower()} {w}" for w in _DAVIS[part]]
-                             + [n.format(s=s) for n in _OPENCAP[part]])
+                             + [n.format(s=s) for n in _OPENCAP[part] + _IOR[part]])
         for p in ("ASI", "PSI"):
             out[s + p] += [f"{s.lower()} {'asis' if p == 'ASI' else 'psis'}", f"{s}.{p}S_study"]
     return out

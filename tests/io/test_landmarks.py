@@ -69,6 +69,9 @@ PROTOCOLS = {   # canonical → the protocol's own label
                            "LTIB": "l bar 2", "LANK": "l mall", "LHEE": "l heel", "LTOE": "l met"}),
     "OpenCap": _sides({"LASI": "L.ASIS_study", "LPSI": "L.PSIS_study", "LKNE": "L_knee_study",
                        "LANK": "L_ankle_study", "LHEE": "L_calc_study", "LTOE": "L_toe_study"}),
+    "ISB": _sides({"LASI": "L_IAS", "LPSI": "L_IPS", "LKNE": "L_FLE", "LANK": "L_FAL", "LHEE": "L_FCC",
+                   "LTOE": "L_FM2"}),
+    "IOR": _sides({"LASI": "LASIS", "LPSI": "LPSIS", "LKNE": "LLE", "LANK": "LLM", "LHEE": "LCA", "LTOE": "LSMH"}),
     "OpenSim": _sides({"LASI": "L.ASIS", "LPSI": "L.PSIS", "LKNE": "L.Knee.Lat", "LANK": "L.Ankle.Lat",
                        "LHEE": "L.Heel", "LTOE": "L.Toe.Tip"}),
 }

@@ -7,9 +7,9 @@ all take the stand-in from :func:`stand_in`; each passes its own landmark index 
 it has data, the others any marker of the file). The CoP footprint (:func:`pipeline.gait.cop.footprint`) needs the
 heel itself (its heel→toe axis), so it takes no stand-in.
 
-The foot's geometry (the pose filter's rigid foot, the demonstration's sole) needs a heel *point*: where the
-file has none with data, :func:`foot_landmark` places one on the foot's ankle and toe markers
-(:func:`virtual_heel`).
+The foot's geometry (the pose filter's rigid foot, the demonstration's sole) needs a heel *point*, and the leg
+an ankle: where the file has none with data, :func:`foot_landmark` places the heel on the foot's ankle and toe
+markers (:func:`virtual_heel`), the ankle on its heel and toe markers (:func:`virtual_ankle`).
 
 Positions [m], ``[T, 3]``, in the trial's frame.
 """
@@ -81,18 +81,43 @@ def virtual_heel(ankle: np.ndarray, toe: np.ndarray) -> np.ndarray:
     :data:`HEEL_BEHIND_ANKLE` × the ankle→toe span behind the ankle, at the toe marker's height; so it rises
     with the foot's pitch at heel-off and lies on the floor with the toe in flat stance. Laterally it is on the
     foot's midline, the toe marker's (the ankle marker is on the lateral malleolus)."""
-    d = (toe - ankle)[:, [0, 2]]                                           # sagittal: forward, up
+    f = HEEL_BEHIND_ANKLE
+    xz = _sagittal_rigid(ankle, toe, lambda a, t: (a[0] - f * (t[0] - a[0]), t[1]))
+    return np.column_stack([xz[:, 0], toe[:, 1], xz[:, 1]])
+
+
+#: the lateral malleolus' height above the floor / stature (Drillis & Contini), and its marker's distance from
+#: the foot's midline / stature (half the ankle's width, 0.040 of the stature, and a marker's radius)
+MALLEOLUS_HEIGHT_PER_STATURE = 0.039
+MALLEOLUS_LATERAL_PER_STATURE = 0.024
+
+
+def _sagittal_rigid(base: np.ndarray, tip: np.ndarray, point_at_flat) -> np.ndarray:
+    """``[T, 2]`` (x, z) of a point rigid with the segment ``base`` → ``tip`` ``[T, 3]`` in the sagittal plane,
+    placed by ``point_at_flat(base_xz, tip_xz)`` on the frame where the segment is most level."""
+    d = (tip - base)[:, [0, 2]]
     span = np.linalg.norm(d, axis=1)
     ok = np.isfinite(span) & (span > 1e-6)
     if not ok.any():
-        return np.full_like(ankle, np.nan)
-    a = d / np.where(ok, span, np.nan)[:, None]                            # ankle → toe, unit
-    n = np.column_stack([-a[:, 1], a[:, 0]])                               # ⟂ a, upward when a points forward
-    k = int(np.nanargmin(np.where(ok, np.abs(a[:, 1]), np.nan)))           # the flattest frame
-    flat = np.array([-HEEL_BEHIND_ANKLE * d[k, 0], d[k, 1]])              # heel − ankle there (x, z)
-    alpha, beta = float(flat @ a[k]), float(flat @ n[k])
-    xz = ankle[:, [0, 2]] + alpha * a + beta * n
-    return np.column_stack([xz[:, 0], toe[:, 1], xz[:, 1]])
+        return np.full((len(base), 2), np.nan)
+    a = d / np.where(ok, span, np.nan)[:, None]
+    n = np.column_stack([-a[:, 1], a[:, 0]])
+    k = int(np.nanargmin(np.where(ok, np.abs(a[:, 1]), np.nan)))
+    rel = np.asarray(point_at_flat(base[k, [0, 2]], tip[k, [0, 2]]), float) - base[k, [0, 2]]
+    alpha, beta = float(rel @ a[k]), float(rel @ n[k])
+    return base[:, [0, 2]] + alpha * a + beta * n
+
+
+def virtual_ankle(heel: np.ndarray, toe: np.ndarray, stature_m: float, side: str) -> np.ndarray:
+    """``[T, 3]`` a lateral-malleolus point carried by the heel and toe markers (a protocol without ankle
+    markers: BTS' Davis set), in the progression frame: rigid with them in the sagittal plane, on the flattest
+    frame at the point the heel lies :data:`HEEL_BEHIND_ANKLE` behind (along the walk), at
+    :data:`MALLEOLUS_HEIGHT_PER_STATURE` × the stature above the floor; laterally
+    :data:`MALLEOLUS_LATERAL_PER_STATURE` × the stature out of the foot's midline."""
+    f = HEEL_BEHIND_ANKLE
+    xz = _sagittal_rigid(heel, toe, lambda h, t: ((h[0] + f * t[0]) / (1 + f), MALLEOLUS_HEIGHT_PER_STATURE * stature_m))
+    out = MALLEOLUS_LATERAL_PER_STATURE * stature_m * (1.0 if side == "left" else -1.0)
+    return np.column_stack([xz[:, 0], 0.5 * (heel[:, 1] + toe[:, 1]) + out, xz[:, 1]])
 
 
 def foot_landmark(trial, side: str, part: str) -> np.ndarray:
@@ -102,14 +127,23 @@ def foot_landmark(trial, side: str, part: str) -> np.ndarray:
     neither is possible (the error names the missing marker)."""
     s = _LETTER[side]
     if part == "HEE" and not _has_data(trial, s + "HEE") and _has_data(trial, s + "ANK") and _has_data(trial, s + "TOE"):
-        key = (id(trial), side)
-        if key not in _TOLD:
-            _TOLD.add(key)
-            log.info("%s: no %sHEE marker with data: the heel placed from %sANK and %sTOE (the foot's ankle-toe "
-                     "axis, %.1f × its span behind the ankle, at the toe's height)", trial.source or "trial", s, s, s,
-                     HEEL_BEHIND_ANKLE)
+        _tell(trial, side, f"no {s}HEE marker with data: the heel placed from {s}ANK and {s}TOE (the foot's "
+                           f"ankle-toe axis, {HEEL_BEHIND_ANKLE:g} × its span behind the ankle, at the toe's height)")
         return virtual_heel(landmark(trial, s + "ANK"), landmark(trial, s + "TOE"))
+    if part == "ANK" and not _has_data(trial, s + "ANK") and _has_data(trial, s + "HEE") and _has_data(trial, s + "TOE"):
+        h = float(trial.subject_height_m) if np.isfinite(trial.subject_height_m) else 1.75
+        _tell(trial, side, f"no {s}ANK marker with data: the ankle placed from {s}HEE and {s}TOE (at "
+                           f"{MALLEOLUS_HEIGHT_PER_STATURE:g} × the stature above the floor, beside the foot)")
+        return virtual_ankle(landmark(trial, s + "HEE"), landmark(trial, s + "TOE"), h, side)
     return landmark(trial, s + part)
+
+
+def _tell(trial, side: str, line: str) -> None:
+    """Print ``line`` once per trial and side."""
+    key = (id(trial), side, line[:12])
+    if key not in _TOLD:
+        _TOLD.add(key)
+        log.info("%s: %s", trial.source or "trial", line)
 
 
 _TOLD: set = set()

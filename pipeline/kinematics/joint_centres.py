@@ -96,7 +96,7 @@ def leg_joint_centres(trial, *, knee_width_m: float | None = None, ankle_width_m
     hjc = hip_joint_centres(trial)
     out = {}
     for side, s in (("left", "L"), ("right", "R")):
-        kne, ank = landmark(trial, s + "KNE"), landmark(trial, s + "ANK")
+        kne, ank = landmark(trial, s + "KNE"), foot_landmark(trial, side, "ANK")
         hip = hjc[side]
         lateral_sign = 1.0 if side == "left" else -1.0
         kjc, ajc = kne, ank

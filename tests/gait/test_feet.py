@@ -46,12 +46,15 @@ def test_without_its_heel_markers_a_trial_s_heel_is_placed_near_the_real_one(def
     """The default data's robot-like pass with its heel markers renamed away: the placed heel lies within 3 cm
     of the real heel marker on every frame (anthropometric proportions, not the subject's own foot)."""
     trial = default_trial
+    names = list(trial.marker_names)
     real = {s: foot_landmark(trial, s, "HEE").copy() for s in ("left", "right")}
-    trial.marker_names = [n + "_gone" if n in ("LHEE", "RHEE") else n for n in trial.marker_names]
-    for side in ("left", "right"):
-        placed = foot_landmark(trial, side, "HEE")
-        err = np.linalg.norm(placed - real[side], axis=1)
-        assert np.nanmax(err) < 0.03, (side, np.nanmax(err))
+    trial.marker_names = [n + "_gone" if n in ("LHEE", "RHEE") else n for n in names]
+    try:
+        for side in ("left", "right"):
+            err = np.linalg.norm(foot_landmark(trial, side, "HEE") - real[side], axis=1)
+            assert np.nanmax(err) < 0.03, (side, np.nanmax(err))
+    finally:
+        trial.marker_names = names
 
 
 @pytest.mark.parametrize("rel", ["c3dorg/gait-pig.c3d", "c3dorg/gait-raw.c3d"])
@@ -63,3 +66,37 @@ def test_real_trials_without_a_heel_give_a_demonstration(rel, tmp_path):
                              "--height", "1.75"]) == 0
     assert events_stage.cli(["-q", str(t), "--method", "auto", "-o", str(e)]) == 0
     assert demo_stage.cli(["-q", str(t), "--events-dir", str(e.parent), "-o", str(tmp_path / "demo.npz")]) == 0
+
+
+def test_without_its_ankle_markers_a_trial_s_ankle_is_placed_near_the_real_one(default_trial):
+    """The default robot-like pass with its ankle markers renamed away (BTS' Davis set has none): the ankle placed
+    on the heel and toe lies within 4 cm of the real ankle marker on every frame."""
+    trial = default_trial
+    names = list(trial.marker_names)
+    real = {s: foot_landmark(trial, s, "ANK").copy() for s in ("left", "right")}
+    trial.marker_names = [n + "_gone" if n in ("LANK", "RANK") else n for n in names]
+    try:
+        for side in ("left", "right"):
+            err = np.linalg.norm(foot_landmark(trial, side, "ANK") - real[side], axis=1)
+            assert np.nanmax(err) < 0.04, (side, np.nanmax(err))
+    finally:
+        trial.marker_names = names
+
+
+def test_a_bts_davis_walk_without_malleoli_gives_a_demonstration(tmp_path):
+    """The default walk under BTS' Davis names (``r asis``, ``r knee 1``, ``r heel``, ``r met``…) with no
+    malleolus marker, as a TRC: ingest → events → demo gives a demonstration."""
+    from pipeline.io.c3d import read_c3d
+    from pipeline.io.trc import write_trc
+
+    t = read_c3d(ROOT / "raw" / "S01_normal_01.c3d")
+    bts = {"ASI": "asis", "PSI": "psis", "THI": "bar 1", "KNE": "knee 1", "TIB": "bar 2", "HEE": "heel", "TOE": "met"}
+    keep = [i for i, n in enumerate(t.marker_names) if n[1:] != "ANK"]
+    t.markers = t.markers[:, keep]
+    t.marker_names = [f"{n[0].lower()} {bts[n[1:]]}" if n[1:] in bts else n for n in (t.marker_names[i] for i in keep)]
+    trc = tmp_path / "bts.trc"
+    write_trc(t, trc)
+    out = tmp_path / "run"
+    assert ingest_stage.cli(["-q", str(trc), "-o", str(out / "T.npz"), "--height", "1.85"]) == 0
+    assert events_stage.cli(["-q", str(out / "T.npz"), "--method", "auto", "-o", str(out / "e" / "T.json")]) == 0
+    assert demo_stage.cli(["-q", str(out / "T.npz"), "--events-dir", str(out / "e"), "-o", str(out / "d.npz")]) == 0

@@ -31,7 +31,8 @@ search (:mod:`pipeline.transfer.search`: the variables, the objective and the so
 The search runs on the first; the answer then goes through the second and third. Where a walk fails, that
 failure becomes a constraint of the next search (:func:`walk_cut`): nothing may ask more of the robot than the
 failed gait did, and less as :data:`CUTS` says: after a fall, a narrower step times a slower rhythm by 0.72
-(the objective chooses the split), after a DMP walk stopped by a limit a smaller swing (stride and clearance). A DMP walk
+(the objective chooses the split, each giving at least :data:`EACH_SHARE` of the step), after a DMP walk stopped
+by a limit a smaller swing (stride and clearance). A DMP walk
 that left the support polygon also raises the plan test's ZMP margin (:data:`ZMP_TIGHTEN_M`). At most
 :data:`TIGHTEN_ROUNDS` such rounds. So the simulation is spent on the search's answers only, a handful per fit.
 
@@ -76,6 +77,7 @@ CUTS = {"dynamics": ("product", ("step_width", "cadence"), 0.72),   # a fall: na
         "walk": ("uniform", ("stride", "clearance"), 0.9)}           # a DMP walk stopped: a smaller swing
 BOUNDED = {"dynamics": ("stride", "clearance", "cadence", "step_width"),  # no more of these than the failed
            "walk": ("stride", "clearance", "step_width")}                 # gait (a limit's walk may quicken)
+EACH_SHARE = 0.25      # of a product cut's step, the least each of its dimensions gives (where its bound allows)
 CUT_WORDS = {"stride": "long", "clearance": "high", "cadence": "quick", "step_width": "wide"}
 WARM_START = {"radius": 1.0 / 16, "max_tests": 40}  # the search again from the ways out of a walk's cut
 FILTER_PASSES = 3       # dynamics-filter passes of the test (the walk stage runs 3)
@@ -420,7 +422,8 @@ def walk_cut(failed: list, values: dict, space: FitSpace) -> Evaluation | None:
     failure's kind (each dimension down to its search bound at most): after a fall, the product of the step
     width's and the cadence's ratios to the fallen gait's at most 0.72 (a fall is the lateral balance's; a
     narrower step alone, or a slower rhythm alone, did not make a falling walk walk: docs/decisions.md; the
-    objective chooses the split); after a DMP walk stopped by a limit, a smaller swing (stride and clearance
+    objective chooses the split, each dimension giving at least :data:`EACH_SHARE` of the step where its bound
+    allows); after a DMP walk stopped by a limit, a smaller swing (stride and clearance
     each × 0.9, as ch. 6.1.1 scales uniformly). None where ``values`` is clear of every cut; the score is the
     graded slack of the nearest way out (log units of 0.1)."""
     for point, check in failed:
@@ -429,7 +432,10 @@ def walk_cut(failed: list, values: dict, space: FitSpace) -> Evaluation | None:
         room = [math.log(space.bounds[n][0]) - math.log(point[n]) for n in dims]   # the most each can give
         need = max(math.log(factor), sum(room)) if mode == "product" else None
         if mode == "product":
-            gap = need - sum(ratios)
+            # the split is the objective's, but each dimension gives at least EACH_SHARE of the step (where its
+            # bound allows): a cheap dimension alone would take every step (a narrower step, fall after fall)
+            each = [max(EACH_SHARE * math.log(factor), r0) - r for r, r0 in zip(ratios, room)]
+            gap = min([need - sum(ratios), *each])
         else:
             gap = min(max(math.log(factor), r0) - r for r, r0 in zip(ratios, room))
         below = min(math.log(point[n]) - math.log(values[n]) for n in BOUNDED[_cut_kind(check)])
@@ -469,12 +475,13 @@ def ways_out(space: FitSpace, values: dict, check: Evaluation) -> list:
         return [{**values, **{n: round(max(lo[n], factor * values[n]), 9) for n in dims}}]
     out = []
     orders = [list(dims[i:]) + list(dims[:i]) for i in range(len(dims))]
+    least = EACH_SHARE * math.log(factor)
     for order in orders:
-        point, left = dict(values), math.log(factor)
-        for n in order:
-            step = max(left, math.log(lo[n]) - math.log(values[n]))
+        point, left = dict(values), math.log(factor) - least * (len(order) - 1)
+        for k, n in enumerate(order):
+            step = max(left if k == 0 else least + min(0.0, left), math.log(lo[n]) - math.log(values[n]))
             point[n] = round(values[n] * math.exp(step - 1e-6), 9)
-            left -= step
+            left -= step if k == 0 else 0.0
         out.append(point)
     even = math.exp(math.log(factor) / len(dims))
     out.append({**values, **{n: round(max(lo[n], even * values[n] * (1 - 1e-6)), 9) for n in dims}})

@@ -248,9 +248,10 @@ def test_a_fall_in_pybullet_cuts_the_search_to_a_narrower_gait(demos, g1, monkey
     """Where the nominal walk falls in PyBullet (here, by construction, while the step is wider than 0.15 m),
     the fall bounds the search by the failed gait and asks a narrower step times a slower rhythm by CUTS'
     factor, and the search walks again: the stride stays (the cut asks nothing of it); the objective takes
-    the step down from the width (it weighs less than the cadence), so the cadence stays too. A walk that
-    always falls stops after TIGHTEN_ROUNDS rounds, not verified."""
-    from pipeline.transfer.fit import CUTS, TIGHTEN_ROUNDS, Evaluation
+    the most of the step from the width (it weighs less than the cadence), the cadence gives the least a
+    dimension must (EACH_SHARE of the step, fall after fall). A walk that always falls stops after
+    TIGHTEN_ROUNDS rounds, not verified."""
+    from pipeline.transfer.fit import CUTS, EACH_SHARE, TIGHTEN_ROUNDS, Evaluation
 
     d = demos["robot-like"]
     wide = replace_width(_scaled(d, g1), 0.2)
@@ -271,8 +272,9 @@ def test_a_fall_in_pybullet_cuts_the_search_to_a_narrower_gait(demos, g1, monkey
     assert a["step width"].kept <= 0.15 < a["step width"].scaled and "PyBullet" in a["step width"].binding
     falls = len(calls) - 1
     assert a["stride"].fraction == pytest.approx(1.0)
-    assert a["cadence"].fraction == pytest.approx(1.0, abs=0.02)
-    assert a["step width"].kept == pytest.approx(0.2 * CUTS["dynamics"][2] ** falls, rel=0.02)
+    factor = CUTS["dynamics"][2]
+    assert a["cadence"].fraction == pytest.approx(factor ** (EACH_SHARE * falls), rel=0.02)
+    assert a["step width"].kept == pytest.approx(0.2 * factor ** ((1 - EACH_SHARE) * falls), rel=0.02)
     assert any("fell in PyBullet" in n for n in fit.notes)
     calls.clear()
     _fake_fit_tests(monkeypatch, lambda size, off: 1.0,

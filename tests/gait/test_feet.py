@@ -42,19 +42,24 @@ def default_trial(tmp_path_factory):
     return load_trial(out)
 
 
+def _placed_error(trial, part: str) -> dict:
+    """Per side, the largest distance [m] over the frames between ``part`` placed with its markers renamed
+    away and the real marker (the trial's names restored after)."""
+    names = list(trial.marker_names)
+    real = {s: foot_landmark(trial, s, part).copy() for s in ("left", "right")}
+    trial.marker_names = [n + "_gone" if n in ("L" + part, "R" + part) else n for n in names]
+    try:
+        return {s: float(np.nanmax(np.linalg.norm(foot_landmark(trial, s, part) - real[s], axis=1)))
+                for s in ("left", "right")}
+    finally:
+        trial.marker_names = names
+
+
 def test_without_its_heel_markers_a_trial_s_heel_is_placed_near_the_real_one(default_trial):
     """The default data's robot-like pass with its heel markers renamed away: the placed heel lies within 3 cm
     of the real heel marker on every frame (anthropometric proportions, not the subject's own foot)."""
-    trial = default_trial
-    names = list(trial.marker_names)
-    real = {s: foot_landmark(trial, s, "HEE").copy() for s in ("left", "right")}
-    trial.marker_names = [n + "_gone" if n in ("LHEE", "RHEE") else n for n in names]
-    try:
-        for side in ("left", "right"):
-            err = np.linalg.norm(foot_landmark(trial, side, "HEE") - real[side], axis=1)
-            assert np.nanmax(err) < 0.03, (side, np.nanmax(err))
-    finally:
-        trial.marker_names = names
+    err = _placed_error(default_trial, "HEE")
+    assert max(err.values()) < 0.03, err
 
 
 @pytest.mark.parametrize("rel", ["c3dorg/gait-pig.c3d", "c3dorg/gait-raw.c3d"])
@@ -71,16 +76,8 @@ def test_real_trials_without_a_heel_give_a_demonstration(rel, tmp_path):
 def test_without_its_ankle_markers_a_trial_s_ankle_is_placed_near_the_real_one(default_trial):
     """The default robot-like pass with its ankle markers renamed away (BTS' Davis set has none): the ankle placed
     on the heel and toe lies within 4 cm of the real ankle marker on every frame."""
-    trial = default_trial
-    names = list(trial.marker_names)
-    real = {s: foot_landmark(trial, s, "ANK").copy() for s in ("left", "right")}
-    trial.marker_names = [n + "_gone" if n in ("LANK", "RANK") else n for n in names]
-    try:
-        for side in ("left", "right"):
-            err = np.linalg.norm(foot_landmark(trial, side, "ANK") - real[side], axis=1)
-            assert np.nanmax(err) < 0.04, (side, np.nanmax(err))
-    finally:
-        trial.marker_names = names
+    err = _placed_error(default_trial, "ANK")
+    assert max(err.values()) < 0.04, err
 
 
 def test_a_bts_davis_walk_without_malleoli_gives_a_demonstration(tmp_path):

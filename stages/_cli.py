@@ -39,6 +39,25 @@ def rule_option(p: argparse.ArgumentParser) -> None:
     p.add_argument("--rule", default="height", choices=list(SCALING_RULES), help="scaling rule (default height)")
 
 
+def landmark_options(p: argparse.ArgumentParser, scope: str = "") -> None:
+    """``--landmarks NAME=LABEL …`` and ``--landmarks-file``: the file's labels for landmarks the built-in names
+    miss (:func:`pipeline.io.landmarks.parse_landmark_options`); ``scope`` begins each help text."""
+    p.add_argument("--landmarks", nargs="+", action="extend", metavar="NAME=LABEL",
+                   help=f"{scope}the file's label for a landmark the built-in names miss, e.g. LKNE=\"r knee 1\" "
+                        "(names: LASI RASI LPSI RPSI SACR, and per side L/R + THI KNE TIB ANK HEE TOE)")
+    p.add_argument("--landmarks-file", help=f"{scope}a TOML file of such names (LKNE = \"r knee 1\" lines)")
+
+
+def landmark_argv(args: argparse.Namespace) -> list[str]:
+    """The ``--landmarks`` options of ``args`` checked (a bad name stops here, before any stage runs) and
+    written back as arguments for the next command."""
+    from pipeline.io.landmarks import parse_landmark_options
+
+    parse_landmark_options(args.landmarks, args.landmarks_file)
+    return [*(["--landmarks", *args.landmarks] if args.landmarks else []),
+            *(["--landmarks-file", args.landmarks_file] if args.landmarks_file else [])]
+
+
 def run(main: Callable[[argparse.Namespace], int | None], args: argparse.Namespace) -> int:
     logging.basicConfig(level=logging.WARNING if args.quiet else logging.INFO,
                         format="%(message)s", stream=sys.stderr)

@@ -22,7 +22,7 @@ from pipeline.io.anthropometry import DEFAULT_HEIGHT_M, subject_figures
 from pipeline.io.landmarks import parse_landmark_options
 from pipeline.io.readers import read_trial
 from pipeline.trial import Trial
-from stages._cli import about, output_file, parser, run
+from stages._cli import about, landmark_options, output_file, parser, run
 
 log = logging.getLogger("stages.ingest")
 
@@ -162,10 +162,7 @@ def cli(argv=None) -> int:
                    help="only this trial of the manifest (its id; repeatable): the Makefile's per-trial targets")
     p.add_argument("--static", help="with FILE: the subject's static calibration trial (a standing capture with the "
                                     "anatomical markers that the walk's clusters stand in for)")
-    p.add_argument("--landmarks", nargs="+", action="extend", metavar="NAME=LABEL",
-                   help="with FILE: the file's label for a landmark the built-in names miss, e.g. LKNE=\"r knee 1\" "
-                        "(names: LASI RASI LPSI RPSI SACR, and per side L/R + THI KNE TIB ANK HEE TOE)")
-    p.add_argument("--landmarks-file", help="with FILE: a TOML file of such names (LKNE = \"r knee 1\" lines)")
+    landmark_options(p, "with FILE: ")
     p.add_argument("--subject", default="", help="with FILE: subject id")
     p.add_argument("--condition", default="", help="with FILE: condition label (normal, robot-like, …)")
     p.add_argument("--height", type=float, help="with FILE: subject height [m] (default: the file's, C3D PROCESSING:"

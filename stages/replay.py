@@ -64,7 +64,7 @@ def main(args) -> int:
             write_viewer(robot, t, q, rf.replay_viewer(g).path, zmp=m["zmp"],
                          title=f"{robot.display_name}: kinematic replay, {g} gait")
         task = rf.walk_meta(g).read_json().get("task", {}) if rf.walk_meta(g).exists() else {}
-        torques = walk_torques(robot, t, q, m["support"])
+        torques = walk_torques(robot, t, q, m["support"], va=(m["v"], m["a"]))   # the replay's own differences
         rf.replay_series(g).write_npz({"t": t, "zmp": m["zmp"], "cop": w["cop"], "zmp_margin": m["zmp_margin"],
                    "support": np.asarray(m["support"]).astype(str), "com": m["com"], "tau": torques.tau,
                    "tau_joints": np.array(torques.joints), "effort": torques.effort,

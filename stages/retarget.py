@@ -20,10 +20,9 @@ from pathlib import Path
 
 from pipeline.errors import InputError
 from pipeline.io.artifacts import read_json
-from pipeline.io.landmarks import parse_landmark_options
 from pipeline.io.layout import RobotFolder, RunFolder, events_json, trial_npz
 from pipeline.validate.checks import folder_checks, walk_figures
-from stages._cli import parser, rule_option, run
+from stages._cli import landmark_argv, landmark_options, parser, rule_option, run
 
 log = logging.getLogger("stages.retarget")
 SUFFIXES = (".c3d", ".csv", ".trc")
@@ -56,9 +55,7 @@ def main(args) -> int:
     robot_args = ["--robot", args.robot, "--robots", args.robots, "--out", str(robots)]
     render = ["--no-render"] if args.no_render else []
     companions = [*(["--forces", args.forces] if args.forces else []), *(["--static", args.static] if args.static else []),
-                  *(["--landmarks", *args.landmarks] if args.landmarks else []),
-                  *(["--landmarks-file", args.landmarks_file] if args.landmarks_file else [])]
-    parse_landmark_options(args.landmarks, args.landmarks_file)     # a bad name stops here, before any stage
+                  *landmark_argv(args)]
     for option, name in ((args.forces, "--forces"), (args.static, "--static")):
         if option and not Path(option).is_file():
             raise InputError(Path(option), f"no such file (given as {name})")
@@ -112,9 +109,7 @@ def cli(argv=None) -> int:
                                     "name starts with the TRC's)")
     p.add_argument("--static", help="the subject's static calibration trial, for a walk whose clusters stand in "
                                     "for the anatomical knee and ankle markers")
-    p.add_argument("--landmarks", nargs="+", action="extend", metavar="NAME=LABEL",
-                   help="the file's label for a landmark the built-in names miss, e.g. LKNE=\"r knee 1\"")
-    p.add_argument("--landmarks-file", help="a TOML file of such names (LKNE = \"r knee 1\" lines)")
+    landmark_options(p)
     p.add_argument("-o", "--output", required=True, help="output folder (created)")
     p.add_argument("--robot", default="g1", help="robot configuration in --robots (default g1)")
     p.add_argument("--robots", default="robots", help="folder of robot configurations (default robots)")

@@ -33,11 +33,10 @@ import sys
 from pathlib import Path
 
 from pipeline.errors import InputError
-from pipeline.io.landmarks import parse_landmark_options
 from pipeline.io.layout import SURVEY, RunFolder, is_static_trial, static_trial_beside, survey_files
 from pipeline.io.artifacts import read_json
 from pipeline.progress import Progress
-from stages._cli import parser, rule_option, run
+from stages._cli import landmark_argv, landmark_options, parser, rule_option, run
 
 log = logging.getLogger("stages.survey")
 ROW_SCHEMA = RunFolder(Path()).survey_row.schema
@@ -161,9 +160,7 @@ def main(args) -> int:
     common = [*(["--height", str(args.height)] if args.height is not None else []),
               *(["--mass", str(args.mass)] if args.mass is not None else []),
               "--robots", args.robots, "--rule", args.rule, *(["--no-render"] if args.no_render else []),
-              *(["--landmarks", *args.landmarks] if args.landmarks else []),
-              *(["--landmarks-file", args.landmarks_file] if args.landmarks_file else [])]
-    parse_landmark_options(args.landmarks, args.landmarks_file)
+              *landmark_argv(args)]
     found = files
     files = [f for f in found if not is_static_trial(f)]
     statics = {f: static_trial_beside(f, found) for f in files}
@@ -223,9 +220,7 @@ def cli(argv=None) -> int:
     p.add_argument("--mass", type=float, help="subject mass [kg] for every file (default: each file's own, as "
                                               "retarget finds it)")
     rule_option(p)
-    p.add_argument("--landmarks", nargs="+", action="extend", metavar="NAME=LABEL",
-                   help="labels for landmarks the built-in names miss, for every file (retarget --landmarks)")
-    p.add_argument("--landmarks-file", help="a TOML file of such names, for every file")
+    landmark_options(p, "for every file: ")
     p.add_argument("--jobs", type=int, default=1, help="retargets at a time (default 1)")
     p.add_argument("--reuse", action="store_true",
                    help="keep the runs already in the output folder that are newer than their capture (their "

@@ -19,7 +19,8 @@ import logging
 
 import numpy as np
 
-from pipeline.io.landmarks import landmark, resolve
+from pipeline.io.anthropometry import DEFAULT_HEIGHT_M
+from pipeline.io.landmarks import has_data, landmark, resolve
 
 log = logging.getLogger(__name__)
 
@@ -69,11 +70,6 @@ def heel_fallback_note(trial, side: str) -> str | None:
 HEEL_BEHIND_ANKLE = 0.45
 
 
-def _has_data(trial, name: str) -> bool:
-    idx = resolve(trial.marker_names, trial.meta.get("landmarks", {}), np.isfinite(trial.markers).any(axis=(0, 2)))
-    return name in idx and bool(np.isfinite(trial.markers[:, idx[name], :]).any())
-
-
 def virtual_heel(ankle: np.ndarray, toe: np.ndarray) -> np.ndarray:
     """``[T, 3]`` a heel point carried by the foot's ankle and toe markers ``[T, 3]``, in the progression frame
     (x forward, z up: the ingested trial's). In the sagittal plane (x, z) it is a rigid body with the two
@@ -115,35 +111,33 @@ def virtual_ankle(heel: np.ndarray, toe: np.ndarray, stature_m: float, side: str
     :data:`MALLEOLUS_HEIGHT_PER_STATURE` × the stature above the floor; laterally
     :data:`MALLEOLUS_LATERAL_PER_STATURE` × the stature out of the foot's midline."""
     f = HEEL_BEHIND_ANKLE
-    xz = _sagittal_rigid(heel, toe, lambda h, t: ((h[0] + f * t[0]) / (1 + f), MALLEOLUS_HEIGHT_PER_STATURE * stature_m))
+    height = MALLEOLUS_HEIGHT_PER_STATURE * stature_m
+    xz = _sagittal_rigid(heel, toe, lambda h, t: ((h[0] + f * t[0]) / (1 + f), height))
     out = MALLEOLUS_LATERAL_PER_STATURE * stature_m * (1.0 if side == "left" else -1.0)
     return np.column_stack([xz[:, 0], 0.5 * (heel[:, 1] + toe[:, 1]) + out, xz[:, 1]])
 
 
 def foot_landmark(trial, side: str, part: str) -> np.ndarray:
-    """``[T, 3]`` of ``side``'s heel (``part`` "HEE") or toe ("TOE") for the foot's geometry (the pose
-    filter's foot, the demonstration's sole): the marker where the file has it with data; a heel it lacks is
-    :func:`virtual_heel` of its ankle and toe markers (one printed line). Raises MissingLandmarkError where
-    neither is possible (the error names the missing marker)."""
+    """``[T, 3]`` of ``side``'s heel (``part`` "HEE"), ankle ("ANK") or toe ("TOE") for the foot's and the
+    leg's geometry (the pose filter's foot and joint centres, the demonstration's sole): the marker where the
+    file has it with data; a heel it lacks is :func:`virtual_heel` of its ankle and toe markers, an ankle it
+    lacks :func:`virtual_ankle` of its heel and toe markers (one line in the trial's log and on the console).
+    Raises MissingLandmarkError where neither is possible (the error names the missing marker)."""
     s = _LETTER[side]
-    if part == "HEE" and not _has_data(trial, s + "HEE") and _has_data(trial, s + "ANK") and _has_data(trial, s + "TOE"):
-        _tell(trial, side, f"no {s}HEE marker with data: the heel placed from {s}ANK and {s}TOE (the foot's "
+    if part == "HEE" and not has_data(trial, s + "HEE") and has_data(trial, s + "ANK") and has_data(trial, s + "TOE"):
+        _tell(trial, f"no {s}HEE marker with data: the heel placed from {s}ANK and {s}TOE (the foot's "
                            f"ankle-toe axis, {HEEL_BEHIND_ANKLE:g} × its span behind the ankle, at the toe's height)")
         return virtual_heel(landmark(trial, s + "ANK"), landmark(trial, s + "TOE"))
-    if part == "ANK" and not _has_data(trial, s + "ANK") and _has_data(trial, s + "HEE") and _has_data(trial, s + "TOE"):
-        h = float(trial.subject_height_m) if np.isfinite(trial.subject_height_m) else 1.75
-        _tell(trial, side, f"no {s}ANK marker with data: the ankle placed from {s}HEE and {s}TOE (at "
+    if part == "ANK" and not has_data(trial, s + "ANK") and has_data(trial, s + "HEE") and has_data(trial, s + "TOE"):
+        h = float(trial.subject_height_m) if np.isfinite(trial.subject_height_m) else DEFAULT_HEIGHT_M
+        _tell(trial, f"no {s}ANK marker with data: the ankle placed from {s}HEE and {s}TOE (at "
                            f"{MALLEOLUS_HEIGHT_PER_STATURE:g} × the stature above the floor, beside the foot)")
         return virtual_ankle(landmark(trial, s + "HEE"), landmark(trial, s + "TOE"), h, side)
     return landmark(trial, s + part)
 
 
-def _tell(trial, side: str, line: str) -> None:
-    """Print ``line`` once per trial and side."""
-    key = (id(trial), side, line[:12])
-    if key not in _TOLD:
-        _TOLD.add(key)
+def _tell(trial, line: str) -> None:
+    """Record ``line`` in the trial's log and print it, once per trial."""
+    if line not in trial.log:
+        trial.note(line)
         log.info("%s: %s", trial.source or "trial", line)
-
-
-_TOLD: set = set()

@@ -45,7 +45,7 @@ from scipy.signal import sosfiltfilt
 
 from pipeline.errors import InputError, MissingLandmarkError
 from pipeline.filters import butterworth, filtfilt_runs
-from pipeline.io.landmarks import pelvis_centre, resolve
+from pipeline.io.landmarks import pelvis_centre, present
 from pipeline.io.plausibility import remove_impossible_samples
 from pipeline.runs import runs as _runs
 from pipeline.trial import Trial
@@ -102,7 +102,7 @@ def _unit(v: np.ndarray) -> np.ndarray:
 
 
 def _feet_columns(trial: Trial) -> dict[str, int]:
-    idx = resolve(trial.marker_names, trial.meta.get("landmarks", {}), np.isfinite(trial.markers).any(axis=(0, 2)))
+    idx = present(trial)
     return {k: idx[k] for k in FEET if k in idx}
 
 

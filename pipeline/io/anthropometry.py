@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from pipeline.io.landmarks import present
+
 STATURE_RANGE_M = (0.5, 2.5)
 MASS_RANGE_KG = (10.0, 300.0)
 #: ASIS-to-lateral-malleolus span / stature (the ASIS at ~0.56 of the stature, the malleolus at ~0.04:
@@ -88,6 +90,11 @@ def from_vicon_mp(capture: Path) -> dict[str, Figure]:
     return out
 
 
+def _file_figures(trial) -> dict[str, Figure]:
+    """What a reader found in the file itself (``trial.meta["anthropometry_file"]``: ``[value, source]``)."""
+    return {k: Figure(float(v), str(src)) for k, (v, src) in (trial.meta.get("anthropometry_file") or {}).items()}
+
+
 def subject_figures(trial, path: Path, height_m: float | None, mass_kg: float | None,
                     standing=None) -> dict[str, Figure]:
     """The subject's ``height_m`` and ``mass_kg`` with their sources, first found of: the user's (``--height``,
@@ -95,14 +102,14 @@ def subject_figures(trial, path: Path, height_m: float | None, mass_kg: float | 
     :func:`pipeline.io.c3d.read_c3d`, then a Vicon ``.mp`` beside it; a ``standing`` static trial's own), for
     the stature an estimate from the markers (:func:`stature_from_markers`: the static trial's where given, the
     walk's), and the defaults (:data:`DEFAULT_HEIGHT_M`, :data:`DEFAULT_MASS_KG`)."""
-    own = {k: Figure(float(v), str(src)) for k, (v, src) in (trial.meta.get("anthropometry_file") or {}).items()}
+    own = _file_figures(trial)
     if standing is not None:
-        still = {k: Figure(float(v), f"the static trial's {src}")
-                 for k, (v, src) in (standing.meta.get("anthropometry_file") or {}).items()}
-        own = {**still, **own}
+        own = {**{k: Figure(f.value, f"the static trial's {f.source}") for k, f in _file_figures(standing).items()},
+               **own}
     own = {**from_vicon_mp(path), **own}
-    still = stature_from_markers(standing) if standing is not None else None
-    estimate = Figure(still.value, still.source + " in the static trial") if still else stature_from_markers(trial)
+    in_static = stature_from_markers(standing) if standing is not None else None
+    estimate = (Figure(in_static.value, in_static.source + " in the static trial") if in_static
+                else stature_from_markers(trial))
     h = Figure(float(height_m), "--height") if height_m is not None else own.get("height_m") \
         or estimate or Figure(DEFAULT_HEIGHT_M, "default (not in the file; --height sets it)")
     m = Figure(float(mass_kg), "--mass") if mass_kg is not None else own.get("mass_kg") \
@@ -113,9 +120,7 @@ def subject_figures(trial, path: Path, height_m: float | None, mass_kg: float | 
 def stature_from_markers(trial) -> Figure | None:
     """The stature estimated from the legs [m]: the 95th percentile over the walk of each side's ASIS-to-ankle
     marker span, their mean, / :data:`LEG_SPAN_PER_STATURE`; None without those markers."""
-    from pipeline.io.landmarks import resolve
-
-    idx = resolve(trial.marker_names, trial.meta.get("landmarks", {}), np.isfinite(trial.markers).any(axis=(0, 2)))
+    idx = present(trial)
     spans = []
     for s in ("L", "R"):
         if s + "ASI" in idx and s + "ANK" in idx:

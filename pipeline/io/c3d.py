@@ -26,9 +26,9 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.errors import InputError
+from pipeline.io.anthropometry import from_c3d_parameters
 from pipeline.io.artifacts import atomic_path, sha256_file
 from pipeline.io.labels import parse_event_label, strip_prefix, unique_names
-from pipeline.io.anthropometry import from_c3d_parameters
 from pipeline.io.plausibility import check_length_unit, unit_warning
 from pipeline.io.units import FORCE, LENGTH, factor
 from pipeline.trial import Event, ForcePlate, Trial

@@ -4,16 +4,20 @@ The pipeline asks for landmarks by a canonical name: pelvis ``LASI``, ``RASI``, 
 per side ``THI``, ``KNE``, ``TIB``, ``ANK``, ``HEE``, ``TOE`` prefixed ``L``/``R`` (Plug-in Gait spelling).
 :data:`ALIASES` lists, for each, the labels of the common marker sets: Plug-in Gait (``LHEE``), dotted
 IOR/Fukuchi and OpenSim style (``L.Heel``, ``R.Toe.Tip``, ``V.Sacral``), Davis and BTS (``l heel``, ``r knee 1``,
-``r mall``), ISB-style (``L_FCC``), IOR (``RLE``, ``RLM``, ``RCA``, ``RSMH``), OpenCap's ``_study`` markers (``r_knee_study``, ``L.ASIS_study``), cluster
-sets (``LCAL``, ``LMT2``)…
+``r mall``), ISB-style (``L_FCC``), IOR (``RLE``, ``RLM``, ``RCA``, ``RSMH``), OpenCap's ``_study`` markers
+(``r_knee_study``, ``L.ASIS_study``), cluster sets (``LCAL``, ``LMT2``)…
 A manifest entry may override any of them per trial (``landmarks = {LHEE = "L_HEEL"}``), and so may the
 commands' ``--landmarks LHEE=L_HEEL`` and ``--landmarks-file`` (:func:`parse_landmark_options`).
 """
 from __future__ import annotations
 
+import difflib
+import tomllib
+from pathlib import Path
+
 import numpy as np
 
-from pipeline.errors import MissingLandmarkError
+from pipeline.errors import InputError, MissingLandmarkError
 
 PELVIS = ("LASI", "RASI", "LPSI", "RPSI", "SACR")
 PER_SIDE = ("THI", "KNE", "TIB", "ANK", "HEE", "TOE")
@@ -101,6 +105,18 @@ def _seen(trial) -> np.ndarray:
     return np.isfinite(trial.markers).any(axis=(0, 2)) if trial.markers.size else np.zeros(0, bool)
 
 
+def present(trial) -> dict[str, int]:
+    """:func:`resolve` on ``trial``'s markers with its own overrides (``meta["landmarks"]``), a marker with data
+    beating an empty one."""
+    return resolve(trial.marker_names, trial.meta.get("landmarks", {}), _seen(trial))
+
+
+def has_data(trial, name: str) -> bool:
+    """Whether canonical landmark ``name`` is in ``trial`` with at least one sample."""
+    idx = present(trial)
+    return name in idx and bool(np.isfinite(trial.markers[:, idx[name], :]).any())
+
+
 def landmark(trial, name: str, overrides: dict[str, str] | None = None) -> np.ndarray:
     """``[T, 3]`` trajectory of canonical landmark ``name`` in ``trial``; MissingLandmarkError if absent."""
     if overrides is None:
@@ -115,8 +131,6 @@ def landmark(trial, name: str, overrides: dict[str, str] | None = None) -> np.nd
 
 def closest_labels(marker_names: list[str], name: str, n: int = 3) -> list[str]:
     """The file's labels nearest to canonical landmark ``name`` and its aliases (difflib's ratio), best first."""
-    import difflib
-
     labels = {_norm(m): m for m in marker_names}
     score = {}
     for alias in ALIASES.get(name, [name]):
@@ -140,11 +154,6 @@ def parse_landmark_options(pairs: list[str] | None, file: str | None = None) -> 
     """The user's landmark names: ``NAME=LABEL`` pairs (``--landmarks``) over a TOML file of them
     (``--landmarks-file``: ``LKNE = "r knee 1"`` lines, at the top or in a ``[landmarks]`` table). Each NAME
     must be a canonical landmark (:data:`CANONICAL`). Raises InputError naming the option."""
-    import tomllib
-    from pathlib import Path
-
-    from pipeline.errors import InputError
-
     out: dict[str, str] = {}
     if file:
         try:
@@ -171,7 +180,7 @@ def parse_landmark_options(pairs: list[str] | None, file: str | None = None) -> 
 
 def pelvis_centre(trial) -> np.ndarray:
     """``[T, 3]`` mean of the available pelvis landmarks per frame (ASIS and PSIS/sacrum) [m]."""
-    idx = resolve(trial.marker_names, trial.meta.get("landmarks", {}), _seen(trial))
+    idx = present(trial)
     cols = [idx[n] for n in PELVIS if n in idx]
     if not cols:
         raise MissingLandmarkError(trial.source or None,

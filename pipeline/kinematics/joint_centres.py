@@ -14,11 +14,7 @@ import warnings
 import numpy as np
 
 from pipeline.errors import MissingLandmarkError
-from pipeline.io.landmarks import missing_hint, resolve
-
-
-def _seen(trial) -> np.ndarray:
-    return np.isfinite(trial.markers).any(axis=(0, 2))
+from pipeline.io.landmarks import missing_hint, present
 
 
 def pelvis_frame(trial) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -27,7 +23,7 @@ def pelvis_frame(trial) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]
     The posterior point is the mid-PSIS, or the sacral marker in the frames where a PSIS marker is missing
     (either is enough: a lab may place one, the other, or both and lose one).
     """
-    idx = resolve(trial.marker_names, trial.meta.get("landmarks", {}), _seen(trial))
+    idx = present(trial)
     src = trial.source or None
     for need in ("LASI", "RASI"):
         if need not in idx:

@@ -345,7 +345,8 @@ def fit_gait(robot: Robot, scaled: Demonstration, human: Demonstration, *, strid
 
     Where a walk fails what the plan's test passed, that failure cuts the search (:func:`walk_cut`; a DMP
     walk out of the support polygon also raises the test's ZMP margin by :data:`ZMP_TIGHTEN_M`) and the
-    search runs again from the ways out of the cut (:func:`ways_out`), at most :data:`TIGHTEN_ROUNDS` times. ``human`` is the demonstration before scaling (for the record); ``caps``: the user's upper bounds
+    search runs again from the ways out of the cut (:func:`ways_out`), at most :data:`TIGHTEN_ROUNDS` times.
+    ``human`` is the demonstration before scaling (for the record); ``caps``: the user's upper bounds
     ``{"stride_m", "clearance_m"}``; ``steps``: the search's resolution, 2^-steps of each variable's range;
     ``keep_speed`` off keeps the cadence at most the scaled one. Raises :class:`FitError` where no point of the
     search's space passes the plan's test."""
@@ -474,14 +475,15 @@ def ways_out(space: FitSpace, values: dict, check: Evaluation) -> list:
     if mode != "product":
         return [{**values, **{n: round(max(lo[n], factor * values[n]), 9) for n in dims}}]
     out = []
-    orders = [list(dims[i:]) + list(dims[:i]) for i in range(len(dims))]
     least = EACH_SHARE * math.log(factor)
-    for order in orders:
-        point, left = dict(values), math.log(factor) - least * (len(order) - 1)
+    for i in range(len(dims)):      # each dimension in turn takes the most of the step, the others the least
+        order = list(dims[i:]) + list(dims[:i])
+        point, owed = dict(values), 0.0      # owed: what a bound kept a dimension from giving, passed on
         for k, n in enumerate(order):
-            step = max(left if k == 0 else least + min(0.0, left), math.log(lo[n]) - math.log(values[n]))
+            want = (math.log(factor) - least * (len(order) - 1) if k == 0 else least) + owed
+            step = max(want, math.log(lo[n]) - math.log(values[n]))
+            owed = want - step
             point[n] = round(values[n] * math.exp(step - 1e-6), 9)
-            left -= step if k == 0 else 0.0
         out.append(point)
     even = math.exp(math.log(factor) / len(dims))
     out.append({**values, **{n: round(max(lo[n], even * values[n] * (1 - 1e-6)), 9) for n in dims}})

@@ -52,11 +52,9 @@ class Torques:
         eff = np.where(self.effort > 0, self.effort, np.nan)
         return np.abs(self.tau) / eff
 
-    def peak(self, mask: np.ndarray | None = None) -> tuple[str, float, int]:
-        """The joint, share and sample of the largest |τ| / effort (over the samples of ``mask``)."""
+    def peak(self) -> tuple[str, float, int]:
+        """The joint, share and sample of the largest |τ| / effort."""
         s = self.shares()
-        if mask is not None:
-            s = np.where(np.asarray(mask, bool)[:, None], s, np.nan)
         if not np.isfinite(s).any():
             return "", 0.0, -1
         k, j = np.unravel_index(int(np.nanargmax(s)), s.shape)
@@ -108,13 +106,16 @@ def split_wrench(f: np.ndarray, n_o: np.ndarray, soles: np.ndarray, on: np.ndarr
     return out
 
 
-def inverse_dynamics(model: pin.Model, q: np.ndarray, dt: float, sole_frames: list, on: np.ndarray) -> Torques:
+def inverse_dynamics(model: pin.Model, q: np.ndarray, dt: float, sole_frames: list, on: np.ndarray,
+                     va: tuple | None = None) -> Torques:
     """Joint torques of the trajectory ``q`` [N, nq] sampled every ``dt`` [s] with the feet on the floor
-    where ``on`` [N, 2] (left, right) says; ``sole_frames`` the two sole frame ids (module docstring)."""
+    where ``on`` [N, 2] (left, right) says; ``sole_frames`` the two sole frame ids (module docstring). ``va``:
+    its velocities and accelerations where the caller has them (as :func:`joint_velocities` gives them), else
+    computed."""
     q = np.asarray(q, float)
     n = len(q)
     data = model.createData()
-    v, a = joint_velocities(model, q, dt)
+    v, a = joint_velocities(model, q, dt) if va is None else va
     mass = float(pin.computeTotalMass(model))
     g = -np.asarray(model.gravity.linear, float)
     names, iv = one_dof_joints(model)
@@ -140,11 +141,16 @@ def inverse_dynamics(model: pin.Model, q: np.ndarray, dt: float, sole_frames: li
                    base_residual=residual, wrenches=wrenches)
 
 
-def walk_torques(robot, t: np.ndarray, q: np.ndarray, support) -> Torques:
+def walk_torques(robot, t: np.ndarray, q: np.ndarray, support, va: tuple | None = None) -> Torques:
     """:func:`inverse_dynamics` of a walk on ``robot`` with its support phases (``"left"``, ``"right"``,
-    ``"double"`` [N]) and sample times ``t`` [s] (uniform)."""
+    ``"double"`` [N]) and sample times ``t`` [s] (uniform); ``va`` as there."""
     t = np.asarray(t, float)
-    s = np.asarray(support).astype(str)
-    on = np.column_stack([s != "right", s != "left"])
     dt = float((t[-1] - t[0]) / (len(t) - 1))
-    return inverse_dynamics(robot.model, q, dt, [robot.sole_frame_ids[x] for x in SIDES], on)
+    return inverse_dynamics(robot.model, q, dt, [robot.sole_frame_ids[x] for x in SIDES], feet_on_floor(support),
+                            va)
+
+
+def feet_on_floor(support) -> np.ndarray:
+    """``[N, 2]`` bool (left, right) of a support sequence (``"left"``, ``"right"``, ``"double"`` [N])."""
+    s = np.asarray(support).astype(str)
+    return np.column_stack([s != "right", s != "left"])

@@ -60,6 +60,7 @@ from pipeline.io.robot_files import read_joints_csv  # noqa: F401  (the joints C
 from pipeline.errors import PipelineError
 from pipeline.runs import run_list
 from pipeline.transfer.ik import IKTargets
+from pipeline.transfer.torque import feet_on_floor
 from pipeline.transfer.multibody import joint_velocities, multibody_zmp
 from pipeline.transfer.robot import SIDES, Robot
 
@@ -154,10 +155,6 @@ def _margins(p, C, work):
     return np.where(ok, np.where(inside, m_in, m_out), np.nan)
 
 
-def _on_floor(support: np.ndarray) -> np.ndarray:
-    return np.column_stack([support != "right", support != "left"])
-
-
 # ------------------------------------------------------------------------------------------------ metrics
 def replay_metrics(robot: Robot, t: np.ndarray, q: np.ndarray, targets=None, support=None) -> dict:
     """Replay a joint trajectory on the robot model and measure it (DESIGN §8).
@@ -199,7 +196,8 @@ def replay_metrics(robot: Robot, t: np.ndarray, q: np.ndarray, targets=None, sup
           ``sole_floor_speed_max_mps`` its largest, with ``sole_floor_speed_side`` and ``_t_s``.
         - ``swing_clearance``: one dict per swing (``side``, ``start``, ``stop``, ``max_sole_z_m``);
           ``swing_clearance_min_m``: the lowest of those maxima (NaN without swings).
-        - ``on_floor`` ``[N, 2]`` bool, ``t``, ``n_frames``.
+        - ``on_floor`` ``[N, 2]`` bool, ``t``, ``n_frames``; ``v``, ``a`` ``[N, nv]`` the joint velocities and
+          accelerations (central differences, :func:`pipeline.transfer.multibody.joint_velocities`).
     """
     model = robot.model
     t = np.asarray(t, dtype=float)
@@ -232,7 +230,7 @@ def replay_metrics(robot: Robot, t: np.ndarray, q: np.ndarray, targets=None, sup
         support_arr = np.asarray(support).astype(str)
         if support_arr.shape != (n,) or not np.all(np.isin(support_arr, ("left", "right", "double"))):
             raise ReplayError("replay: support must be [N] of 'left', 'right', 'double'")
-        on = _on_floor(support_arr)
+        on = feet_on_floor(support_arr)
 
     out: dict = {"t": t, "n_frames": n, "dt_s": dt, "on_floor": on, "support": support_arr,
                  "sole_pos": sole_p, "com": com, "zmp": zmp}
@@ -312,7 +310,7 @@ def replay_metrics(robot: Robot, t: np.ndarray, q: np.ndarray, targets=None, sup
                         f"{key}_limit_joint": "", f"{key}_limit_frame": -1})
     out["position_limit_margin_rad"] = out.pop("position_limit_margin")
     out["velocity_limit_margin_rad_s"] = out.pop("velocity_limit_margin")
-    out["v"] = v
+    out["v"], out["a"] = v, mb["a"]
 
     # --- ZMP margin to the support polygon of the feet on the floor
     margin = np.full(n, np.nan)
